@@ -36,6 +36,14 @@ add_subdirectory(can)
 add_subdirectory(dbc)
 add_subdirectory(vehicle_model)
 add_subdirectory(firmware_shim)
+# Parts above the libraries (each folder is added when it exists, so parts land one by one):
+# vsl/ the VSL feed's store and snapshot builder; bench/ the closed-loop bench and its
+# analysis and reports.
+foreach(part vsl bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
 add_subdirectory(tools)
 
 enable_testing()

@@ -5,3 +5,10 @@ target_compile_definitions(sail-can PRIVATE SAIL_VERSION="${PROJECT_VERSION}")
 add_executable(sail-plant sail-plant/main.cpp)
 target_link_libraries(sail-plant PRIVATE sail_vehicle_model CLI11::CLI11)
 target_compile_definitions(sail-plant PRIVATE SAIL_VERSION="${PROJECT_VERSION}")
+
+# The other programs each bring their own CMakeLists.txt in their folder.
+foreach(tool sail-firmware sail-vsl sail-bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
+    add_subdirectory(${tool})
+  endif()
+endforeach()
