@@ -8,12 +8,6 @@ if(NOT SAIL_UNIT_SOURCES)
 endif()
 add_executable(sail_unit_tests ${SAIL_UNIT_SOURCES})
 target_link_libraries(sail_unit_tests PRIVATE sail_can sail_vehicle_model sail_firmware_core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main GTest::gmock)
-# Libraries of the parts that have landed (see the top-level CMakeLists.txt).
-foreach(lib sail_firmware sail_vsl sail_bench)
-  if(TARGET ${lib})
-    target_link_libraries(sail_unit_tests PRIVATE ${lib})
-  endif()
-endforeach()
 target_include_directories(sail_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(sail_unit_tests PRIVATE
   SAIL_SHARED_DIR="${SAIL_SHARED_DIR}"
@@ -32,18 +26,16 @@ if(SAIL_INTEGRATION_SOURCES)
     SAIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     SAIL_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   add_dependencies(sail_integration_tests sail-can sail-plant)
-  foreach(dep sail-firmware sail-vsl sail-bench)
-    if(TARGET ${dep})
-      add_dependencies(sail_integration_tests ${dep})
-    endif()
-  endforeach()
-  foreach(lib sail_firmware sail_vsl sail_bench)
-    if(TARGET ${lib})
-      target_link_libraries(sail_integration_tests PRIVATE ${lib})
-    endif()
-  endforeach()
   gtest_discover_tests(sail_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)
 endif()
+
+# Each part above the libraries keeps its tests in its own folder and binary
+# (tests/firmware, tests/vsl, tests/bench), with its own CMakeLists.txt.
+foreach(part firmware vsl bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vm/CMakeLists.txt)
   add_subdirectory(vm)

@@ -26,3 +26,8 @@ add_test(NAME bench_smoke
     $<TARGET_FILE:sail-bench-genlog> $<TARGET_FILE:sail-bench-codec> $<TARGET_FILE:sail-can>
     ${CMAKE_SOURCE_DIR}/dbc/toyota_rav4_tss2.dbc ${CMAKE_CURRENT_BINARY_DIR}/smoke)
 set_tests_properties(bench_smoke PROPERTIES LABELS bench-smoke TIMEOUT 120)
+
+# Benchmarks of the parts above the libraries, each in its own file (firmware.cmake, ...).
+foreach(part firmware vsl bench)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
+endforeach()
