@@ -1,0 +1,9 @@
+# The VSL feed (issue 5), in three layers so each user links only what it needs:
+#   sail_vsl         the pure core: gantries, postings, the snapshot builder and its JSON
+#                    (no I/O, no clock; the lockstep bench links only this)
+#   sail_vsl_store   the SQLite store (WAL, schema migrations, imports/exports)
+#   sail_vsl_server  the HTTP feed (cpp-httplib) on top of the store
+add_library(sail_vsl src/snapshot.cpp src/time.cpp src/postings.cpp)
+target_include_directories(sail_vsl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
+target_link_libraries(sail_vsl PRIVATE nlohmann_json::nlohmann_json)
+target_compile_features(sail_vsl PUBLIC cxx_std_20)
