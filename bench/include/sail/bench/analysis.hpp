@@ -1,0 +1,143 @@
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sail/bench/timeseries.hpp"
+
+namespace sail::bench {
+
+// A stretch of the corridor for the variability table. `from_mm` is where the ego enters
+// it, `to_mm` where it leaves (westbound: from_mm > to_mm). A sample belongs to it when its
+// mile marker lies between the two, both ends included (a sample on a shared boundary
+// counts in the first segment that holds it).
+struct Segment {
+  std::string name;
+  double from_mm = 0;
+  double to_mm = 0;
+};
+
+struct AnalysisConfig {
+  // An event ends when the speed first comes within this of the new v_gr (the paper's
+  // rise/fall time). Default: the 0.5 m/s.
+  double tolerance_mps = 0.5;
+  // A change of the ingested v_gr by at least this starts an event; smaller wobbles (float
+  // noise, mph rounding) do not. Postings move in 5 mph = 2.24 m/s steps.
+  double change_epsilon_mps = 0.1;
+  // Compliance counts a sample as compliant when |v - v_gr| <= this.
+  double compliance_band_mps = 1.0;
+  // The variability segments. Empty: three equal thirds of the run's mile-marker span, in
+  // the direction of travel, named "mm A-B" (two decimals).
+  std::vector<Segment> segments;
+  // Optional gantry table, id -> mile marker, for "target reached before the gantry".
+  std::map<int, double> gantry_mile_markers;
+};
+
+enum class EventKind { rise, fall };
+std::string_view to_string(EventKind k) noexcept;
+
+// How an event ended.
+enum class EventEnd {
+  reached,      // the speed came within tolerance of to_mps: complete, has a duration
+  superseded,   // another v_gr change came first
+  interrupted,  // controls stopped being allowed or the ego left the corridor
+  run_ended,    // the series ended first
+};
+std::string_view to_string(EventEnd e) noexcept;
+
+// One rise or fall, as the paper measures it.
+struct Event {
+  EventKind kind = EventKind::rise;
+  double t_s = 0;           // when the new v_gr was ingested
+  double from_mps = 0;      // the previous v_gr
+  double to_mps = 0;        // the new v_gr
+  double v_start_mps = 0;   // the ego speed at t_s
+  double duration_s = kNaN; // t of the first sample within tolerance minus t_s; NaN unless reached
+  EventEnd end = EventEnd::run_ended;
+  double t_end_s = kNaN;    // time of the sample that ended it (any end but run_ended)
+  bool constrained = false; // cbf_active or driver_intervened at any sample from t_s to the end
+  int gantry = kNoGantry;   // the gantry g_r at t_s (whose posting was ingested)
+  // Only when the gantry's mile marker is known and the gantry was still ahead of the ego
+  // at t_s: whether the speed was reached before the ego passed under it (false when the
+  // event did not complete). Empty otherwise (same-gantry update after passing it, or no
+  // gantry table).
+  std::optional<bool> reached_before_gantry;
+
+  [[nodiscard]] bool complete() const noexcept { return end == EventEnd::reached; }
+  // Counted in the rise/fall statistics.
+  [[nodiscard]] bool counted() const noexcept { return complete() && !constrained; }
+};
+
+// Statistics over the counted (complete, unconstrained) events of one kind. min/max/mean
+// are NaN when count is 0.
+struct DurationStats {
+  int count = 0;
+  double min_s = kNaN;
+  double max_s = kNaN;
+  double mean_s = kNaN;
+};
+
+// One row of the pilot-versus-ego variability table. Means and population standard
+// deviations over the samples in the segment that have both speeds (the pilot's speed at
+// the same instants, binned by the ego's position). reduction_pct = 100 (1 - CV_ego /
+// CV_pilot) with CV = std / mean: positive when the ego's speed varies less, relative to
+// its mean, than the pilot's (the paper's 10-25%). NaN when undefined (no samples, zero
+// pilot CV).
+struct VariabilityRow {
+  std::string segment;
+  int samples = 0;
+  double pilot_mean_mps = kNaN;
+  double pilot_std_mps = kNaN;
+  double ego_mean_mps = kNaN;
+  double ego_std_mps = kNaN;
+  double reduction_pct = kNaN;
+};
+
+struct Safety {
+  int collisions = 0;              // rising edges of the collision flag
+  double min_gap_m = kNaN;         // smallest lead gap over the run; NaN when never a lead
+  double min_time_gap_s = kNaN;    // smallest time gap; NaN when never a lead
+  double cbf_active_fraction = 0;  // engaged samples with the CBF binding / engaged samples
+};
+
+struct Analysis {
+  std::vector<Event> events;
+  DurationStats rise, fall;
+  std::vector<VariabilityRow> variability;
+  Safety safety;
+  // Fraction of the samples that are engaged, in the corridor, with a v_gr, and neither CBF
+  // active nor driver intervening, whose speed is within compliance_band_mps of v_gr.
+  // NaN when there is no such sample.
+  double compliance = kNaN;
+};
+
+// Event rules (the paper's rise/fall time, made exact):
+// - A sample is *active* when engaged, in_corridor and v_gr is finite. The first active
+//   sample after an inactive one only sets the reference v_gr: engaging is not an event.
+// - On an active sample whose v_gr differs from the reference by >= change_epsilon_mps an
+//   event starts: kind rise when the new v_gr is above the reference, fall when below;
+//   from_mps is the reference, to_mps the new v_gr, which becomes the reference.
+// - It ends at the first sample (the start sample included) whose speed is within
+//   tolerance_mps of to_mps: complete, duration_s = that sample's t_s - start t_s. It ends
+//   incomplete when another change starts an event first (superseded), on an inactive
+//   sample (interrupted), or at the end of the series (run_ended). Incomplete events are
+//   listed but never counted in rise/fall.
+// - constrained: cbf_active or driver_intervened on any sample from the start to the
+//   sample that ended it, both included.
+std::vector<Event> find_events(const std::vector<Sample>& samples, const AnalysisConfig& cfg);
+DurationStats duration_stats(const std::vector<Event>& events, EventKind kind);
+
+// The default segments for a series: thirds of its mile-marker span in travel direction
+// (travel direction from the first to the last finite mile marker; westbound when equal).
+std::vector<Segment> default_segments(const std::vector<Sample>& samples);
+std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, const std::vector<Segment>& segments);
+Safety safety(const std::vector<Sample>& samples);
+double compliance(const std::vector<Sample>& samples, double band_mps);
+
+// Everything report.json needs.
+Analysis analyse(const std::vector<Sample>& samples, const AnalysisConfig& cfg = {});
+
+}  // namespace sail::bench

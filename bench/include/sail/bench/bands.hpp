@@ -1,0 +1,34 @@
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace sail::bench {
+
+// One figure of a report outside its band.
+struct BandFailure {
+  std::string figure;   // e.g. "i24_morning rise.count"
+  std::string message;  // e.g. "i24_morning rise.count = 3, band >= 5"
+
+  friend bool operator==(const BandFailure&, const BandFailure&) = default;
+};
+
+// Checks report.json (make_report_json's layout) against the scenario's bands. The bands
+// file format is documented in bench/bands.json's "about" and in bands.cpp; in short:
+//   {"loosened": {"modes": [...], "duration_factor": F},
+//    "scenarios": {NAME: {"rise"|"fall": {"count_min", "duration_s": [lo, hi],
+//                                           "mean_s": {"target", "tolerance_pct"},
+//                                           "steps": [{"step_mps", "count_min", "duration_s"}]},
+//                         "variability": {"ego_below_pilot_every_segment": true},
+//                         "safety": {"collisions_max", "min_time_gap_s_above", "min_gap_m_above"},
+//                         "target_before_gantry": true}}}
+// When the report's mode is one of loosened.modes, every duration range [lo, hi] becomes
+// [lo / F, hi * F] and every mean tolerance is multiplied by F (real-time noise).
+// Returns no failure when every figure is in its band. A scenario without bands, or a
+// bands file or report missing a field the band needs, is a failure too (never a silent
+// pass).
+std::vector<BandFailure> check_bands(const nlohmann::json& bands, const std::string& scenario,
+                                     const nlohmann::json& report);
+
+}  // namespace sail::bench

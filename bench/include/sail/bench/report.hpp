@@ -1,0 +1,54 @@
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "sail/bench/analysis.hpp"
+#include "sail/bench/timeseries.hpp"
+
+namespace sail::bench {
+
+// What report.json says about the run itself.
+struct RunInfo {
+  std::string scenario;
+  std::uint64_t seed = 0;
+  std::string mode = "lockstep";  // lockstep | processes | vm | replay ...
+  double simulated_s = 0;
+  double wall_s = 0;  // the only figure that varies between runs of one seed
+};
+
+// A VSL gantry for the figures (and, through gantry_mile_markers, the analysis).
+struct Gantry {
+  int id = 0;
+  double mile_marker = 0;
+};
+std::map<int, double> gantry_mile_markers(const std::vector<Gantry>& gantries);
+
+// report.json, keys exactly: scenario, seed, mode, simulated_s, wall_s, events, rise,
+// fall, variability, safety, compliance. Figures are rounded (times, speeds, gaps to
+// 1e-4; percentages to 1e-2; fractions to 1e-6) so the file reads well; NaN becomes null.
+// Each event: kind, t_s, from_mps, to_mps, duration_s (null unless complete),
+// constrained, plus complete, end, gantry (null when none), reached_before_gantry
+// (null when not applicable).
+nlohmann::json make_report_json(const RunInfo& run, const Analysis& analysis);
+// The text written to report.json: keys sorted, two-space indent, a final newline; the
+// same JSON gives the same bytes.
+std::string report_json_text(const nlohmann::json& report);
+
+struct HtmlOptions {
+  std::vector<Gantry> gantries;       // drawn in the speed-over-mile-marker figure
+  double gantry_threshold_mi = 0.15;  // gps2vsl picks a gantry this far before it
+  int max_points = 1200;              // per line: longer series are min/max decimated
+};
+
+// report.html: one self-contained page (no scripts, no network): (a) speed, ramp and
+// posted speed over time, (b) speed over mile marker with the gantries and their
+// thresholds, (c) control mode over time, (d) pilot-versus-ego variability, each an
+// inline SVG, then the rise/fall, events and safety tables.
+std::string make_report_html(const RunInfo& run, const Analysis& analysis, const std::vector<Sample>& samples,
+                             const HtmlOptions& options = {});
+
+}  // namespace sail::bench

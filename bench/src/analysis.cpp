@@ -1,0 +1,249 @@
+#include "sail/bench/analysis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace sail::bench {
+
+namespace {
+
+bool is_active(const Sample& s) { return s.engaged && s.in_corridor && std::isfinite(s.v_gr); }
+
+// +1 when mile markers grow along the run (eastbound), -1 when they fall (westbound, the
+// paper's direction, also taken when the series does not move).
+double travel_direction(const std::vector<Sample>& samples) {
+  double first = kNaN, last = kNaN;
+  for (const Sample& s : samples) {
+    if (!std::isfinite(s.mile_marker)) continue;
+    if (std::isnan(first)) first = s.mile_marker;
+    last = s.mile_marker;
+  }
+  if (std::isnan(first) || last == first) return -1.0;
+  return last > first ? 1.0 : -1.0;
+}
+
+std::string segment_name(double from_mm, double to_mm) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "mm %.2f-%.2f", from_mm, to_mm);
+  return buf;
+}
+
+bool in_segment(double mm, const Segment& seg) {
+  const double lo = std::min(seg.from_mm, seg.to_mm), hi = std::max(seg.from_mm, seg.to_mm);
+  return mm >= lo && mm <= hi;
+}
+
+struct MeanStd {
+  double mean = kNaN, std = kNaN;
+};
+
+// Population mean and standard deviation, two passes (no cancellation at highway speeds).
+MeanStd mean_std(const std::vector<double>& xs) {
+  MeanStd r;
+  if (xs.empty()) return r;
+  double sum = 0;
+  for (double x : xs) sum += x;
+  r.mean = sum / static_cast<double>(xs.size());
+  double sq = 0;
+  for (double x : xs) sq += (x - r.mean) * (x - r.mean);
+  r.std = std::sqrt(sq / static_cast<double>(xs.size()));
+  return r;
+}
+
+}  // namespace
+
+std::string_view to_string(EventKind k) noexcept { return k == EventKind::rise ? "rise" : "fall"; }
+
+std::string_view to_string(EventEnd e) noexcept {
+  switch (e) {
+    case EventEnd::reached: return "reached";
+    case EventEnd::superseded: return "superseded";
+    case EventEnd::interrupted: return "interrupted";
+    case EventEnd::run_ended: return "run_ended";
+  }
+  return "run_ended";
+}
+
+std::vector<Event> find_events(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
+  std::vector<Event> events;
+  const double dir = travel_direction(samples);
+  bool have_reference = false;
+  double reference = 0;
+  bool open = false;  // events.back() is still running
+  double start_mm = kNaN;
+
+  const auto close = [&](EventEnd how, const Sample& s) {
+    Event& e = events.back();
+    e.end = how;
+    e.t_end_s = s.t_s;
+    if (how == EventEnd::reached) e.duration_s = s.t_s - e.t_s;
+    const auto gantry_mm = cfg.gantry_mile_markers.find(e.gantry);
+    if (gantry_mm != cfg.gantry_mile_markers.end() && std::isfinite(start_mm) &&
+        (gantry_mm->second - start_mm) * dir > 0) {
+      // Still ahead at the start: reached before it when, at the end, it is not behind.
+      e.reached_before_gantry = how == EventEnd::reached && std::isfinite(s.mile_marker) &&
+                                (gantry_mm->second - s.mile_marker) * dir >= 0;
+    }
+    open = false;
+  };
+
+  for (const Sample& s : samples) {
+    if (!is_active(s)) {
+      if (open) {
+        if (s.cbf_active || s.driver_intervened) events.back().constrained = true;
+        close(EventEnd::interrupted, s);
+      }
+      have_reference = false;
+      continue;
+    }
+    if (!have_reference) {
+      have_reference = true;
+      reference = s.v_gr;
+      continue;
+    }
+    if (std::fabs(s.v_gr - reference) >= cfg.change_epsilon_mps) {
+      if (open) close(EventEnd::superseded, s);
+      Event e;
+      e.kind = s.v_gr > reference ? EventKind::rise : EventKind::fall;
+      e.t_s = s.t_s;
+      e.from_mps = reference;
+      e.to_mps = s.v_gr;
+      e.v_start_mps = s.v;
+      e.gantry = s.gantry;
+      events.push_back(e);
+      start_mm = s.mile_marker;
+      open = true;
+      reference = s.v_gr;
+    }
+    if (open) {
+      Event& e = events.back();
+      if (s.cbf_active || s.driver_intervened) e.constrained = true;
+      if (std::isfinite(s.v) && std::fabs(s.v - e.to_mps) <= cfg.tolerance_mps) close(EventEnd::reached, s);
+    }
+  }
+  // Events still open at the end keep EventEnd::run_ended; "ahead of the gantry" events
+  // that never completed did not reach the speed before it.
+  if (open) {
+    Event& e = events.back();
+    const auto gantry_mm = cfg.gantry_mile_markers.find(e.gantry);
+    if (gantry_mm != cfg.gantry_mile_markers.end() && std::isfinite(start_mm) &&
+        (gantry_mm->second - start_mm) * dir > 0)
+      e.reached_before_gantry = false;
+  }
+  return events;
+}
+
+DurationStats duration_stats(const std::vector<Event>& events, EventKind kind) {
+  DurationStats st;
+  double sum = 0;
+  for (const Event& e : events) {
+    if (e.kind != kind || !e.counted()) continue;
+    if (st.count == 0) {
+      st.min_s = st.max_s = e.duration_s;
+    } else {
+      st.min_s = std::min(st.min_s, e.duration_s);
+      st.max_s = std::max(st.max_s, e.duration_s);
+    }
+    sum += e.duration_s;
+    ++st.count;
+  }
+  if (st.count > 0) st.mean_s = sum / st.count;
+  return st;
+}
+
+std::vector<Segment> default_segments(const std::vector<Sample>& samples) {
+  double lo = kNaN, hi = kNaN;
+  for (const Sample& s : samples) {
+    if (!std::isfinite(s.mile_marker)) continue;
+    lo = std::isnan(lo) ? s.mile_marker : std::min(lo, s.mile_marker);
+    hi = std::isnan(hi) ? s.mile_marker : std::max(hi, s.mile_marker);
+  }
+  if (std::isnan(lo)) return {};
+  const double dir = travel_direction(samples);
+  const double from = dir < 0 ? hi : lo;
+  const double step = (dir < 0 ? lo - hi : hi - lo) / 3.0;
+  std::vector<Segment> segs;
+  for (int k = 0; k < 3; ++k) {
+    Segment seg;
+    seg.from_mm = from + step * k;
+    // The last end is the span's end exactly, so rounding leaves no sample out.
+    seg.to_mm = k == 2 ? (dir < 0 ? lo : hi) : from + step * (k + 1);
+    seg.name = segment_name(seg.from_mm, seg.to_mm);
+    segs.push_back(seg);
+  }
+  return segs;
+}
+
+std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, const std::vector<Segment>& segments) {
+  std::vector<std::vector<double>> pilot(segments.size()), ego(segments.size());
+  for (const Sample& s : samples) {
+    if (!std::isfinite(s.mile_marker) || !std::isfinite(s.v) || !std::isfinite(s.pilot_v)) continue;
+    for (std::size_t k = 0; k < segments.size(); ++k) {
+      if (in_segment(s.mile_marker, segments[k])) {
+        pilot[k].push_back(s.pilot_v);
+        ego[k].push_back(s.v);
+        break;
+      }
+    }
+  }
+  std::vector<VariabilityRow> rows;
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    VariabilityRow row;
+    row.segment = segments[k].name;
+    row.samples = static_cast<int>(ego[k].size());
+    const MeanStd p = mean_std(pilot[k]), e = mean_std(ego[k]);
+    row.pilot_mean_mps = p.mean;
+    row.pilot_std_mps = p.std;
+    row.ego_mean_mps = e.mean;
+    row.ego_std_mps = e.std;
+    if (row.samples > 0 && p.mean != 0 && e.mean != 0 && p.std != 0) {
+      const double cv_pilot = p.std / p.mean, cv_ego = e.std / e.mean;
+      row.reduction_pct = 100.0 * (1.0 - cv_ego / cv_pilot);
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Safety safety(const std::vector<Sample>& samples) {
+  Safety sf;
+  bool previous_collision = false;
+  int engaged = 0, cbf = 0;
+  for (const Sample& s : samples) {
+    if (s.collision && !previous_collision) ++sf.collisions;
+    previous_collision = s.collision;
+    if (std::isfinite(s.lead_gap_m)) sf.min_gap_m = std::isnan(sf.min_gap_m) ? s.lead_gap_m : std::min(sf.min_gap_m, s.lead_gap_m);
+    if (std::isfinite(s.time_gap_s))
+      sf.min_time_gap_s = std::isnan(sf.min_time_gap_s) ? s.time_gap_s : std::min(sf.min_time_gap_s, s.time_gap_s);
+    if (s.engaged) {
+      ++engaged;
+      if (s.cbf_active) ++cbf;
+    }
+  }
+  sf.cbf_active_fraction = engaged > 0 ? static_cast<double>(cbf) / engaged : 0.0;
+  return sf;
+}
+
+double compliance(const std::vector<Sample>& samples, double band_mps) {
+  int considered = 0, compliant = 0;
+  for (const Sample& s : samples) {
+    if (!is_active(s) || s.cbf_active || s.driver_intervened || !std::isfinite(s.v)) continue;
+    ++considered;
+    if (std::fabs(s.v - s.v_gr) <= band_mps) ++compliant;
+  }
+  return considered > 0 ? static_cast<double>(compliant) / considered : kNaN;
+}
+
+Analysis analyse(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
+  Analysis a;
+  a.events = find_events(samples, cfg);
+  a.rise = duration_stats(a.events, EventKind::rise);
+  a.fall = duration_stats(a.events, EventKind::fall);
+  a.variability = variability(samples, cfg.segments.empty() ? default_segments(samples) : cfg.segments);
+  a.safety = safety(samples);
+  a.compliance = compliance(samples, cfg.compliance_band_mps);
+  return a;
+}
+
+}  // namespace sail::bench

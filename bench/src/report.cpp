@@ -1,0 +1,90 @@
+#include "sail/bench/report.hpp"
+
+#include <cmath>
+
+namespace sail::bench {
+
+namespace {
+
+using nlohmann::json;
+
+// Rounds for reading and makes NaN/inf null; the same double always gives the same text.
+// `per_unit` is a power of ten held exactly, so the division gives the double nearest the
+// decimal (6.2, not 6.2000000000000002).
+json rounded(double x, double per_unit) {
+  if (!std::isfinite(x)) return nullptr;
+  const double r = std::round(x * per_unit) / per_unit;
+  return r == 0 ? 0.0 : r;  // no "-0.0"
+}
+
+constexpr double kFigure = 1e4;    // s, m/s, m: to 0.0001
+constexpr double kPercent = 1e2;   // %: to 0.01
+constexpr double kFraction = 1e6;  // 0..1: to 0.000001
+
+json stats_json(const DurationStats& st) {
+  return json{{"count", st.count},
+              {"min_s", rounded(st.min_s, kFigure)},
+              {"max_s", rounded(st.max_s, kFigure)},
+              {"mean_s", rounded(st.mean_s, kFigure)}};
+}
+
+}  // namespace
+
+std::map<int, double> gantry_mile_markers(const std::vector<Gantry>& gantries) {
+  std::map<int, double> m;
+  for (const Gantry& g : gantries) m[g.id] = g.mile_marker;
+  return m;
+}
+
+json make_report_json(const RunInfo& run, const Analysis& a) {
+  json events = json::array();
+  for (const Event& e : a.events) {
+    events.push_back(json{
+        {"kind", std::string(to_string(e.kind))},
+        {"t_s", rounded(e.t_s, kFigure)},
+        {"from_mps", rounded(e.from_mps, kFigure)},
+        {"to_mps", rounded(e.to_mps, kFigure)},
+        {"duration_s", e.complete() ? rounded(e.duration_s, kFigure) : json(nullptr)},
+        {"constrained", e.constrained},
+        {"complete", e.complete()},
+        {"end", std::string(to_string(e.end))},
+        {"gantry", e.gantry == kNoGantry ? json(nullptr) : json(e.gantry)},
+        {"reached_before_gantry", e.reached_before_gantry ? json(*e.reached_before_gantry) : json(nullptr)},
+    });
+  }
+  json variability = json::array();
+  for (const VariabilityRow& r : a.variability) {
+    variability.push_back(json{
+        {"segment", r.segment},
+        {"samples", r.samples},
+        {"pilot_mean_mps", rounded(r.pilot_mean_mps, kFigure)},
+        {"pilot_std_mps", rounded(r.pilot_std_mps, kFigure)},
+        {"ego_mean_mps", rounded(r.ego_mean_mps, kFigure)},
+        {"ego_std_mps", rounded(r.ego_std_mps, kFigure)},
+        {"reduction_pct", rounded(r.reduction_pct, kPercent)},
+    });
+  }
+  return json{
+      {"scenario", run.scenario},
+      {"seed", run.seed},
+      {"mode", run.mode},
+      {"simulated_s", rounded(run.simulated_s, kFigure)},
+      {"wall_s", rounded(run.wall_s, kFigure)},
+      {"events", events},
+      {"rise", stats_json(a.rise)},
+      {"fall", stats_json(a.fall)},
+      {"variability", variability},
+      {"safety", json{{"collisions", a.safety.collisions},
+                      {"min_gap_m", rounded(a.safety.min_gap_m, kFigure)},
+                      {"min_time_gap_s", rounded(a.safety.min_time_gap_s, kFigure)},
+                      {"cbf_active_fraction", rounded(a.safety.cbf_active_fraction, kFraction)}}},
+      {"compliance", rounded(a.compliance, kFraction)},
+  };
+}
+
+std::string report_json_text(const nlohmann::json& report) {
+  // nlohmann::json objects are std::map: keys come out sorted, so equal JSON, equal bytes.
+  return report.dump(2) + "\n";
+}
+
+}  // namespace sail::bench

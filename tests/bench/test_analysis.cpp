@@ -1,0 +1,298 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sail/bench/analysis.hpp"
+#include "synthetic.hpp"
+
+namespace sail::bench {
+namespace {
+
+using test::active_sample;
+
+// First-order approach to the new v_gr after a step at sample `step_at`:
+// v = to - (to - from) exp(-(t - t_step) / tau).
+std::vector<Sample> first_order_step(double from, double to, int step_at, double tau, int n) {
+  std::vector<Sample> out;
+  for (int k = 0; k < n; ++k) {
+    const double since = (k - step_at) / 10.0;
+    const double v = k < step_at ? from : to - (to - from) * std::exp(-since / tau);
+    out.push_back(active_sample(k, v, k < step_at ? from : to));
+  }
+  return out;
+}
+
+TEST(BenchEvents, FirstOrderRiseEndsAtTheFirstSampleWithinTolerance) {
+  // 10 mph step; within 0.5 m/s after tau ln(4.4704 / 0.5) = 4.3816 s, so the first sample
+  // inside is 4.4 s after the step at t = 5.0 s.
+  const auto samples = first_order_step(20.0, 24.4704, 50, 2.0, 200);
+  const std::vector<Event> ev = find_events(samples, AnalysisConfig{});
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::rise);
+  EXPECT_EQ(ev[0].t_s, 5.0);
+  EXPECT_EQ(ev[0].from_mps, 20.0);
+  EXPECT_EQ(ev[0].to_mps, 24.4704);
+  EXPECT_EQ(ev[0].v_start_mps, 20.0);
+  EXPECT_EQ(ev[0].end, EventEnd::reached);
+  EXPECT_DOUBLE_EQ(ev[0].duration_s, 4.4);
+  EXPECT_DOUBLE_EQ(ev[0].t_end_s, 9.4);
+  EXPECT_NEAR(ev[0].duration_s, 2.0 * std::log(4.4704 / 0.5), 0.1);  // within one sample
+  EXPECT_FALSE(ev[0].constrained);
+  EXPECT_TRUE(ev[0].counted());
+  EXPECT_EQ(ev[0].gantry, 60);
+  EXPECT_FALSE(ev[0].reached_before_gantry.has_value());  // no gantry table
+
+  const Analysis a = analyse(samples);
+  EXPECT_EQ(a.rise.count, 1);
+  EXPECT_DOUBLE_EQ(a.rise.min_s, 4.4);
+  EXPECT_DOUBLE_EQ(a.rise.max_s, 4.4);
+  EXPECT_DOUBLE_EQ(a.rise.mean_s, 4.4);
+  EXPECT_EQ(a.fall.count, 0);
+  EXPECT_TRUE(std::isnan(a.fall.mean_s));
+}
+
+TEST(BenchEvents, LinearFallAndTheToleranceIsConfigurable) {
+  // Down 4.4704 m/s linearly over 3 s: inside 0.5 m/s once 3 (3.9704 / 4.4704) = 2.6645 s
+  // have passed, so at the 2.7 s sample; with a 1 m/s tolerance at 2.3291 s, so 2.4 s.
+  const auto samples = test::linear_step(30.0, 30.0 - 4.4704, 20, 3.0, 80);
+  const Analysis a = analyse(samples);
+  ASSERT_EQ(a.events.size(), 1u);
+  EXPECT_EQ(a.events[0].kind, EventKind::fall);
+  EXPECT_EQ(a.events[0].t_s, 2.0);
+  EXPECT_DOUBLE_EQ(a.events[0].duration_s, 2.7);
+  EXPECT_EQ(a.fall.count, 1);
+  EXPECT_DOUBLE_EQ(a.fall.mean_s, 2.7);
+  EXPECT_EQ(a.rise.count, 0);
+
+  AnalysisConfig loose;
+  loose.tolerance_mps = 1.0;
+  EXPECT_DOUBLE_EQ(find_events(samples, loose)[0].duration_s, 2.4);
+}
+
+TEST(BenchEvents, StatsOverSeveralEvents) {
+  // Rise 20 -> 24.4704 in 3 s (done at t = 6.7 s), fall back in 2 s (done at t = 13.8 s).
+  std::vector<Sample> s = test::linear_step(20.0, 24.4704, 40, 3.0, 100);
+  const auto down = test::linear_step(24.4704, 20.0, 20, 2.0, 100);
+  for (std::size_t k = 0; k < down.size(); ++k) {
+    Sample x = down[k];
+    const int idx = static_cast<int>(s.size());
+    x.t_s = idx / 10.0;
+    x.mile_marker = 70.0 - idx * 0.001;
+    s.push_back(x);
+  }
+  const Analysis a = analyse(s);
+  ASSERT_EQ(a.events.size(), 2u);
+  EXPECT_EQ(a.events[0].kind, EventKind::rise);
+  EXPECT_DOUBLE_EQ(a.events[0].duration_s, 2.7);
+  EXPECT_EQ(a.events[1].kind, EventKind::fall);
+  EXPECT_EQ(a.events[1].t_s, 12.0);
+  EXPECT_DOUBLE_EQ(a.events[1].duration_s, 1.8);
+  EXPECT_EQ(a.rise.count, 1);
+  EXPECT_EQ(a.fall.count, 1);
+}
+
+TEST(BenchEvents, AStepSupersededBeforeItCompletesIsListedButNotCounted) {
+  // v_gr 20 -> 25 at t = 1 s, then 25 -> 22 at t = 2 s while the speed is still near 21;
+  // the second is a fall (kind follows the v_gr change) and completes when v reaches 21.5.
+  std::vector<Sample> s;
+  for (int k = 0; k < 60; ++k) {
+    const double v_gr = k < 10 ? 20.0 : (k < 20 ? 25.0 : 22.0);
+    const double v = k < 10 ? 20.0 : std::min(20.0 + 0.1 * (k - 10), 22.0);
+    s.push_back(active_sample(k, v, v_gr));
+  }
+  const Analysis a = analyse(s);
+  ASSERT_EQ(a.events.size(), 2u);
+  EXPECT_EQ(a.events[0].kind, EventKind::rise);
+  EXPECT_EQ(a.events[0].end, EventEnd::superseded);
+  EXPECT_EQ(a.events[0].t_end_s, 2.0);
+  EXPECT_TRUE(std::isnan(a.events[0].duration_s));
+  EXPECT_FALSE(a.events[0].counted());
+  EXPECT_EQ(a.events[1].kind, EventKind::fall);
+  EXPECT_EQ(a.events[1].from_mps, 25.0);
+  EXPECT_EQ(a.events[1].to_mps, 22.0);
+  EXPECT_DOUBLE_EQ(a.events[1].duration_s, 0.5);  // v = 21.5 at k = 25
+  EXPECT_EQ(a.rise.count, 0);
+  EXPECT_EQ(a.fall.count, 1);
+}
+
+TEST(BenchEvents, CbfOrDriverDuringAnEventMakesItConstrainedAndExcluded) {
+  auto cbf = test::linear_step(20.0, 24.4704, 10, 3.0, 60);
+  cbf[25].cbf_active = true;
+  cbf[25].mode = ControlMode::cbf;
+  const Analysis a = analyse(cbf);
+  ASSERT_EQ(a.events.size(), 1u);
+  EXPECT_TRUE(a.events[0].constrained);
+  EXPECT_TRUE(a.events[0].complete());
+  EXPECT_DOUBLE_EQ(a.events[0].duration_s, 2.7);
+  EXPECT_EQ(a.rise.count, 0);
+  EXPECT_TRUE(std::isnan(a.rise.mean_s));
+
+  auto driver = test::linear_step(20.0, 24.4704, 10, 3.0, 60);
+  driver[37].driver_intervened = true;  // the sample that completes it (t = 3.7 s)
+  EXPECT_TRUE(find_events(driver, {})[0].constrained);
+  auto before = test::linear_step(20.0, 24.4704, 10, 3.0, 60);
+  before[9].cbf_active = true;  // before the step: not part of the event
+  before[38].cbf_active = true;  // after it completed
+  EXPECT_FALSE(find_events(before, {})[0].constrained);
+}
+
+TEST(BenchEvents, DisengagingInterruptsAndReEngagingIsNotAnEvent) {
+  auto s = test::linear_step(20.0, 24.4704, 10, 3.0, 80);
+  for (int k = 20; k < 30; ++k) s[k].engaged = false;
+  for (int k = 30; k < 80; ++k) s[k].v_gr = 29.0;  // posted while disengaged
+  const Analysis a = analyse(s);
+  ASSERT_EQ(a.events.size(), 1u);
+  EXPECT_EQ(a.events[0].end, EventEnd::interrupted);
+  EXPECT_EQ(a.events[0].t_end_s, 2.0);
+  EXPECT_EQ(a.rise.count, 0);
+
+  // Leaving the corridor likewise.
+  auto out = test::linear_step(20.0, 24.4704, 10, 3.0, 80);
+  out[15].in_corridor = false;
+  EXPECT_EQ(find_events(out, {})[0].end, EventEnd::interrupted);
+}
+
+TEST(BenchEvents, SmallWobblesAreNoEventsAndTheRunEndCutsAnOpenOne) {
+  std::vector<Sample> s;
+  for (int k = 0; k < 30; ++k) s.push_back(active_sample(k, 20.0, k % 2 ? 20.05 : 20.0));
+  EXPECT_TRUE(find_events(s, {}).empty());
+  s.push_back(active_sample(30, 20.0, 30.0));
+  const auto ev = find_events(s, {});
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].from_mps, 20.0);  // the reference stayed at the first v_gr
+  EXPECT_EQ(ev[0].end, EventEnd::run_ended);
+  EXPECT_TRUE(std::isnan(ev[0].t_end_s));
+}
+
+TEST(BenchEvents, ReachedBeforeTheGantryAheadOnly) {
+  // Start at k = 50 (mm 69.950), reached at k = 94 (mm 69.906): westbound.
+  const auto samples = first_order_step(20.0, 24.4704, 50, 2.0, 200);
+  AnalysisConfig cfg;
+  cfg.gantry_mile_markers = {{60, 69.90}};
+  EXPECT_EQ(find_events(samples, cfg)[0].reached_before_gantry, std::optional<bool>(true));
+  cfg.gantry_mile_markers = {{60, 69.91}};  // passed under it at mm 69.91 before reaching
+  EXPECT_EQ(find_events(samples, cfg)[0].reached_before_gantry, std::optional<bool>(false));
+  cfg.gantry_mile_markers = {{60, 69.96}};  // already behind at the start: not applicable
+  EXPECT_FALSE(find_events(samples, cfg)[0].reached_before_gantry.has_value());
+  cfg.gantry_mile_markers = {{61, 69.90}};  // g_r not in the table
+  EXPECT_FALSE(find_events(samples, cfg)[0].reached_before_gantry.has_value());
+
+  auto cut = samples;
+  cut.resize(80);  // never reached: a gantry ahead was not reached before
+  cfg.gantry_mile_markers = {{60, 69.90}};
+  EXPECT_EQ(find_events(cut, cfg)[0].reached_before_gantry, std::optional<bool>(false));
+}
+
+// Six samples, two segments by hand:
+// seg A mm 70.0-69.8: ego 20, 22, 24 (mean 22, std sqrt(8/3)), pilot 18, 22, 26 (mean 22,
+//   std sqrt(32/3)): CV ratio 1/2, reduction 50%.
+// seg B mm 69.75-69.5: ego 30, 30, 30 (std 0), pilot 28, 30, 32: reduction 100%.
+std::vector<Sample> variability_series() {
+  const double mm[] = {70.0, 69.9, 69.8, 69.7, 69.6, 69.5};
+  const double ego[] = {20, 22, 24, 30, 30, 30};
+  const double pilot[] = {18, 22, 26, 28, 30, 32};
+  std::vector<Sample> s;
+  for (int k = 0; k < 6; ++k) {
+    Sample x = active_sample(k, ego[k], 30.0);
+    x.mile_marker = mm[k];
+    x.pilot_v = pilot[k];
+    s.push_back(x);
+  }
+  Sample no_pilot = active_sample(6, 99.0, 30.0);  // skipped: no pilot speed
+  no_pilot.mile_marker = 69.9;
+  s.push_back(no_pilot);
+  return s;
+}
+
+TEST(BenchVariability, HandComputedSegments) {
+  const std::vector<Segment> segs = {{"A", 70.0, 69.8}, {"B", 69.75, 69.5}, {"C", 69.4, 69.0}};
+  const auto rows = variability(variability_series(), segs);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].segment, "A");
+  EXPECT_EQ(rows[0].samples, 3);
+  EXPECT_DOUBLE_EQ(rows[0].ego_mean_mps, 22.0);
+  EXPECT_DOUBLE_EQ(rows[0].ego_std_mps, std::sqrt(8.0 / 3.0));
+  EXPECT_DOUBLE_EQ(rows[0].pilot_mean_mps, 22.0);
+  EXPECT_DOUBLE_EQ(rows[0].pilot_std_mps, std::sqrt(32.0 / 3.0));
+  EXPECT_DOUBLE_EQ(rows[0].reduction_pct, 50.0);
+  EXPECT_EQ(rows[1].samples, 3);
+  EXPECT_DOUBLE_EQ(rows[1].ego_std_mps, 0.0);
+  EXPECT_DOUBLE_EQ(rows[1].reduction_pct, 100.0);
+  EXPECT_EQ(rows[2].samples, 0);
+  EXPECT_TRUE(std::isnan(rows[2].ego_mean_mps));
+  EXPECT_TRUE(std::isnan(rows[2].reduction_pct));
+}
+
+TEST(BenchVariability, DefaultSegmentsAreThirdsInTravelDirection) {
+  const auto segs = default_segments(variability_series());
+  ASSERT_EQ(segs.size(), 3u);
+  EXPECT_EQ(segs[0].name, "mm 70.00-69.83");
+  EXPECT_EQ(segs[1].name, "mm 69.83-69.67");
+  EXPECT_EQ(segs[2].name, "mm 69.67-69.50");
+  EXPECT_DOUBLE_EQ(segs[0].from_mm, 70.0);
+  EXPECT_EQ(segs[2].to_mm, 69.5);
+  const auto rows = variability(variability_series(), segs);
+  EXPECT_EQ(rows[0].samples + rows[1].samples + rows[2].samples, 6);
+
+  std::vector<Sample> east = variability_series();
+  for (Sample& x : east) x.mile_marker = 140.0 - x.mile_marker;  // 70.0 .. 70.5, eastbound
+  EXPECT_EQ(default_segments(east)[0].name, "mm 70.00-70.17");
+  EXPECT_TRUE(default_segments({}).empty());
+}
+
+TEST(BenchSafety, MinGapsCollisionEdgesAndCbfFraction) {
+  std::vector<Sample> s;
+  const double gap[] = {30, 20, 25, NAN, 40};
+  const bool hit[] = {false, true, true, false, true};
+  const bool engaged[] = {true, true, true, true, false};
+  const bool cbf[] = {false, true, false, false, true};
+  for (int k = 0; k < 5; ++k) {
+    Sample x = active_sample(k, 25.0, 25.0);
+    x.lead_gap_m = gap[k];
+    x.time_gap_s = gap[k] / 25.0;
+    x.collision = hit[k];
+    x.engaged = engaged[k];
+    x.cbf_active = cbf[k];
+    s.push_back(x);
+  }
+  const Safety sf = safety(s);
+  EXPECT_EQ(sf.collisions, 2);
+  EXPECT_EQ(sf.min_gap_m, 20.0);
+  EXPECT_DOUBLE_EQ(sf.min_time_gap_s, 0.8);
+  EXPECT_DOUBLE_EQ(sf.cbf_active_fraction, 0.25);
+
+  const Safety none = safety({active_sample(0, 25.0, 25.0)});
+  EXPECT_EQ(none.collisions, 0);
+  EXPECT_TRUE(std::isnan(none.min_gap_m));
+  EXPECT_TRUE(std::isnan(none.min_time_gap_s));
+  EXPECT_EQ(none.cbf_active_fraction, 0.0);
+}
+
+TEST(BenchCompliance, CountsUnconstrainedActiveSamplesWithinOneMetrePerSecond) {
+  std::vector<Sample> s = {active_sample(0, 25.5, 25.0), active_sample(1, 26.0, 25.0), active_sample(2, 26.01, 25.0),
+                           active_sample(3, 23.0, 25.0)};
+  Sample cbf = active_sample(4, 10.0, 25.0);
+  cbf.cbf_active = true;
+  Sample driver = active_sample(5, 10.0, 25.0);
+  driver.driver_intervened = true;
+  Sample off = active_sample(6, 10.0, 25.0);
+  off.engaged = false;
+  Sample outside = active_sample(7, 10.0, 25.0);
+  outside.in_corridor = false;
+  s.insert(s.end(), {cbf, driver, off, outside});
+  EXPECT_DOUBLE_EQ(compliance(s, 1.0), 0.5);
+  EXPECT_DOUBLE_EQ(analyse(s).compliance, 0.5);
+  EXPECT_TRUE(std::isnan(compliance({off}, 1.0)));
+}
+
+TEST(BenchEvents, Words) {
+  EXPECT_EQ(to_string(EventKind::rise), "rise");
+  EXPECT_EQ(to_string(EventKind::fall), "fall");
+  EXPECT_EQ(to_string(EventEnd::reached), "reached");
+  EXPECT_EQ(to_string(EventEnd::superseded), "superseded");
+  EXPECT_EQ(to_string(EventEnd::interrupted), "interrupted");
+  EXPECT_EQ(to_string(EventEnd::run_ended), "run_ended");
+}
+
+}  // namespace
+}  // namespace sail::bench

@@ -1,0 +1,127 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "sail/bench/report.hpp"
+#include "synthetic.hpp"
+
+namespace sail::bench {
+namespace {
+
+using nlohmann::json;
+
+// A rise (3 s ramp, counted), a constrained fall and a run that ends with one open.
+std::vector<Sample> three_event_series() {
+  std::vector<Sample> s;
+  for (int k = 0; k < 400; ++k) {
+    double v_gr = 20.0, v = 20.0;
+    if (k >= 50 && k < 150) v_gr = 24.4704, v = std::min(20.0 + 4.4704 * (k - 50) / 30.0, 24.4704);
+    if (k >= 150 && k < 300) v_gr = 22.2352, v = std::max(24.4704 - 2.2352 * (k - 150) / 15.0, 22.2352);
+    if (k >= 300) v_gr = 26.8224, v = 22.2352;
+    Sample x = test::active_sample(k, v, v_gr);
+    x.pilot_v = v + ((k % 20) < 10 ? 1.0 : -1.0);
+    x.lead_gap_m = 40.0 + (k % 7);
+    x.lead_speed_mps = v;
+    x.time_gap_s = x.lead_gap_m / v;
+    x.cbf_active = k == 160;
+    s.push_back(x);
+  }
+  return s;
+}
+
+RunInfo run_info(double wall_s) {
+  RunInfo r;
+  r.scenario = "synthetic";
+  r.seed = 42;
+  r.mode = "lockstep";
+  r.simulated_s = 39.9;
+  r.wall_s = wall_s;
+  return r;
+}
+
+TEST(BenchReportJson, HasExactlyTheIssuesKeys) {
+  const json j = make_report_json(run_info(0.01), analyse(three_event_series()));
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j.items()) keys.push_back(k);
+  EXPECT_EQ(keys, (std::vector<std::string>{"compliance", "events", "fall", "mode", "rise", "safety", "scenario", "seed",
+                                            "simulated_s", "variability", "wall_s"}));
+  EXPECT_EQ(j["scenario"], "synthetic");
+  EXPECT_EQ(j["seed"], 42);
+  EXPECT_EQ(j["mode"], "lockstep");
+  EXPECT_EQ(j["simulated_s"], 39.9);
+  EXPECT_EQ(j["wall_s"], 0.01);
+  EXPECT_EQ(j["rise"], json::parse(R"({"count": 1, "min_s": 2.7, "max_s": 2.7, "mean_s": 2.7})"));
+  EXPECT_EQ(j["fall"], json::parse(R"({"count": 0, "min_s": null, "max_s": null, "mean_s": null})"));
+  ASSERT_EQ(j["events"].size(), 3u);
+  EXPECT_EQ(j["events"][0], json::parse(R"({"kind": "rise", "t_s": 5.0, "from_mps": 20.0, "to_mps": 24.4704,
+      "duration_s": 2.7, "constrained": false, "complete": true, "end": "reached", "gantry": 60,
+      "reached_before_gantry": null})"));
+  EXPECT_EQ(j["events"][1]["kind"], "fall");
+  EXPECT_EQ(j["events"][1]["constrained"], true);
+  EXPECT_EQ(j["events"][1]["duration_s"], 1.2);  // v within 0.5 after 12 of 15 ramp samples
+  EXPECT_EQ(j["events"][2]["end"], "run_ended");
+  EXPECT_EQ(j["events"][2]["duration_s"], nullptr);
+  ASSERT_EQ(j["variability"].size(), 3u);
+  std::vector<std::string> row_keys;
+  for (const auto& [k, v] : j["variability"][0].items()) row_keys.push_back(k);
+  EXPECT_EQ(row_keys, (std::vector<std::string>{"ego_mean_mps", "ego_std_mps", "pilot_mean_mps", "pilot_std_mps",
+                                                "reduction_pct", "samples", "segment"}));
+  EXPECT_EQ(j["safety"], json::parse(R"({"collisions": 0, "min_gap_m": 40.0, "min_time_gap_s": 1.6346,
+      "cbf_active_fraction": 0.0025})"));
+  // 399 unconstrained active samples (the CBF one excluded); off by more than 1 m/s: the
+  // rise's first 24 samples after the step (until v >= 23.4704), the fall's first 9, the
+  // open rise's 100. 40 / 24.4704 is the smallest time gap.
+  EXPECT_EQ(j["compliance"], std::round((399.0 - 24 - 9 - 100) / 399.0 * 1e6) / 1e6);
+}
+
+TEST(BenchReportJson, FiguresAreRoundedAndNaNIsNull) {
+  Analysis a;
+  a.rise = DurationStats{2, 6.123456789, 7.00004999, 6.5617};
+  a.safety.min_gap_m = 12.345678;
+  a.safety.cbf_active_fraction = 1.0 / 3.0;
+  a.variability.push_back(VariabilityRow{"mm 70.50-64.67", 10, 25.0, 2.5, 25.1, 2.0, 100.0 * (1 - 0.8 / 1.004) });
+  const json j = make_report_json(run_info(1.23456789), a);
+  EXPECT_EQ(j["rise"]["min_s"], 6.1235);
+  EXPECT_EQ(j["rise"]["max_s"], 7.0);
+  EXPECT_EQ(j["safety"]["min_gap_m"], 12.3457);
+  EXPECT_EQ(j["safety"]["min_time_gap_s"], nullptr);
+  EXPECT_EQ(j["safety"]["cbf_active_fraction"], 0.333333);
+  EXPECT_EQ(j["variability"][0]["reduction_pct"], 20.32);
+  EXPECT_EQ(j["wall_s"], 1.2346);
+  EXPECT_EQ(j["compliance"], nullptr);
+  EXPECT_EQ(report_json_text(j).find("6.1235"), report_json_text(j).find("\"min_s\": 6.1235") + 9);
+}
+
+TEST(BenchReportJson, SameInputGivesTheSameBytesButWallTime) {
+  const std::vector<Sample> s = three_event_series();
+  const std::string a = report_json_text(make_report_json(run_info(0.5), analyse(s)));
+  const std::string b = report_json_text(make_report_json(run_info(0.5), analyse(three_event_series())));
+  EXPECT_EQ(a, b);
+  const std::string c = report_json_text(make_report_json(run_info(7.25), analyse(s)));
+  ASSERT_NE(a, c);
+  // Only the wall_s line differs.
+  std::istringstream la(a), lc(c);
+  std::string x, y;
+  int differing = 0;
+  while (std::getline(la, x) && std::getline(lc, y)) {
+    if (x != y) {
+      ++differing;
+      EXPECT_EQ(x, "  \"wall_s\": 0.5");
+      EXPECT_EQ(y, "  \"wall_s\": 7.25");
+    }
+  }
+  EXPECT_EQ(differing, 1);
+  EXPECT_EQ(a.back(), '\n');
+  EXPECT_EQ(a.rfind("{\n  \"compliance\": ", 0), 0u);  // sorted keys, two-space indent
+}
+
+TEST(BenchReportJson, GantryTable) {
+  const auto m = gantry_mile_markers({{41, 53.19}, {74, 70.33}});
+  EXPECT_EQ(m.size(), 2u);
+  EXPECT_EQ(m.at(74), 70.33);
+}
+
+}  // namespace
+}  // namespace sail::bench
