@@ -1,0 +1,249 @@
+// CI bands: which figures of report.json must stay where, per scenario.
+//
+// Bands file (bench/bands.json):
+//   "loosened":  {"modes": ["processes", "vm"], "duration_factor": F}
+//       for reports whose "mode" is listed, duration ranges [lo, hi] become [lo/F, hi*F]
+//       and mean tolerances are multiplied by F: real-time runs add scheduling noise.
+//   "scenarios": {NAME: {...}}, each with any of
+//     "rise" / "fall": {
+//        "count_min": N, "count_max": N         over counted events (complete, unconstrained)
+//        "duration_s": [lo, hi]                 every counted event of the kind
+//        "mean_s": {"target": T, "tolerance_pct": P}   the kind's mean_s within T +- P%
+//        "steps": [{"step_mps": D, "tolerance_mps": d (default 0.3), "count_min": N,
+//                   "duration_s": [lo, hi]}]     counted events whose |to - from| is D +- d
+//     }
+//     "variability": {"ego_below_pilot_every_segment": true}   reduction_pct > 0 in every row
+//     "safety": {"collisions_max": N, "min_time_gap_s_above": X, "min_gap_m_above": X}
+//         (a null minimum gap means no lead was ever seen: nothing to violate)
+//     "target_before_gantry": true   no counted event has reached_before_gantry false
+// Anything else in the file is ignored (room for "about" notes).
+#include "sail/bench/bands.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+namespace sail::bench {
+
+namespace {
+
+using nlohmann::json;
+
+// Short decimal for messages: up to four decimals, trailing zeros dropped (12.5, 3, 4.347).
+std::string fmt(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4f", x);
+  std::string s = buf;
+  if (s.find('.') != std::string::npos) {
+    while (s.back() == '0') s.pop_back();
+    if (s.back() == '.') s.pop_back();
+  }
+  if (s == "-0") s = "0";
+  return s;
+}
+
+std::string fmt(const json& v) {
+  if (v.is_number()) return fmt(v.get<double>());
+  return v.dump();
+}
+
+struct Checker {
+  const std::string& scenario;
+  const json& report;
+  double factor = 1.0;  // loosening of duration ranges and mean tolerances
+  std::vector<BandFailure> failures;
+
+  void fail(const std::string& figure, const std::string& what) {
+    failures.push_back(BandFailure{scenario + " " + figure, scenario + ": " + what});
+  }
+
+  // A bands entry that is not what the format says: the file is wrong, say where.
+  void bad_band(const std::string& where, const std::string& expected) {
+    failures.push_back(BandFailure{"bands", "bands: scenarios." + scenario + "." + where + ": expected " + expected});
+  }
+
+  std::optional<double> number(const json& band, const std::string& key, const std::string& where) {
+    if (!band.contains(key)) return std::nullopt;
+    if (!band[key].is_number()) {
+      bad_band(where + "." + key, "a number");
+      return std::nullopt;
+    }
+    return band[key].get<double>();
+  }
+
+  std::optional<std::pair<double, double>> range(const json& band, const std::string& key, const std::string& where) {
+    if (!band.contains(key)) return std::nullopt;
+    const json& r = band[key];
+    if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number() || r[0].get<double>() > r[1].get<double>()) {
+      bad_band(where + "." + key, "[lo, hi] with lo <= hi");
+      return std::nullopt;
+    }
+    return std::pair{r[0].get<double>() / factor, r[1].get<double>() * factor};
+  }
+
+  // The report's field, or a failure saying it is missing.
+  const json* field(const json& parent, const std::string& key, const std::string& path) {
+    if (!parent.is_object() || !parent.contains(key)) {
+      fail(path, "report has no " + path);
+      return nullptr;
+    }
+    return &parent[key];
+  }
+
+  static std::string describe(const json& e) {
+    const double from = e.value("from_mps", 0.0), to = e.value("to_mps", 0.0);
+    return e.value("kind", std::string("event")) + " at t_s " + fmt(e.value("t_s", 0.0)) + " (" + fmt(from) + " -> " +
+           fmt(to) + " m/s)";
+  }
+
+  static bool counted(const json& e) {
+    return e.value("complete", false) && !e.value("constrained", true) && e.contains("duration_s") &&
+           e["duration_s"].is_number();
+  }
+
+  std::vector<json> counted_events(const std::string& kind) {
+    std::vector<json> out;
+    const json* events = field(report, "events", "events");
+    if (!events) return out;
+    for (const json& e : *events)
+      if (e.value("kind", std::string()) == kind && counted(e)) out.push_back(e);
+    return out;
+  }
+
+  void check_durations(const std::vector<json>& events, const std::pair<double, double>& r, const std::string& figure) {
+    for (const json& e : events) {
+      const double d = e["duration_s"].get<double>();
+      if (d < r.first || d > r.second)
+        fail(figure, describe(e) + ": duration_s = " + fmt(d) + ", band [" + fmt(r.first) + ", " + fmt(r.second) + "]");
+    }
+  }
+
+  void check_kind(const std::string& kind, const json& band) {
+    if (!band.is_object()) return bad_band(kind, "an object");
+    const json* stats = field(report, kind, kind);
+    if (!stats) return;
+    const std::vector<json> events = counted_events(kind);
+    if (const auto min = number(band, "count_min", kind)) {
+      if (const json* count = field(*stats, "count", kind + ".count"); count && !(count->is_number() && count->get<double>() >= *min))
+        fail(kind + ".count", kind + ".count = " + fmt(*count) + ", band >= " + fmt(*min));
+    }
+    if (const auto max = number(band, "count_max", kind)) {
+      if (const json* count = field(*stats, "count", kind + ".count"); count && !(count->is_number() && count->get<double>() <= *max))
+        fail(kind + ".count", kind + ".count = " + fmt(*count) + ", band <= " + fmt(*max));
+    }
+    if (const auto r = range(band, "duration_s", kind)) check_durations(events, *r, kind + ".duration_s");
+    if (band.contains("mean_s")) {
+      const json& m = band["mean_s"];
+      if (!m.is_object() || !m.contains("target") || !m["target"].is_number() || !m.contains("tolerance_pct") ||
+          !m["tolerance_pct"].is_number()) {
+        bad_band(kind + ".mean_s", "{\"target\": seconds, \"tolerance_pct\": percent}");
+      } else if (const json* mean = field(*stats, "mean_s", kind + ".mean_s")) {
+        const double target = m["target"].get<double>(), pct = m["tolerance_pct"].get<double>() * factor;
+        const double lo = target * (1 - pct / 100), hi = target * (1 + pct / 100);
+        const std::string band_text = "band " + fmt(target) + " +- " + fmt(pct) + "% = [" + fmt(lo) + ", " + fmt(hi) + "]";
+        if (!mean->is_number())
+          fail(kind + ".mean_s", kind + ".mean_s = null (no counted " + kind + "), " + band_text);
+        else if (mean->get<double>() < lo || mean->get<double>() > hi)
+          fail(kind + ".mean_s", kind + ".mean_s = " + fmt(*mean) + ", " + band_text);
+      }
+    }
+    if (band.contains("steps")) {
+      if (!band["steps"].is_array()) return bad_band(kind + ".steps", "a list");
+      for (std::size_t i = 0; i < band["steps"].size(); ++i) {
+        const json& st = band["steps"][i];
+        const std::string where = kind + ".steps[" + std::to_string(i) + "]";
+        const auto step = st.is_object() ? number(st, "step_mps", where) : std::nullopt;
+        if (!step) {
+          bad_band(where + ".step_mps", "a step size in m/s");
+          continue;
+        }
+        const double tol = number(st, "tolerance_mps", where).value_or(0.3);
+        std::vector<json> matching;
+        for (const json& e : events)
+          if (std::fabs(std::fabs(e.value("to_mps", 0.0) - e.value("from_mps", 0.0)) - *step) <= tol) matching.push_back(e);
+        const std::string figure = kind + " of " + fmt(*step) + " m/s";
+        if (const auto min = number(st, "count_min", where); min && static_cast<double>(matching.size()) < *min)
+          fail(figure + ".count", figure + ".count = " + std::to_string(matching.size()) + ", band >= " + fmt(*min));
+        if (const auto r = range(st, "duration_s", where)) check_durations(matching, *r, figure + ".duration_s");
+      }
+    }
+  }
+
+  void check_variability(const json& band) {
+    if (!band.is_object()) return bad_band("variability", "an object");
+    if (!band.value("ego_below_pilot_every_segment", false)) return;
+    const json* rows = field(report, "variability", "variability");
+    if (!rows) return;
+    if (!rows->is_array() || rows->empty()) return fail("variability", "variability has no segment, band: ego below pilot in every segment");
+    for (const json& row : *rows) {
+      const std::string seg = row.value("segment", std::string("?"));
+      const json r = row.contains("reduction_pct") ? row["reduction_pct"] : json(nullptr);
+      if (!r.is_number() || r.get<double>() <= 0)
+        fail("variability[" + seg + "].reduction_pct",
+             "variability[" + seg + "].reduction_pct = " + fmt(r) + ", band > 0 (ego speed varies less than the pilot's)");
+    }
+  }
+
+  void check_safety(const json& band) {
+    if (!band.is_object()) return bad_band("safety", "an object");
+    const json* sf = field(report, "safety", "safety");
+    if (!sf) return;
+    if (const auto max = number(band, "collisions_max", "safety")) {
+      if (const json* c = field(*sf, "collisions", "safety.collisions"); c && !(c->is_number() && c->get<double>() <= *max))
+        fail("safety.collisions", "safety.collisions = " + fmt(*c) + ", band <= " + fmt(*max));
+    }
+    for (const auto& [key, name] : {std::pair{"min_time_gap_s_above", "min_time_gap_s"}, std::pair{"min_gap_m_above", "min_gap_m"}}) {
+      const auto above = number(band, key, "safety");
+      if (!above) continue;
+      const json* v = field(*sf, name, std::string("safety.") + name);
+      if (v && v->is_number() && v->get<double>() <= *above)
+        fail(std::string("safety.") + name, std::string("safety.") + name + " = " + fmt(*v) + ", band > " + fmt(*above));
+    }
+  }
+
+  void check_gantry() {
+    const json* events = field(report, "events", "events");
+    if (!events) return;
+    for (const json& e : *events) {
+      if (!counted(e) || !e.contains("reached_before_gantry") || !e["reached_before_gantry"].is_boolean()) continue;
+      if (!e["reached_before_gantry"].get<bool>())
+        fail("target_before_gantry", describe(e) + " at gantry " + fmt(e.value("gantry", json(nullptr))) +
+                                         ": reached_before_gantry = false, band true");
+    }
+  }
+};
+
+}  // namespace
+
+std::vector<BandFailure> check_bands(const json& bands, const std::string& scenario, const json& report) {
+  Checker c{scenario, report, 1.0, {}};
+  if (!bands.is_object() || !bands.contains("scenarios") || !bands["scenarios"].is_object())
+    return {BandFailure{"bands", "bands: expected an object with \"scenarios\""}};
+  if (!bands["scenarios"].contains(scenario))
+    return {BandFailure{scenario + " scenario", scenario + ": no bands for this scenario in the bands file"}};
+  const json& sb = bands["scenarios"][scenario];
+  if (!sb.is_object()) return {BandFailure{"bands", "bands: scenarios." + scenario + ": expected an object"}};
+
+  const std::string mode = report.is_object() ? report.value("mode", std::string()) : std::string();
+  if (bands.contains("loosened")) {
+    const json& l = bands["loosened"];
+    const bool listed = l.is_object() && l.contains("modes") && l["modes"].is_array() &&
+                        std::find(l["modes"].begin(), l["modes"].end(), json(mode)) != l["modes"].end();
+    if (listed) {
+      if (!l.contains("duration_factor") || !l["duration_factor"].is_number() || l["duration_factor"].get<double>() < 1)
+        return {BandFailure{"bands", "bands: loosened.duration_factor: expected a number >= 1"}};
+      c.factor = l["duration_factor"].get<double>();
+    }
+  }
+  if (report.is_object() && report.contains("scenario") && report["scenario"] != scenario)
+    c.fail("scenario", "report is for scenario " + fmt(report["scenario"]));
+  for (const char* kind : {"rise", "fall"})
+    if (sb.contains(kind)) c.check_kind(kind, sb[kind]);
+  if (sb.contains("variability")) c.check_variability(sb["variability"]);
+  if (sb.contains("safety")) c.check_safety(sb["safety"]);
+  if (sb.value("target_before_gantry", false)) c.check_gantry();
+  return c.failures;
+}
+
+}  // namespace sail::bench
