@@ -7,3 +7,15 @@ add_library(sail_vsl src/snapshot.cpp src/time.cpp src/postings.cpp)
 target_include_directories(sail_vsl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
 target_link_libraries(sail_vsl PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(sail_vsl PUBLIC cxx_std_20)
+
+find_package(SQLite3 REQUIRED)
+add_library(sail_vsl_store src/store.cpp)
+target_link_libraries(sail_vsl_store PUBLIC sail_vsl PRIVATE SQLite::SQLite3)
+
+# cpp-httplib from Debian: a declarations-only header and libcpp-httplib.so built with
+# OpenSSL, zlib and brotli support; pkg-config gives the matching -D flags.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+find_package(ZLIB REQUIRED)
+add_library(sail_vsl_server src/server.cpp)
+target_link_libraries(sail_vsl_server PUBLIC sail_vsl_store PRIVATE PkgConfig::CPPHTTPLIB ZLIB::ZLIB Threads::Threads)

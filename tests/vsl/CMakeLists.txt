@@ -12,5 +12,5 @@ include(GoogleTest)
 # Core tests are named VslCore* (label unit); the rest talk SQLite or HTTP (label
 # integration). CMake 3.25 cannot filter discovery, so a ctest include file, run after the
 # discovered list, relabels by name.
-gtest_discover_tests(sail_vsl_tests TEST_LIST SAIL_VSL_TESTS DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+gtest_discover_tests(sail_vsl_tests TEST_LIST SAIL_VSL_TESTS DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/label_unit.cmake)

@@ -1,0 +1,4 @@
+add_executable(sail-vsl main.cpp)
+target_link_libraries(sail-vsl PRIVATE sail_vsl_server sail_vsl_store sail_vsl CLI11::CLI11 PkgConfig::CPPHTTPLIB)
+target_compile_definitions(sail-vsl PRIVATE SAIL_VERSION="${PROJECT_VERSION}"
+  SAIL_VSL_CORRIDOR="${CMAKE_SOURCE_DIR}/vehicle_model/data/i24_corridor.json")
