@@ -1,7 +1,31 @@
-# The firmware's functional core: the pure control stages of sail-firmware (setpoint mux,
-# ramp, P controller, CBF safety filter, acceleration limits, libpanda engagement rules).
-# No I/O and no dependencies beyond the standard library, so it stays small for the Pi.
+# The firmware's functional core (sail_firmware_core): gps2vsl, posted speed, the VSL
+# snapshot parser, lead selection, the pure control stages (setpoint mux, ramp, P
+# controller, CBF safety filter, acceleration limits, libpanda engagement rules) and the
+# whole controller as one I/O-free object (Firmware). No I/O: the standard library,
+# sail_can's codec, nlohmann-json and the compiled-in DBCs and corridor table only, so it
+# stays small for the Pi and the bench can step it in lockstep.
 file(GLOB SAIL_FIRMWARE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(sail_firmware_core ${SAIL_FIRMWARE_CORE_SOURCES})
+
+# The corridor table is data, not plant code: compiled in like the project DBC.
+set(SAIL_FIRMWARE_CORRIDOR ${CMAKE_SOURCE_DIR}/vehicle_model/data/i24_corridor.json)
+set(generated_corridor ${CMAKE_CURRENT_BINARY_DIR}/i24_corridor_text.cpp)
+add_custom_command(OUTPUT ${generated_corridor}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${SAIL_FIRMWARE_CORRIDOR} -DOUTPUT=${generated_corridor} -DNAMESPACE=sail::fw
+          -DNAME=i24_corridor_text -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${SAIL_FIRMWARE_CORRIDOR} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "Embedding i24_corridor.json")
+
+add_library(sail_firmware_core ${SAIL_FIRMWARE_CORE_SOURCES} ${generated_corridor})
 target_include_directories(sail_firmware_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
 target_compile_features(sail_firmware_core PUBLIC cxx_std_20)
+target_link_libraries(sail_firmware_core PUBLIC sail_can nlohmann_json::nlohmann_json PRIVATE sail_project_dbc sail_firmware_dbc)
+
+# The shell (sail_firmware): CAN buses, the GPS reader, the VSL client (libcurl on its
+# own thread), telemetry sinks and the real-time loop around the core.
+find_package(CURL REQUIRED)
+file(GLOB SAIL_FIRMWARE_SHELL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/shell/*.cpp)
+if(SAIL_FIRMWARE_SHELL_SOURCES)
+  add_library(sail_firmware ${SAIL_FIRMWARE_SHELL_SOURCES})
+  target_include_directories(sail_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
+  target_link_libraries(sail_firmware PUBLIC sail_firmware_core sail_can Threads::Threads PRIVATE CURL::libcurl)
+endif()

@@ -1,0 +1,160 @@
+#include "sail/firmware/nmea.hpp"
+
+#include <charconv>
+#include <cstdio>
+#include <system_error>
+#include <vector>
+
+namespace sail::fw {
+
+std::string_view to_string(NmeaStatus s) noexcept {
+  switch (s) {
+    case NmeaStatus::fix: return "fix";
+    case NmeaStatus::no_fix: return "no_fix";
+    case NmeaStatus::other: return "other";
+    case NmeaStatus::bad_checksum: return "bad_checksum";
+    case NmeaStatus::malformed: return "malformed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr std::size_t kMaxSentence = 82;  // '$' to LF inclusive (NMEA 0183)
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+bool plain_number(std::string_view s, double& v) {
+  if (s.empty()) return false;
+  bool digit = false, dot = false;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const char c = s[i];
+    if (c >= '0' && c <= '9') digit = true;
+    else if (c == '.' && !dot) dot = true;
+    else if (c == '-' && i == 0) continue;
+    else return false;
+  }
+  if (!digit) return false;
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+
+// ddmm.mmmm / dddmm.mmmm with its hemisphere; false with `why` on a bad field.
+bool angle(std::string_view value, std::string_view hemi, bool latitude, double& out, std::string& why) {
+  const std::size_t deg_digits = latitude ? 2 : 3;
+  const std::size_t dot = value.find('.');
+  const std::size_t whole = dot == std::string_view::npos ? value.size() : dot;
+  double v = 0.0;
+  if (whole != deg_digits + 2 || !plain_number(value, v) || value[0] == '-') {
+    why = std::string(latitude ? "latitude" : "longitude") + ": expected " + (latitude ? "ddmm.mmmm" : "dddmm.mmmm") +
+          ", got \"" + std::string(value) + "\"";
+    return false;
+  }
+  double deg = 0.0, min = 0.0;
+  plain_number(value.substr(0, deg_digits), deg);
+  plain_number(value.substr(deg_digits), min);
+  if (min >= 60.0 || deg + min / 60.0 > (latitude ? 90.0 : 180.0)) {
+    why = std::string(latitude ? "latitude" : "longitude") + ": out of range, got \"" + std::string(value) + "\"";
+    return false;
+  }
+  out = deg + min / 60.0;
+  if (latitude ? hemi == "S" : hemi == "W") {
+    out = -out;
+  } else if (!(latitude ? hemi == "N" : hemi == "E")) {
+    why = std::string(latitude ? "N/S" : "E/W") + ": expected " + (latitude ? "N or S" : "E or W") + ", got \"" +
+          std::string(hemi) + "\"";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+NmeaResult parse_nmea(std::string_view line) {
+  NmeaResult r;
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
+  auto fail = [&](NmeaStatus st, std::string why) {
+    r.status = st;
+    r.error = std::move(why);
+    return r;
+  };
+  if (line.empty()) return fail(NmeaStatus::malformed, "empty line");
+  if (line[0] != '$') return fail(NmeaStatus::malformed, "does not start with '$'");
+  if (line.size() + 2 > kMaxSentence) return fail(NmeaStatus::malformed, "longer than 82 characters");
+  const std::size_t star = line.find('*');
+  if (star == std::string_view::npos) return fail(NmeaStatus::malformed, "missing checksum ('*hh')");
+  if (line.size() != star + 3) return fail(NmeaStatus::malformed, "expected two hex digits after '*'");
+  const int hi = hex_value(line[star + 1]), lo = hex_value(line[star + 2]);
+  if (hi < 0 || lo < 0) return fail(NmeaStatus::malformed, "expected two hex digits after '*'");
+  const std::string_view body = line.substr(1, star - 1);
+  unsigned sum = 0;
+  for (char c : body) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u > 0x7e || c == '$') return fail(NmeaStatus::malformed, "invalid character in sentence");
+    sum ^= u;
+  }
+  const unsigned given = static_cast<unsigned>(hi * 16 + lo);
+  if (given != sum) {
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "checksum mismatch: sentence says *%02X, computed *%02X", given, sum);
+    return fail(NmeaStatus::bad_checksum, buf);
+  }
+  std::vector<std::string_view> f;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = body.find(',', start);
+    f.push_back(body.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  const std::string_view address = f[0];
+  if (address.size() < 3) return fail(NmeaStatus::malformed, "address field too short");
+  r.type = std::string(address.substr(address.size() - 3));
+  std::string why;
+  if (r.type == "RMC") {
+    // RMC: time, status, lat, N/S, lon, E/W, speed kn, course, date, ...
+    if (f.size() < 10) return fail(NmeaStatus::malformed, "RMC: expected at least 10 fields");
+    if (f[2] != "A" && f[2] != "V") return fail(NmeaStatus::malformed, "RMC status: expected A or V");
+    if (f[2] == "V" || f[3].empty() || f[5].empty()) {
+      r.status = NmeaStatus::no_fix;
+      return r;
+    }
+    if (!angle(f[3], f[4], true, r.fix.lat_deg, why) || !angle(f[5], f[6], false, r.fix.lon_deg, why))
+      return fail(NmeaStatus::malformed, "RMC " + why);
+    double v = 0.0;
+    if (!f[7].empty()) {
+      if (!plain_number(f[7], v) || v < 0) return fail(NmeaStatus::malformed, "RMC speed: expected a number >= 0");
+      r.fix.speed_mps = v * 1852.0 / 3600.0;
+    }
+    if (!f[8].empty()) {
+      if (!plain_number(f[8], v) || v < 0 || v >= 360) return fail(NmeaStatus::malformed, "RMC course: expected 0..360");
+      r.fix.course_deg = v;
+    }
+    r.fix.from_rmc = true;
+    r.status = NmeaStatus::fix;
+    return r;
+  }
+  if (r.type == "GGA") {
+    // GGA: time, lat, N/S, lon, E/W, quality, ...
+    if (f.size() < 7) return fail(NmeaStatus::malformed, "GGA: expected at least 7 fields");
+    double q = 0.0;
+    if (!plain_number(f[6], q) || q < 0 || q > 8) return fail(NmeaStatus::malformed, "GGA fix quality: expected 0-8");
+    if (q == 0 || f[2].empty() || f[4].empty()) {
+      r.status = NmeaStatus::no_fix;
+      return r;
+    }
+    if (!angle(f[2], f[3], true, r.fix.lat_deg, why) || !angle(f[4], f[5], false, r.fix.lon_deg, why))
+      return fail(NmeaStatus::malformed, "GGA " + why);
+    r.status = NmeaStatus::fix;
+    return r;
+  }
+  r.status = NmeaStatus::other;
+  return r;
+}
+
+}  // namespace sail::fw
