@@ -1,0 +1,108 @@
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <string>
+
+#include "html_fixture.hpp"
+#include "sail/bench/report.hpp"
+
+namespace sail::bench {
+namespace {
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + what.size())) ++n;
+  return n;
+}
+
+RunInfo morning_info() {
+  RunInfo r;
+  r.scenario = "i24_morning";
+  r.seed = 2020;
+  r.simulated_s = 1560;
+  r.wall_s = 0.12;
+  return r;
+}
+
+std::string morning_html() {
+  const auto samples = test::morning_like_run();
+  AnalysisConfig cfg;
+  HtmlOptions opt;
+  opt.gantries = test::half_mile_gantries();
+  opt.gantries.push_back(Gantry{99, 80.0});  // off the run: not drawn
+  cfg.gantry_mile_markers = gantry_mile_markers(opt.gantries);
+  return make_report_html(morning_info(), analyse(samples, cfg), samples, opt);
+}
+
+TEST(BenchReportHtml, HasTheFourFiguresAndNoNetworkReference) {
+  const std::string h = morning_html();
+  EXPECT_EQ(h.rfind("<!DOCTYPE html>\n<html lang=\"en\">", 0), 0u);
+  EXPECT_EQ(h.substr(h.size() - 8), "</html>\n");
+  EXPECT_EQ(count(h, "<svg "), 4u);
+  EXPECT_EQ(count(h, "</svg>"), 4u);
+  EXPECT_EQ(count(h, "<figure>"), 4u);
+  EXPECT_EQ(count(h, "</figure>"), 4u);
+  EXPECT_EQ(count(h, "<figcaption>(a)"), 1u);
+  EXPECT_EQ(count(h, "<figcaption>(d)"), 1u);
+  EXPECT_EQ(count(h, "http://"), 0u);
+  EXPECT_EQ(count(h, "https://"), 0u);
+  EXPECT_EQ(count(h, "<script"), 0u);
+  EXPECT_EQ(count(h, "<link"), 0u);
+  EXPECT_EQ(count(h, "<img"), 0u);
+  EXPECT_EQ(count(h, "<table>"), count(h, "</table>"));
+  EXPECT_EQ(count(h, "<tr>"), count(h, "</tr>"));
+  EXPECT_EQ(count(h, "<g"), count(h, "</g>"));
+}
+
+TEST(BenchReportHtml, LongSeriesAreDecimatedButKeepTheirExtremes) {
+  const std::string h = morning_html();
+  // 15,600 samples; the ego line keeps about max_points points.
+  const std::regex path("<path d=\"([^\"]*)\"[^>]*stroke=\"#1f77b4\"");
+  std::size_t paths = 0;
+  for (auto it = std::sregex_iterator(h.begin(), h.end(), path); it != std::sregex_iterator(); ++it) {
+    const std::string d = (*it)[1];
+    const std::size_t points = count(d, "L") + count(d, "M");
+    EXPECT_GT(points, 600u);
+    EXPECT_LE(points, 1300u);
+    ++paths;
+  }
+  EXPECT_EQ(paths, 2u);  // figures (a) and (b)
+  EXPECT_LT(h.size(), 400000u);
+}
+
+TEST(BenchReportHtml, GantriesThresholdsModesAndTables) {
+  const std::string h = morning_html();
+  // Figure (b) spans the run's mile markers (70.5 to about 53.3, axis 70.5-53): all 34
+  // gantries and their thresholds, but not one outside the axis.
+  EXPECT_NE(h.find("text-anchor=\"middle\">74</text>"), std::string::npos);
+  EXPECT_NE(h.find("text-anchor=\"middle\">41</text>"), std::string::npos);
+  EXPECT_EQ(count(h, "stroke=\"#9a9a9a\" stroke-width=\"1\"/>"), 34u);  // gantry lines
+  EXPECT_EQ(count(h, "stroke-width=\"0.8\" stroke-dasharray=\"2 3\"/>"), 34u);  // their thresholds
+  EXPECT_EQ(h.find(">99</text>"), std::string::npos);
+  EXPECT_NE(h.find("0.15 mi threshold"), std::string::npos);
+  EXPECT_NE(h.find(">CBF</text>"), std::string::npos);
+  EXPECT_NE(h.find("fill=\"#d62728\">\n<rect"), std::string::npos);  // CBF lane has intervals
+  EXPECT_NE(h.find("<th>reduction (%)</th>"), std::string::npos);
+  EXPECT_NE(h.find("<td>rise</td>"), std::string::npos);
+  EXPECT_NE(h.find("<td>collisions</td><td>0</td>"), std::string::npos);
+  EXPECT_NE(h.find("mile marker (westbound, travel left to right)"), std::string::npos);
+}
+
+TEST(BenchReportHtml, EmptyRunStillRendersFourFiguresAndEscapesText) {
+  RunInfo r;
+  r.scenario = "<odd & \"name\">";
+  const std::string h = make_report_html(r, analyse({}), {});
+  EXPECT_EQ(count(h, "<svg "), 4u);
+  EXPECT_NE(h.find("SAIL bench report: &lt;odd &amp; &quot;name&quot;&gt;</h1>"), std::string::npos);
+  EXPECT_EQ(h.find("<odd"), std::string::npos);
+  EXPECT_NE(h.find("no pilot car in this run"), std::string::npos);
+  EXPECT_EQ(h.find("nan"), std::string::npos);
+  EXPECT_EQ(h.find("inf"), std::string::npos);
+}
+
+TEST(BenchReportHtml, SameInputSamePage) {
+  EXPECT_EQ(morning_html(), morning_html());
+}
+
+}  // namespace
+}  // namespace sail::bench
