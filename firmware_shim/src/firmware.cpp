@@ -585,7 +585,7 @@ void Firmware::on_vsl_response(const VslResponse& r, std::int64_t t_ns) {
     ++m.counters.vsl_unexpected;
     return;
   }
-  if (r.http_status == 304 || r.not_modified) {
+  if ((r.http_status == 304 || r.not_modified) && r.body.empty()) {
     // Nothing changed: the last snapshot is confirmed fresh.
     m.pending_id = 0;
     ++m.counters.vsl_ok;
@@ -601,7 +601,7 @@ void Firmware::on_vsl_response(const VslResponse& r, std::int64_t t_ns) {
     m.pending_outcome = FetchOutcome{nullptr, r.error.empty() ? std::string("transport error") : r.error};
     return;
   }
-  if (r.http_status != 200) {
+  if (r.http_status != 200 && r.http_status != 304) {
     m.pending_id = 0;
     ++m.counters.vsl_http_errors;
     m.pending_outcome = FetchOutcome{nullptr, "HTTP " + std::to_string(r.http_status)};

@@ -114,7 +114,9 @@ struct VslResponse {
   int http_status = 0;   // 0 when the transport failed
   std::string body;
   std::string error;     // transport failure text ("timeout after 2 s", "connection refused")
-  bool not_modified = false;  // 304: the shell's cached body is not repeated; the last snapshot stands
+  // 304 (or not_modified) with an empty body: the last snapshot stands, confirmed
+  // current; with a body (the shell's cached copy) it is parsed like a 200.
+  bool not_modified = false;
 };
 
 // Modes on the bus and in telemetry (SAIL_FW_STATE MODE).

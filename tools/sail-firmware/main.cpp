@@ -1,0 +1,105 @@
+// sail-firmware: the VSL-following controller that runs on the Pi (and on the bench).
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "sail/firmware/shell.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop.store(true); }
+
+const char* kDescription = R"(sail-firmware: the production VSL-following controller (SAILing CAVs).
+
+Reads the car's CAN (SPEED, PCM_CRUISE, PCM_CRUISE_2, DSU_CRUISE, TRACK_A, BRAKE_MODULE),
+NMEA RMC/GGA from a GPS and the I-24 VSL snapshot over HTTP, and writes ACC_CONTROL at
+30 Hz (control step 100 Hz): gps2vsl -> posted speed -> setpoint mux -> ramp -> P
+controller -> CBF filter -> limits -> libpanda engagement rules. Telemetry frames
+(dbc/sail_firmware.dbc, ids 0x6F0-0x6F2) go on the bus at 10 Hz unless the config says
+"telemetry": {"can": false}.
+
+Examples:
+  sail-firmware --bus socketcan:can0 --gps serial:/dev/ttyACM0?baud=9600 \
+      --vsl-url http://127.0.0.1:8080/vsl/current.json --telemetry-log state.log
+  sail-firmware --bus "udp://127.0.0.1:20001?peer=127.0.0.1:20000" --gps pty:/tmp/gps \
+      --vsl-url http://127.0.0.1:8080/vsl/current.json --config fw.json
+  sail-firmware --print-config > fw.json      # every parameter with its default
+
+Stops cleanly on SIGINT/SIGTERM, sending zero + CANCEL_REQ first.
+Exit codes: 0 success, 1 runtime failure (bus, GPS, config file), 2 usage error.)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{kDescription, "sail-firmware"};
+  sail::fw::ShellOptions o;
+  std::string config_path;
+  bool print_config = false;
+  app.add_option("--bus", o.bus_uri, "CAN bus URI: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT, sim:NAME");
+  app.add_option("--gps", o.gps_uri,
+                 "GPS: serial:/dev/ttyX?baud=N (9600-115200), a tty/pty path or pty:PATH, tcp://HOST:PORT, file:PATH, none")
+      ->default_val("none");
+  app.add_option("--vsl-url", o.vsl_url, "VSL snapshot URL (sail-vsl: http://HOST:PORT/vsl/current.json), or none");
+  app.add_option("--config", config_path, "JSON config file (any subset of --print-config's keys)");
+  app.add_flag("--print-config", print_config, "print the effective config (defaults merged with --config) and exit");
+  app.add_option("--telemetry-log", o.telemetry_log, "append the 10 Hz state line to this file");
+  app.add_option("--telemetry-udp", o.telemetry_udp, "also send each state line as a UDP datagram to HOST:PORT");
+  app.add_option("--duration", o.duration_s, "stop after this many seconds (0: run until SIGINT/SIGTERM)")->default_val(0.0);
+  app.set_version_flag("--version", std::string("sail-firmware ") + SAIL_VERSION);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+
+  sail::fw::FirmwareConfig config;
+  if (!config_path.empty()) {
+    std::ifstream in(config_path, std::ios::binary);
+    if (!in) {
+      std::cerr << "sail-firmware: cannot read config " << config_path << "\n";
+      return 1;
+    }
+    std::stringstream ss;
+    ss << in.rdbuf();
+    try {
+      config = sail::fw::FirmwareConfig::from_text(ss.str());
+    } catch (const std::exception& e) {
+      std::cerr << "sail-firmware: " << config_path << ": " << e.what() << "\n";
+      return 1;
+    }
+  }
+  if (print_config) {
+    std::cout << config.to_json().dump(2) << "\n";
+    return 0;
+  }
+  if (o.bus_uri.empty()) {
+    std::cerr << "sail-firmware: --bus is required (see --help)\n";
+    return 2;
+  }
+  if (o.vsl_url.empty()) {
+    std::cerr << "sail-firmware: --vsl-url is required (a URL, or none; see --help)\n";
+    return 2;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  try {
+    return sail::fw::run_firmware(o, config, g_stop, std::cerr);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "sail-firmware: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "sail-firmware: " << e.what() << "\n";
+    return 1;
+  }
+}
