@@ -9,6 +9,11 @@ if(TARGET sail_firmware)
   list(APPEND sail_firmware_test_libs sail_firmware)
   target_compile_definitions(sail_firmware_tests PRIVATE SAIL_HAVE_FIRMWARE_SHELL=1)
 endif()
+# cpp-httplib from Debian: a declarations-only header and libcpp-httplib.so (the local
+# VSL server of the integration tests; the firmware itself talks HTTP through libcurl).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SAIL_FW_TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+list(APPEND sail_firmware_test_libs PkgConfig::SAIL_FW_TEST_HTTPLIB)
 target_link_libraries(sail_firmware_tests PRIVATE ${sail_firmware_test_libs})
 target_include_directories(sail_firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests)
 target_compile_definitions(sail_firmware_tests PRIVATE
