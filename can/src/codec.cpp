@@ -51,6 +51,7 @@ SignalPlan plan_for(const Signal& s) {
     p.byte_offset = static_cast<std::uint16_t>(bo);
     p.shift = static_cast<std::uint8_t>(shift);
     p.required_bytes = (s.start_bit + s.length + 7) / 8;
+    if (s.length >= 1 && s.start_bit + s.length <= 64) p.word_shift = static_cast<std::int8_t>(s.start_bit);
   } else {
     // Motorola start bits count the MSB in the "sawtooth" numbering; convert it to a
     // linear position where bit 0 is the MSB of byte 0.
@@ -61,6 +62,7 @@ SignalPlan plan_for(const Signal& s) {
     p.byte_offset = static_cast<std::uint16_t>(bo);
     p.shift = static_cast<std::uint8_t>(off);
     p.required_bytes = (pos + s.length + 7) / 8;
+    if (s.length >= 1 && pos + s.length <= 64) p.word_shift = static_cast<std::int8_t>(64 - pos - s.length);
   }
   return p;
 }
@@ -151,8 +153,10 @@ double Codec::to_physical(const SignalPlan& p, std::uint64_t bits, std::int64_t*
   return scale(p, static_cast<double>(bits));
 }
 
-std::uint64_t Codec::to_raw_bits(const SignalPlan& p, double physical, bool* saturated) {
-  bool sat = false;
+namespace {
+// NaN and range handling, scaling and rounding of an integer field of up to 52 bits: the
+// common case, inlined into the encode loops.
+inline std::uint64_t integer_raw_bits(const SignalPlan& p, double physical, bool& sat) {
   if (std::isnan(physical)) {
     physical = p.minimum < p.maximum ? p.minimum : p.offset;
     sat = true;
@@ -162,25 +166,42 @@ std::uint64_t Codec::to_raw_bits(const SignalPlan& p, double physical, bool* sat
     if (physical < p.minimum) physical = p.minimum, sat = true;
     if (physical > p.maximum) physical = p.maximum, sat = true;
   }
+  // Plain double arithmetic is exact here and avoids long double on the encode path.
+  const double r = p.divisor != 0 ? (physical - p.offset) * p.divisor : (physical - p.offset) / p.factor;
+  std::int64_t ri;
+  if (r >= 4.5e15) {
+    ri = p.raw_max, sat = true;
+  } else if (r <= -4.5e15) {
+    ri = p.raw_min, sat = true;
+  } else {
+    ri = static_cast<std::int64_t>(r + (r >= 0 ? 0.5 : -0.5));  // half away from zero
+    if (ri < p.raw_min) ri = p.raw_min, sat = true;
+    if (ri > p.raw_max) ri = p.raw_max, sat = true;
+  }
+  return static_cast<std::uint64_t>(ri) & p.mask;
+}
+}  // namespace
+
+std::uint64_t Codec::to_raw_bits(const SignalPlan& p, double physical, bool* saturated) {
+  bool sat = false;
+  if (p.value_type == ValueType::integer && p.length <= 52) {
+    const std::uint64_t bits = integer_raw_bits(p, physical, sat);
+    if (saturated) *saturated = sat;
+    return bits;
+  }
+  if (std::isnan(physical)) {
+    physical = p.minimum < p.maximum ? p.minimum : p.offset;
+    sat = true;
+  }
+  if (p.minimum < p.maximum) {
+    if (physical < p.minimum) physical = p.minimum, sat = true;
+    if (physical > p.maximum) physical = p.maximum, sat = true;
+  }
   std::uint64_t bits = 0;
   if (p.value_type == ValueType::float32) {
     bits = std::bit_cast<std::uint32_t>(static_cast<float>((physical - p.offset) / p.factor));
   } else if (p.value_type == ValueType::float64) {
     bits = std::bit_cast<std::uint64_t>((physical - p.offset) / p.factor);
-  } else if (p.length <= 52) {
-    // Plain double arithmetic is exact here and avoids long double on the encode path.
-    double r = p.divisor != 0 ? (physical - p.offset) * p.divisor : (physical - p.offset) / p.factor;
-    std::int64_t ri;
-    if (r >= 4.5e15) {
-      ri = p.raw_max, sat = true;
-    } else if (r <= -4.5e15) {
-      ri = p.raw_min, sat = true;
-    } else {
-      ri = static_cast<std::int64_t>(r + (r >= 0 ? 0.5 : -0.5));  // half away from zero
-      if (ri < p.raw_min) ri = p.raw_min, sat = true;
-      if (ri > p.raw_max) ri = p.raw_max, sat = true;
-    }
-    bits = static_cast<std::uint64_t>(ri) & p.mask;
   } else {
     long double r = p.divisor != 0 ? std::round((static_cast<long double>(physical) - p.offset) * p.divisor)
                                    : std::round((static_cast<long double>(physical) - p.offset) / p.factor);
@@ -227,6 +248,26 @@ void Codec::compile() {
       p.mux_first = static_cast<std::uint32_t>(cm.mux_ranges.size());
       p.mux_count = static_cast<std::uint32_t>(s.mux_ranges.size());
       cm.mux_ranges.insert(cm.mux_ranges.end(), s.mux_ranges.begin(), s.mux_ranges.end());
+    }
+    // The one-word encode needs every signal in bytes 0..7 of a classic frame and no
+    // overlaps (where signals overlap, the later one's bits win, as insert_bits does).
+    if (!cm.multiplexed && !m.fd && m.length <= 8) {
+      bool ok = true;
+      std::uint64_t used = 0;  // bit set in little-endian byte order
+      for (const auto& p : cm.plans) {
+        if (p.word_shift < 0) {
+          ok = false;
+          break;
+        }
+        std::uint64_t at = p.mask << p.word_shift;
+        if (p.kind == SignalPlan::Kind::motorola) at = __builtin_bswap64(at);
+        if (used & at) {
+          ok = false;
+          break;
+        }
+        used |= at;
+      }
+      cm.word_only = ok;
     }
     std::size_t idx = compiled_.size();
     compiled_.push_back(std::move(cm));
@@ -411,9 +452,25 @@ int Codec::encode(const CompiledMessage& m, const double* values, Frame& f) cons
   f.fd = msg.fd;
   f.rtr = f.error = false;
   f.len = static_cast<std::uint8_t>(msg.fd ? fd_round_up(msg.length) : msg.length);
-  std::memset(f.data.data(), 0, f.data.size());
   int saturated = 0;
   const std::size_t n = m.size();
+  if (m.word_only) {
+    // The whole payload in registers: no per-signal read-modify-write of the frame.
+    std::uint64_t le = 0, be = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const SignalPlan& p = m.plans[i];
+      bool sat = false;
+      const std::uint64_t raw = p.value_type == ValueType::integer && p.length <= 52 ? integer_raw_bits(p, values[i], sat)
+                                                                                  : to_raw_bits(p, values[i], &sat);
+      saturated += sat;
+      if (p.kind == SignalPlan::Kind::intel) le |= raw << p.word_shift;
+      else be |= raw << p.word_shift;
+    }
+    store_le64(f.data.data(), le | __builtin_bswap64(be));
+    std::memset(f.data.data() + 8, 0, f.data.size() - 8);
+    return saturated;
+  }
+  std::memset(f.data.data(), 0, f.data.size());
   std::int64_t local[256];
   std::vector<std::int64_t> heap;
   std::int64_t* raws = local;

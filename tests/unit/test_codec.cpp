@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <array>
 #include <random>
@@ -310,4 +311,75 @@ TEST(Codec, CorpusEncodeOfDecodedValuesIsLossless) {
     }
   }
   EXPECT_GT(checked, 20000u);
+}
+
+// The one-word encode (CompiledMessage::word_only) writes exactly the frame the general
+// per-signal path writes, for every message of the corpus and the project DBC that
+// qualifies, with values in range, out of range and NaN.
+TEST(Codec, WordEncodeMatchesGeneralPath) {
+  fs::path root = fs::path(SAIL_SHARED_DIR) / "data" / "dbc";
+  std::vector<std::string> files;
+  if (fs::exists(root))
+    for (const auto& p : corpus_files(root)) files.push_back(p);
+  files.push_back(std::string(SAIL_SOURCE_DIR) + "/dbc/toyota_rav4_tss2.dbc");
+  std::mt19937_64 rng(424242);
+  std::size_t word_messages = 0, frames = 0;
+  for (const auto& path : files) {
+    SCOPED_TRACE(path);
+    Codec codec(parse_dbc_file(path));
+    for (const auto& m : codec.messages()) {
+      if (!m.word_only) continue;
+      ++word_messages;
+      CompiledMessage general = m;
+      general.word_only = false;
+      std::vector<double> values(m.size());
+      for (int trial = 0; trial < 40; ++trial) {
+        for (std::size_t i = 0; i < m.size(); ++i) {
+          const SignalPlan& p = m.plans[i];
+          const double lo = p.minimum < p.maximum ? p.minimum : p.offset + p.factor * static_cast<double>(p.raw_min);
+          const double hi = p.minimum < p.maximum ? p.maximum : p.offset + p.factor * static_cast<double>(p.raw_max);
+          const double span = hi - lo;
+          std::uniform_real_distribution<double> u(lo - 0.1 * span, hi + 0.1 * span);
+          values[i] = trial % 13 == 12 && i == 0 ? std::nan("") : u(rng);
+        }
+        Frame a, b;
+        a.data.fill(0xA5);  // garbage the encode must overwrite
+        b.data.fill(0x5A);
+        const int sat_a = codec.encode(m, values.data(), a);
+        const int sat_b = codec.encode(general, values.data(), b);
+        ASSERT_EQ(sat_a, sat_b) << m.message->name;
+        ASSERT_EQ(a.len, b.len) << m.message->name;
+        ASSERT_EQ(a.data, b.data) << m.message->name;
+        ++frames;
+      }
+    }
+  }
+  EXPECT_GT(word_messages, 20u);
+  EXPECT_EQ(frames, word_messages * 40);
+}
+
+// with_signal_bits on the payload word stamps a field exactly where insert_bits writes it.
+TEST(Codec, WithSignalBitsMatchesInsertBits) {
+  Codec codec(parse_dbc_file(std::string(SAIL_SOURCE_DIR) + "/dbc/toyota_rav4_tss2.dbc"));
+  std::mt19937_64 rng(7);
+  std::size_t checked = 0;
+  for (const auto& m : codec.messages()) {
+    for (const auto& p : m.plans) {
+      if (p.word_shift < 0) continue;
+      for (int trial = 0; trial < 20; ++trial) {
+        std::array<std::uint8_t, 64> bytes{};
+        for (auto& x : bytes) x = static_cast<std::uint8_t>(rng());
+        const std::uint64_t bits = rng();
+        std::uint64_t w;
+        std::memcpy(&w, bytes.data(), 8);
+        w = with_signal_bits(w, p, bits);
+        insert_bits(p, bits, bytes.data());
+        std::uint64_t expect;
+        std::memcpy(&expect, bytes.data(), 8);
+        ASSERT_EQ(w, expect) << m.message->name;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000u);
 }

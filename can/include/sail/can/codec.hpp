@@ -38,6 +38,9 @@ struct SignalPlan {
   std::int32_t mux_switch = -1;  // index of the selecting switch signal, -1: always present
   std::uint32_t mux_first = 0, mux_count = 0;  // into CompiledMessage::mux_ranges
   std::uint32_t required_bytes = 0;            // frame bytes this signal needs
+  // When the signal lies wholly in bytes 0..7: its bits sit at this right shift of the
+  // little-endian (intel) or big-endian (motorola) 64-bit word of those bytes; else -1.
+  std::int8_t word_shift = -1;
 };
 
 struct CompiledMessage {
@@ -45,6 +48,9 @@ struct CompiledMessage {
   std::vector<SignalPlan> plans;      // same order as message->signals
   std::vector<MuxRange> mux_ranges;
   bool multiplexed = false;
+  // Classic frame of at most 8 bytes, no multiplexing, every signal in bytes 0..7 and no two
+  // signals sharing a bit: encode builds the payload in one 64-bit word.
+  bool word_only = false;
   std::size_t size() const { return plans.size(); }
   const Signal& signal(std::size_t i) const { return message->signals[i]; }
   // Index of a signal by name, or -1.
@@ -136,6 +142,15 @@ class Codec {
 std::uint64_t extract_bits(const SignalPlan& p, const std::uint8_t* data64);
 // Writes a signal's raw bits into a frame's 64-byte data array.
 void insert_bits(const SignalPlan& p, std::uint64_t bits, std::uint8_t* data64);
+// For a signal in bytes 0..7 (p.word_shift >= 0): the little-endian word of those bytes
+// with the signal's bits replaced. Emitters that stamp COUNTER and CHECKSUM into every
+// frame work on the word in a register instead of the bytes.
+inline std::uint64_t with_signal_bits(std::uint64_t le_word, const SignalPlan& p, std::uint64_t bits) {
+  const std::uint64_t field = p.mask << p.word_shift;
+  const std::uint64_t value = (bits & p.mask) << p.word_shift;
+  if (p.kind == SignalPlan::Kind::intel) return (le_word & ~field) | value;
+  return __builtin_bswap64((__builtin_bswap64(le_word) & ~field) | value);
+}
 
 // Formats a double so it reads back to the same value (shortest round trip).
 std::string format_number(double v);
