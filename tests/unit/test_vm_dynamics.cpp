@@ -46,6 +46,8 @@ inline Dual exp(const Dual& x) {
   return {e, e * x.v};
 }
 inline Dual log(const Dual& x) { return {std::log(x.a), x.v / x.a}; }
+inline Dual log1p(const Dual& x) { return {std::log1p(x.a), x.v / (1.0 + x.a)}; }
+inline Dual expm1(const Dual& x) { return {std::expm1(x.a), std::exp(x.a) * x.v}; }
 inline Dual sqrt(const Dual& x) {
   const double r = std::sqrt(x.a);
   return {r, x.v / (2.0 * r)};

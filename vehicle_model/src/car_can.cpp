@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "sail/can/integrity.hpp"
@@ -96,6 +97,7 @@ CarCanEmitter::CarCanEmitter(std::shared_ptr<const can::Codec> codec, std::int64
     if (!scheme.empty()) {
       s.checksum = can::ChecksumRegistry::builtin().find(scheme);
       s.checksum_index = m.index_of("CHECKSUM");
+      s.toyota_checksum = scheme == "toyota";
       if (!s.checksum || s.checksum_index < 0) throw std::logic_error(m.message->name + ": no checksum scheme " + scheme);
     }
     const std::string& n = m.message->name;
@@ -109,6 +111,11 @@ CarCanEmitter::CarCanEmitter(std::shared_ptr<const can::Codec> codec, std::int64
              : n.rfind("TRACK_A_", 0) == 0 ? Kind::track
                                           : Kind::other;
     s.track = s.kind == Kind::track ? m.message->id - 0x180 : 0;
+    const auto in_word = [&](int i) { return i < 0 || m.plans[static_cast<std::size_t>(i)].word_shift >= 0; };
+    s.word_path = m.word_only && m.message->length <= 8 && in_word(s.counter_index) &&
+                  (!s.checksum || (s.toyota_checksum && in_word(s.checksum_index)));
+    for (std::uint32_t id = m.message->id; id; id >>= 8) s.checksum_base += id & 0xFF;
+    s.checksum_base += m.message->length;
     schedule_.push_back(s);
     widest = std::max(widest, m.size());
   }
@@ -174,22 +181,39 @@ void CarCanEmitter::step(std::int64_t t_ns, const CarBusState& state, std::vecto
     while (s.next_ns <= t_ns) {
       fill(s, state, values_.data());
       const std::size_t n = s.message->size();
-      can::Frame& f = out.emplace_back();
-      if (s.cached && std::equal(values_.begin(), values_.begin() + static_cast<long>(n), s.last_values.begin())) {
-        f = s.last_frame;
-      } else {
-        codec_->encode(*s.message, values_.data(), f);
+      if (!s.cached || !std::equal(values_.begin(), values_.begin() + static_cast<long>(n), s.last_values.begin())) {
+        codec_->encode(*s.message, values_.data(), s.last_frame);
         s.last_values.assign(values_.begin(), values_.begin() + static_cast<long>(n));
-        s.last_frame = f;
         s.cached = true;
       }
-      if (s.counter_index >= 0) {
-        const auto& plan = s.message->plans[static_cast<std::size_t>(s.counter_index)];
-        can::insert_bits(plan, s.counter & plan.mask, f.data.data());
-      }
-      if (s.checksum) {
-        const auto& plan = s.message->plans[static_cast<std::size_t>(s.checksum_index)];
-        can::insert_bits(plan, (*s.checksum)(f, *s.message, s.checksum_index), f.data.data());
+      can::Frame& f = out.emplace_back(s.last_frame);  // a copy, no zeroing first
+      if (s.word_path) {
+        std::uint64_t w;
+        std::memcpy(&w, f.data.data(), 8);
+        if (s.counter_index >= 0) {
+          const auto& plan = s.message->plans[static_cast<std::size_t>(s.counter_index)];
+          w = can::with_signal_bits(w, plan, s.counter);
+        }
+        if (s.checksum) {
+          // Toyota: (id bytes + length + every data byte but the last) & 0xFF, in the last byte
+          // (can::toyota_checksum on the bytes; the word holds them in order).
+          unsigned sum = s.checksum_base;
+          const unsigned n_sum = f.len > 0 ? f.len - 1u : 0u;
+          for (unsigned i = 0; i < n_sum; ++i) sum += static_cast<unsigned>(w >> (8 * i)) & 0xFFu;
+          w = can::with_signal_bits(w, s.message->plans[static_cast<std::size_t>(s.checksum_index)], sum & 0xFFu);
+        }
+        std::memcpy(f.data.data(), &w, 8);
+      } else {
+        if (s.counter_index >= 0) {
+          const auto& plan = s.message->plans[static_cast<std::size_t>(s.counter_index)];
+          can::insert_bits(plan, s.counter & plan.mask, f.data.data());
+        }
+        if (s.checksum) {
+          const auto& plan = s.message->plans[static_cast<std::size_t>(s.checksum_index)];
+          const std::uint64_t sum =
+              s.toyota_checksum ? can::toyota_checksum(f) : (*s.checksum)(f, *s.message, s.checksum_index);
+          can::insert_bits(plan, sum, f.data.data());
+        }
       }
       f.t_ns = s.next_ns;
       ++s.counter;

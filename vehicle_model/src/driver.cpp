@@ -58,7 +58,9 @@ DriverParams sample_driver(const DriverParams& mean, double spread, std::mt19937
 
 double idm_accel(const DriverParams& p, double v, double v0, const std::optional<DriverLead>& lead) {
   v = std::max(v, 0.0);
-  const double free = std::pow(v / std::max(v0, kMinFreeSpeed), p.accel_exponent);
+  const double r = v / std::max(v0, kMinFreeSpeed);
+  // The usual exponent 4 by two squarings: pow() is the costliest call of a plant step.
+  const double free = p.accel_exponent == 4.0 ? (r * r) * (r * r) : std::pow(r, p.accel_exponent);
   double interaction = 0.0;
   if (lead) {
     const double dv = v - lead->speed_mps;

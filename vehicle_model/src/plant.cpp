@@ -124,7 +124,8 @@ Plant::Plant(const Scenario& scenario, VehicleParams params, Route route, std::i
       gps_(route_, gps_config(scenario_)),
       emitter_(project_codec(), t0_ns),
       acc_reader_(project_codec()),
-      noise_rng_(scenario.seed * 2654435761u + 11) {
+      noise_rng_(scenario.seed * 2654435761u + 11),
+      speed_noise_(0.0, std::max(scenario.sensors.speed_noise_mps, 1e-300)) {
   for (const auto& f : scenario_.faults)
     if ((f.kind == Fault::Kind::frame_drop || f.kind == Fault::Kind::frame_delay || f.kind == Fault::Kind::frame_corrupt) &&
         !project_codec()->find(f.message))
@@ -289,6 +290,7 @@ const PlantStep& Plant::step() {
   }
 
   // Radar at its TRACK_A cycle (50 ms); the DSU's lead distance comes from the same update.
+  const bool radar_updated = tick_ % 5 == 0 || tick_ == 1;
   if (tick_ % 5 == 0) {
     RadarScene scene = traffic_ ? radar_scene(*traffic_, EgoState{dyn_.s, dyn_.v, dyn_.a}) : RadarScene{};
     scene.ego_speed_mps = dyn_.v;
@@ -297,9 +299,8 @@ const PlantStep& Plant::step() {
   for (auto& fix : gps_.step(GpsInput{dyn_.s, dyn_.v}, kStepS)) out_.fixes.push_back(fix);
 
   // What the car says on the bus.
-  CarBusState bus;
-  std::normal_distribution<double> speed_noise(0.0, scenario_.sensors.speed_noise_mps);
-  double v_meas = std::max(0.0, dyn_.v + (scenario_.sensors.speed_noise_mps > 0 ? speed_noise(noise_rng_) : 0.0));
+  CarBusState& bus = bus_;
+  double v_meas = std::max(0.0, dyn_.v + (scenario_.sensors.speed_noise_mps > 0 ? speed_noise_(noise_rng_) : 0.0));
   bus.speed_mps = v_meas;
   bus.wheel_speed_mps.fill(v_meas);
   bus.gas_released = !cin.gas_pressed && !(driver_driving && dout.gas_pressed);
@@ -315,9 +316,11 @@ const PlantStep& Plant::step() {
   bus.set_button = cin.buttons.set;
   bus.resume_button = cin.buttons.resume;
   bus.cancel_button = cin.buttons.cancel;
-  for (std::size_t i = 0; i < bus.tracks.size(); ++i) {
-    const RadarTrack& r = radar_out_.tracks[i];
-    bus.tracks[i] = {r.valid, r.long_dist_m, r.lat_dist_m, r.rel_speed_mps, r.new_track};
+  if (radar_updated) {
+    for (std::size_t i = 0; i < bus.tracks.size(); ++i) {
+      const RadarTrack& r = radar_out_.tracks[i];
+      bus.tracks[i] = {r.valid, r.long_dist_m, r.lat_dist_m, r.rel_speed_mps, r.new_track};
+    }
   }
   // The emitter's frames come in time order; only delayed ones released above may not.
   const bool released = !out_.frames.empty();

@@ -600,8 +600,13 @@ std::optional<LeaderInfo> Traffic::leader_of_ego(const EgoState& ego) const {
 }
 
 const Vehicle* Traffic::pilot() const {
-  for (const auto& veh : vehicles_)
-    if (veh.pilot) return &veh;
+  // Asked every plant step; the pilot's index moves only when a cut-in inserts a vehicle.
+  if (pilot_index_ < vehicles_.size() && vehicles_[pilot_index_].pilot) return &vehicles_[pilot_index_];
+  for (std::size_t i = 0; i < vehicles_.size(); ++i)
+    if (vehicles_[i].pilot) {
+      pilot_index_ = i;
+      return &vehicles_[i];
+    }
   return nullptr;
 }
 

@@ -70,6 +70,11 @@ class CarCanEmitter {
     std::size_t track = 0;                           // TRACK_A_n: n
     const can::ChecksumFunction* checksum = nullptr;  // resolved once: no lookup per frame
     int checksum_index = -1;
+    bool toyota_checksum = false;  // the common scheme, computed inline
+    // Word path (message encodable in one word, COUNTER and CHECKSUM in bytes 0..7):
+    // counter and Toyota checksum are stamped on the payload word in a register.
+    bool word_path = false;
+    unsigned checksum_base = 0;  // Toyota: the id bytes plus the length
     // Most signals hold still between frames: the last encoding (COUNTER and CHECKSUM
     // left 0) is reused while the values are the same.
     std::vector<double> last_values;

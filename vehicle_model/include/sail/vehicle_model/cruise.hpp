@@ -109,7 +109,9 @@ struct CruiseOutputs {
   int set_speed_kph = 0;               // PCM_CRUISE_2 SET_SPEED (rounded, 0..255)
   std::optional<double> accel_cmd_mps2;  // to apply to the dynamics; none: the driver drives
   CruiseFault fault = CruiseFault::none;
-  std::string fault_reason;  // empty unless faulted
+  // Empty unless faulted. A view of the controller's own text (valid until its next fault
+  // or its end): the plant asks 100 times a second, a faulted car would copy it each time.
+  std::string_view fault_reason;
   CruiseEvent event = CruiseEvent::none;
 };
 

@@ -452,14 +452,12 @@ template <typename T>
 Riccati<T> riccati(const T& v0, const T& k, const T& b, double h) {
   using std::atan;
   using std::cos;
-  using std::cosh;
-  using std::exp;
+  using std::expm1;
   using std::log;
+  using std::log1p;
   using std::sin;
-  using std::sinh;
   using std::sqrt;
   using std::tan;
-  using std::tanh;
   Riccati<T> r{v0, T(0.0)};
   const double kv = value_of(k), bv = value_of(b), v0v = value_of(v0);
   if (bv == 0.0) {
@@ -476,18 +474,17 @@ Riccati<T> riccati(const T& v0, const T& k, const T& b, double h) {
     return r;
   }
   if (kv > 0.0) {
+    // With e = exp(-2x) - 1 (expm1, exact near 0): tanh x = -e / (2 + e) and
+    // log(cosh x + w sinh x) = x + log1p(e (1 - w) / 2): two calls instead of four, and
+    // no cancellation for the small x of a 10 ms step.
     const T c = sqrt(k / b);
     const T q = sqrt(k * b);
     const T x = q * h;
     const T w = v0 / c;
-    const T th = tanh(x);
+    const T em = expm1(-2.0 * x);
+    const T th = -em / (2.0 + em);
     r.v = c * (v0 + c * th) / (c + v0 * th);
-    if (value_of(x) < 20.0) {
-      r.dist = log(cosh(x) + w * sinh(x)) / b;
-    } else {
-      const T e = exp(-2.0 * x);
-      r.dist = (x + log(0.5 * (1.0 + e) + 0.5 * w * (1.0 - e))) / b;
-    }
+    r.dist = (x + log1p(0.5 * em * (1.0 - w))) / b;
     return r;
   }
   if (kv == 0.0) {
@@ -500,16 +497,22 @@ Riccati<T> riccati(const T& v0, const T& k, const T& b, double h) {
   const T c = sqrt(kk / b);
   const T q = sqrt(kk * b);
   const T w = v0 / c;
-  const T phi = atan(w);  // q * t_stop
-  if (value_of(q) * h >= value_of(phi) || v0v <= 0.0) {
-    r.v = T(0.0);
-    r.dist = -log(cos(phi)) / b;
-    r.stopped = true;
-    r.t_stop = value_of(phi / q);
-    return r;
-  }
   const T x = q * h;
-  const T tn = tan(x);
+  // The car stops inside the step when q h >= atan(w), i.e. (q h < pi / 2) tan(q h) >= w:
+  // atan is only needed for the stop time.
+  const bool short_step = value_of(x) < 1.5;
+  T tn = short_step ? T(tan(x)) : T(0.0);
+  if (!short_step || value_of(tn) >= value_of(w) || v0v <= 0.0) {
+    const T phi = atan(w);  // q * t_stop
+    if (value_of(x) >= value_of(phi) || v0v <= 0.0) {
+      r.v = T(0.0);
+      r.dist = -log(cos(phi)) / b;
+      r.stopped = true;
+      r.t_stop = value_of(phi / q);
+      return r;
+    }
+    if (!short_step) tn = tan(x);
+  }
   r.v = c * (v0 - c * tn) / (c + v0 * tn);
   r.dist = log(cos(x) + w * sin(x)) / b;
   return r;
@@ -530,6 +533,7 @@ T road_load_accel(const VehicleParamsT<T>& p, const T& v, const T& grade_rad) {
   using std::cos;
   using std::sin;
   const T b = 0.5 * p.air_density_kgpm3 * p.drag_area_m2 / p.mass_kg;
+  if (value_of(grade_rad) == 0.0) return p.gravity_mps2 * p.rolling_resistance + b * v * v;  // flat: exact
   return p.gravity_mps2 * (p.rolling_resistance * cos(grade_rad) + sin(grade_rad)) + b * v * v;
 }
 
@@ -566,8 +570,10 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
   const T v0 = st.v;
   const T g = p.gravity_mps2;
   const T theta = in.grade_rad + in.grade_per_m * (0.5 * h * v0);
-  const T sin_g = g * sin(theta);                           // grade part of A
-  const T roll = g * p.rolling_resistance * cos(theta);     // rolling part of A
+  // A flat road (the I-24 table has no grade) skips sin and cos: exact, and a tenth of a step.
+  const bool flat = value_of(theta) == 0.0;
+  const T sin_g = flat ? T(0.0) : T(g * sin(theta));                                  // grade part of A
+  const T roll = flat ? T(g * p.rolling_resistance) : T(g * p.rolling_resistance * cos(theta));  // rolling part of A
   const T a_coef = roll + sin_g;
   const T b_coef = 0.5 * p.air_density_kgpm3 * p.drag_area_m2 / p.mass_kg;
   const bool moving = value_of(v0) > 0.0;

@@ -108,12 +108,15 @@ class Plant {
   std::size_t posted_ = 0;  // postings already handed out
   Radar radar_;
   RadarOutput radar_out_;
+  CarBusState bus_;  // what the car says; its radar tracks change only at the radar's 20 Hz
   GpsSensor gps_;
   CarCanEmitter emitter_;
   AccControlReader acc_reader_;
   std::uint64_t bad_checksums_seen_ = 0;
   std::deque<Delayed> delayed_;
   std::mt19937_64 noise_rng_;
+  // One distribution for the run: it keeps the second value of each polar-method pair.
+  std::normal_distribution<double> speed_noise_;
   bool main_switch_ = false;
   CruiseOutputs cruise_out_;
   PlantState state_;

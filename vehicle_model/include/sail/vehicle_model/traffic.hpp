@@ -278,6 +278,7 @@ class Traffic {
 
   TrafficConfig config_;
   std::vector<Vehicle> vehicles_;
+  mutable std::size_t pilot_index_ = 0;  // cache of pilot()'s answer
   std::vector<double> accel_, s_start_, v_start_;  // scratch, per vehicle
   std::size_t ego_index_ = 0;
   std::optional<WaveField> field_;
