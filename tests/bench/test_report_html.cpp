@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <string>
 
 #include "html_fixture.hpp"
@@ -57,10 +56,12 @@ TEST(BenchReportHtml, HasTheFourFiguresAndNoNetworkReference) {
 TEST(BenchReportHtml, LongSeriesAreDecimatedButKeepTheirExtremes) {
   const std::string h = morning_html();
   // 15,600 samples; the ego line keeps about max_points points.
-  const std::regex path("<path d=\"([^\"]*)\"[^>]*stroke=\"#1f77b4\"");
+  // (No std::regex: GCC 12 warns inside it under the sanitizers.)
   std::size_t paths = 0;
-  for (auto it = std::sregex_iterator(h.begin(), h.end(), path); it != std::sregex_iterator(); ++it) {
-    const std::string d = (*it)[1];
+  for (std::size_t p = h.find("<path d=\""); p != std::string::npos; p = h.find("<path d=\"", p + 1)) {
+    const std::size_t d_begin = p + 9, d_end = h.find('"', d_begin), tag_end = h.find('>', d_end);
+    if (h.substr(d_end, tag_end - d_end).find("stroke=\"#1f77b4\"") == std::string::npos) continue;
+    const std::string d = h.substr(d_begin, d_end - d_begin);
     const std::size_t points = count(d, "L") + count(d, "M");
     EXPECT_GT(points, 600u);
     EXPECT_LE(points, 1300u);
