@@ -171,6 +171,7 @@ struct Server::Impl {
   httplib::Server http;
   std::thread listener, builder;
   int bound_port = -1;
+  std::atomic<bool> listener_done{false};
 
   std::atomic<std::shared_ptr<const Cached>> current;
   std::mutex state_mutex;  // last_error, stop flags
@@ -181,7 +182,7 @@ struct Server::Impl {
   std::array<std::array<std::atomic<std::uint64_t>, kCodeSlots>, kEndpoints> requests{};
 
   explicit Impl(ServerConfig c)
-      : cfg(std::move(c)), writer(cfg.db_path), reader(cfg.db_path, StoreOptions{false, 1000}) {
+      : cfg(std::move(c)), writer(cfg.db_path, StoreOptions{false, cfg.busy_timeout_ms}), reader(cfg.db_path, StoreOptions{false, 1000}) {
     if (!cfg.clock) cfg.clock = wall_clock_ns;
     if (!cfg.log) cfg.log = [](const std::string& line) { std::fprintf(stderr, "sail-vsl: %s\n", line.c_str()); };
     rebuild(true);
@@ -380,6 +381,12 @@ struct Server::Impl {
     http.set_keep_alive_max_count(100000);
     http.set_payload_max_length(cfg.max_body_bytes);
     http.set_tcp_nodelay(true);
+    // SO_REUSEADDR only: httplib's default adds SO_REUSEPORT, which lets a second server
+    // bind the same port and silently share its traffic.
+    http.set_socket_options([](int sock) {
+      int yes = 1;
+      setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    });
     const int threads = std::max(2, cfg.threads);
     http.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
 
@@ -434,8 +441,13 @@ void Server::start() {
   }
   if (m.bound_port < 0) throw std::runtime_error("cannot listen on " + m.cfg.host + ":" + std::to_string(m.cfg.port));
   m.started = true;
-  m.listener = std::thread([&m] { m.http.listen_after_bind(); });
+  m.listener = std::thread([&m] {
+    m.http.listen_after_bind();
+    m.listener_done = true;
+  });
   m.builder = std::thread([&m] { m.build_loop(); });
+  // httplib's stop() does nothing until the listener runs: wait, so stop() always works.
+  while (!m.http.is_running() && !m.listener_done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 int Server::port() const { return impl_->bound_port; }

@@ -39,6 +39,8 @@ struct ServerConfig {
   // Worker threads: cpp-httplib gives each connection a worker while it lives, so this
   // bounds concurrent connections (64 benchmark connections and a few slow clients).
   int threads = 128;
+  // How long a POST waits for another writer's lock before answering 503.
+  int busy_timeout_ms = 5000;
   // Wall clock (ns since the Unix epoch); tests may replace it.
   std::function<std::int64_t()> clock;
   // Where log lines go (default: stderr, "sail-vsl: " prefixed).
