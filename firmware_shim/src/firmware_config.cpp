@@ -199,6 +199,7 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     s.number("vsl_total_timeout_s", c.vsl_total_timeout_s, Check::positive);
     s.integer("gps_baud", c.gps_baud, 1200, 4000000);
     s.number("shutdown_cancel_s", c.shutdown_cancel_s, Check::non_negative);
+    s.integer("realtime_priority", c.realtime_priority, 0, 99);
   }
   return c;
 }
@@ -267,7 +268,8 @@ json FirmwareConfig::to_json() const {
         {"vsl_connect_timeout_s", vsl_connect_timeout_s},
         {"vsl_total_timeout_s", vsl_total_timeout_s},
         {"gps_baud", gps_baud},
-        {"shutdown_cancel_s", shutdown_cancel_s}}},
+        {"shutdown_cancel_s", shutdown_cancel_s},
+        {"realtime_priority", realtime_priority}}},
   };
 }
 

@@ -1,4 +1,8 @@
+#include <pthread.h>
+#include <sched.h>
+
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -29,6 +33,15 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
     vsl = std::make_unique<VslClient>(options.vsl_url,
                                       VslClientOptions{config.vsl_connect_timeout_s, config.vsl_total_timeout_s});
   TelemetrySink sink(options.telemetry_log, options.telemetry_udp);
+  if (config.realtime_priority > 0) {
+    // The control loop only (the VSL client's thread keeps the normal policy): a loaded
+    // machine otherwise delays ACC_CONTROL by whole scheduler slices.
+    sched_param sp{};
+    sp.sched_priority = config.realtime_priority;
+    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0)
+      log << "sail-firmware: cannot use SCHED_FIFO priority " << config.realtime_priority << " (" << std::strerror(rc)
+          << "); running at normal priority\n";
+  }
   log << "sail-firmware: bus " << bus->uri() << ", gps " << options.gps_uri << ", vsl "
       << (vsl ? options.vsl_url : std::string("none")) << (config.telemetry_can ? ", telemetry frames on the bus" : "")
       << "\n";

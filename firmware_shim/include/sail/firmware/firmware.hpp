@@ -63,7 +63,8 @@ namespace sail::fw {
 //   acc_control   permit_braking, release_standstill, acc_type, mini_car (fixed fields)
 //   telemetry     can (put SAIL_FW_* telemetry frames on the car's bus)
 //   shell         corridor_file ("" = compiled-in table), vsl_connect_timeout_s,
-//                 vsl_total_timeout_s, gps_baud, shutdown_cancel_s (used by the shell only)
+//                 vsl_total_timeout_s, gps_baud, shutdown_cancel_s, realtime_priority
+//                 (used by the shell only)
 struct FirmwareConfig {
   Gps2VslConfig gps2vsl;
   PostedSpeedConfig posted_speed;
@@ -92,6 +93,7 @@ struct FirmwareConfig {
   double vsl_total_timeout_s = 2.0;
   int gps_baud = 9600;
   double shutdown_cancel_s = 0.5;         // zero + CANCEL_REQ frames sent on shutdown
+  int realtime_priority = 0;              // SCHED_FIFO priority of the control loop (1-99), 0 = off
 
   // The chain defaults with stale limits from the project DBC's cycle times
   // (SPEED 20 ms, DSU_CRUISE 200 ms, PCM_CRUISE 30 ms).
