@@ -101,6 +101,11 @@ TEST(VslCoreSnapshot, TiesInTimeGoToTheLaterPostingWhateverTheInsertionOrder) {
   EXPECT_EQ(hit->mph, 35);
   EXPECT_EQ(hit->id, 9);
   EXPECT_EQ(idx.latest(99, kT0, kDefaultWindowNs), std::nullopt);
+  // The bulk build agrees, whatever the order.
+  PostingIndex bulk({{12, 41, 50, kT0 - kS, "", ""}, {3, 41, 60, kT0, "", ""}, {9, 41, 35, kT0, "", ""}});
+  EXPECT_EQ(bulk.size(), 3u);
+  EXPECT_EQ(bulk.latest(41, kT0, kDefaultWindowNs)->id, 9);
+  EXPECT_EQ(bulk.latest(41, kT0 - 1, kDefaultWindowNs)->id, 12);
 }
 
 TEST(VslCoreJson, SnapshotJsonHasTheDocumentedShapeExactly) {

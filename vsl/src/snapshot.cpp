@@ -9,6 +9,13 @@
 
 namespace sail::vsl {
 
+PostingIndex::PostingIndex(const std::vector<Posting>& postings) {
+  for (const auto& p : postings) by_gantry_[p.gantry].push_back(Entry{p.posted_at_ns, p.id, p.mph});
+  for (auto& [_, list] : by_gantry_)
+    std::sort(list.begin(), list.end(), [](const Entry& a, const Entry& b) { return a.t_ns < b.t_ns || (a.t_ns == b.t_ns && a.id < b.id); });
+  size_ = postings.size();
+}
+
 void PostingIndex::add(const Posting& p) { add(p.gantry, p.mph, p.posted_at_ns, p.id); }
 
 void PostingIndex::add(int gantry, int mph, std::int64_t posted_at_ns, std::int64_t id) {

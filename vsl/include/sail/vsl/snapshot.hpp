@@ -44,6 +44,10 @@ struct Posting {
 // in any order; lookups cost O(log n) per gantry.
 class PostingIndex {
  public:
+  PostingIndex() = default;
+  // Bulk build: buckets and sorts once, O(n log n) for postings in any order (add() one
+  // by one is O(1) in time order but moves entries when they arrive out of order).
+  explicit PostingIndex(const std::vector<Posting>& postings);
   void add(const Posting& p);
   void add(int gantry, int mph, std::int64_t posted_at_ns, std::int64_t id);
   // The latest posting of `gantry` with now_ns - window_ns < posted_at_ns <= now_ns (a
