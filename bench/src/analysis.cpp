@@ -61,6 +61,7 @@ std::string_view to_string(EventEnd e) noexcept {
     case EventEnd::superseded: return "superseded";
     case EventEnd::interrupted: return "interrupted";
     case EventEnd::run_ended: return "run_ended";
+    case EventEnd::already_within: return "already_within";
   }
   return "run_ended";
 }
@@ -82,7 +83,8 @@ std::vector<Event> find_events(const std::vector<Sample>& samples, const Analysi
     if (gantry_mm != cfg.gantry_mile_markers.end() && std::isfinite(start_mm) &&
         (gantry_mm->second - start_mm) * dir > 0) {
       // Still ahead at the start: reached before it when, at the end, it is not behind.
-      e.reached_before_gantry = how == EventEnd::reached && std::isfinite(s.mile_marker) &&
+      e.reached_before_gantry = (how == EventEnd::reached || how == EventEnd::already_within) &&
+                                std::isfinite(s.mile_marker) &&
                                 (gantry_mm->second - s.mile_marker) * dir >= 0;
     }
     open = false;
@@ -102,8 +104,10 @@ std::vector<Event> find_events(const std::vector<Sample>& samples, const Analysi
       reference = s.v_gr;
       continue;
     }
+    bool started = false;
     if (std::fabs(s.v_gr - reference) >= cfg.change_epsilon_mps) {
       if (open) close(EventEnd::superseded, s);
+      started = true;
       Event e;
       e.kind = s.v_gr > reference ? EventKind::rise : EventKind::fall;
       e.t_s = s.t_s;
@@ -119,7 +123,8 @@ std::vector<Event> find_events(const std::vector<Sample>& samples, const Analysi
     if (open) {
       Event& e = events.back();
       if (s.cbf_active || s.driver_intervened) e.constrained = true;
-      if (std::isfinite(s.v) && std::fabs(s.v - e.to_mps) <= cfg.tolerance_mps) close(EventEnd::reached, s);
+      if (std::isfinite(s.v) && std::fabs(s.v - e.to_mps) <= cfg.tolerance_mps)
+        close(started ? EventEnd::already_within : EventEnd::reached, s);
     }
   }
   // Events still open at the end keep EventEnd::run_ended; "ahead of the gantry" events

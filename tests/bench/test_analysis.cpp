@@ -115,6 +115,33 @@ TEST(BenchEvents, AStepSupersededBeforeItCompletesIsListedButNotCounted) {
   EXPECT_EQ(a.fall.count, 1);
 }
 
+TEST(BenchEvents, AChangeBackBeforeTheSpeedMovedIsAlreadyWithinAndNotCounted) {
+  // 20 -> 25 at t = 1 s, back to 20 at t = 1.2 s while v is 20.2: nothing to time. Then
+  // 20 -> 22.5 at t = 3 s with v reaching 22.1 one sample later: 0.1 s, counted.
+  std::vector<Sample> s;
+  for (int k = 0; k < 50; ++k) {
+    const double v_gr = (k >= 10 && k < 12) ? 25.0 : (k < 30 ? 20.0 : 22.5);
+    const double v = k < 10 ? 20.0 : (k < 30 ? 20.2 : (k == 30 ? 20.2 : 22.1));
+    s.push_back(active_sample(k, v, v_gr));
+  }
+  AnalysisConfig cfg;
+  cfg.gantry_mile_markers = {{60, 69.0}};
+  const Analysis a = analyse(s, cfg);
+  ASSERT_EQ(a.events.size(), 3u);
+  EXPECT_EQ(a.events[0].end, EventEnd::superseded);
+  EXPECT_EQ(a.events[0].reached_before_gantry, std::optional<bool>(false));
+  EXPECT_EQ(a.events[1].kind, EventKind::fall);
+  EXPECT_EQ(a.events[1].end, EventEnd::already_within);
+  EXPECT_EQ(a.events[1].t_end_s, 1.2);
+  EXPECT_TRUE(std::isnan(a.events[1].duration_s));
+  EXPECT_FALSE(a.events[1].complete());
+  EXPECT_EQ(a.events[1].reached_before_gantry, std::optional<bool>(true));
+  EXPECT_EQ(a.events[2].end, EventEnd::reached);
+  EXPECT_NEAR(a.events[2].duration_s, 0.1, 1e-12);  // 3.1 - 3.0
+  EXPECT_EQ(a.fall.count, 0);
+  EXPECT_EQ(a.rise.count, 1);
+}
+
 TEST(BenchEvents, CbfOrDriverDuringAnEventMakesItConstrainedAndExcluded) {
   auto cbf = test::linear_step(20.0, 24.4704, 10, 3.0, 60);
   cbf[25].cbf_active = true;
@@ -292,6 +319,7 @@ TEST(BenchEvents, Words) {
   EXPECT_EQ(to_string(EventEnd::superseded), "superseded");
   EXPECT_EQ(to_string(EventEnd::interrupted), "interrupted");
   EXPECT_EQ(to_string(EventEnd::run_ended), "run_ended");
+  EXPECT_EQ(to_string(EventEnd::already_within), "already_within");
 }
 
 }  // namespace

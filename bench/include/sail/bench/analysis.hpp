@@ -45,6 +45,9 @@ enum class EventEnd {
   superseded,   // another v_gr change came first
   interrupted,  // controls stopped being allowed or the ego left the corridor
   run_ended,    // the series ended first
+  // The speed was already within tolerance of to_mps when it was ingested (a v_gr change
+  // back to a target the speed had not yet left): no response to time, not counted.
+  already_within,
 };
 std::string_view to_string(EventEnd e) noexcept;
 
@@ -120,8 +123,9 @@ struct Analysis {
 // - On an active sample whose v_gr differs from the reference by >= change_epsilon_mps an
 //   event starts: kind rise when the new v_gr is above the reference, fall when below;
 //   from_mps is the reference, to_mps the new v_gr, which becomes the reference.
-// - It ends at the first sample (the start sample included) whose speed is within
-//   tolerance_mps of to_mps: complete, duration_s = that sample's t_s - start t_s. It ends
+// - It ends at the first sample after the start whose speed is within tolerance_mps of
+//   to_mps: complete, duration_s = that sample's t_s - start t_s. If the speed is already
+//   within tolerance at the start sample it ends there as already_within. It ends
 //   incomplete when another change starts an event first (superseded), on an inactive
 //   sample (interrupted), or at the end of the series (run_ended). Incomplete events are
 //   listed but never counted in rise/fall.
