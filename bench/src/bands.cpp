@@ -238,11 +238,16 @@ std::vector<BandFailure> check_bands(const json& bands, const std::string& scena
   }
   if (report.is_object() && report.contains("scenario") && report["scenario"] != scenario)
     c.fail("scenario", "report is for scenario " + fmt(report["scenario"]));
-  for (const char* kind : {"rise", "fall"})
-    if (sb.contains(kind)) c.check_kind(kind, sb[kind]);
-  if (sb.contains("variability")) c.check_variability(sb["variability"]);
-  if (sb.contains("safety")) c.check_safety(sb["safety"]);
-  if (sb.value("target_before_gantry", false)) c.check_gantry();
+  try {
+    for (const char* kind : {"rise", "fall"})
+      if (sb.contains(kind)) c.check_kind(kind, sb[kind]);
+    if (sb.contains("variability")) c.check_variability(sb["variability"]);
+    if (sb.contains("safety")) c.check_safety(sb["safety"]);
+    if (sb.value("target_before_gantry", false)) c.check_gantry();
+  } catch (const nlohmann::json::exception& e) {
+    // A field of the wrong type (say a null from_mps): the report is not make_report_json's.
+    c.fail("report", std::string("report does not have make_report_json's layout: ") + e.what());
+  }
   return c.failures;
 }
 

@@ -164,6 +164,13 @@ TEST(BenchBands, MissingScenarioMalformedBandsAndMissingFieldsAreFailures) {
   no_safety.erase("safety");
   EXPECT_EQ(messages(check_bands(repo_bands(), "i24_morning", no_safety)),
             std::vector<std::string>{"i24_morning: report has no safety"});
+  json null_speed = paper_like_report();
+  null_speed["events"][0]["from_mps"] = nullptr;
+  null_speed["events"][0]["duration_s"] = 20.0;
+  const auto fs = check_bands(repo_bands(), "i24_morning", null_speed);
+  ASSERT_EQ(fs.size(), 1u);
+  EXPECT_EQ(fs[0].figure, "i24_morning report");
+  EXPECT_EQ(fs[0].message.rfind("i24_morning: report does not have make_report_json's layout: [json.exception.type_error", 0), 0u);
   EXPECT_EQ(messages(check_bands(repo_bands(), "step_up", paper_like_report())).front(),
             "step_up: report is for scenario \"i24_morning\"");
 }
