@@ -100,8 +100,11 @@ RadarConfig radar_config(const Scenario& sc) {
   return c;
 }
 
-GpsConfig gps_config(const Scenario& sc) {
+GpsConfig gps_config(const Scenario& sc, std::int64_t t0_ns) {
   GpsConfig c;
+  // The receiver's UTC is the bus's time, so NMEA and CAN stamps agree (t0 = 0, the
+  // tests' bus epoch, keeps the default morning for a plausible RMC date).
+  if (t0_ns != 0) c.utc_start_ns = t0_ns;
   c.seed = sc.seed * 15485863 + 5;
   c.position_noise_m = sc.sensors.gps_noise_m;
   c.noise_correlation_s = sc.sensors.gps_noise_m > 0 ? 5.0 : 0.0;  // GPS error wanders, it is not white
@@ -121,7 +124,7 @@ Plant::Plant(const Scenario& scenario, VehicleParams params, Route route, std::i
       fault_rng_(scenario.seed * 31 + 7),
       cruise_(CruiseConfig::from(params_)),
       radar_(radar_config(scenario_)),
-      gps_(route_, gps_config(scenario_)),
+      gps_(route_, gps_config(scenario_, t0_ns)),
       emitter_(project_codec(), t0_ns),
       acc_reader_(project_codec()),
       noise_rng_(scenario.seed * 2654435761u + 11),

@@ -1,0 +1,280 @@
+#include "sail/bench/lockstep.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "sail/can/log.hpp"
+#include "sail/firmware/embedded.hpp"
+#include "sail/firmware/firmware.hpp"
+#include "sail/vehicle_model/nmea.hpp"
+#include "sail/vehicle_model/plant.hpp"
+#include "sail/vsl/snapshot.hpp"
+
+namespace sail::bench {
+
+namespace {
+
+std::string read_file(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(std::string("cannot open ") + what + " " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fw::FirmwareConfig firmware_config(const LockstepOptions& o) {
+  if (!o.firmware_config_path.empty()) {
+    try {
+      return fw::FirmwareConfig::from_text(read_file(o.firmware_config_path, "firmware config"));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(o.firmware_config_path + ": " + e.what());
+    }
+  }
+  if (!o.firmware_config_text.empty()) return fw::FirmwareConfig::from_text(o.firmware_config_text);
+  return fw::FirmwareConfig{};
+}
+
+// The VSL feed's gantries from the corridor table the firmware also carries.
+std::vector<vsl::Gantry> feed_gantries() { return vsl::parse_corridor_json(fw::i24_corridor_text()); }
+
+// "(1637062200.100000) $GPRMC,...*hh": candump's time stamp, then the sentence.
+void write_sentence(std::ostream& out, std::int64_t t_ns, std::string_view sentence) {
+  char stamp[40];
+  const std::int64_t us = t_ns / 1000;
+  std::snprintf(stamp, sizeof stamp, "(%lld.%06lld) ", static_cast<long long>(us / 1'000'000),
+                static_cast<long long>(us % 1'000'000));
+  out << stamp << sentence << '\n';
+}
+
+ControlMode control_mode(const fw::Telemetry& t) {
+  if (!t.controls_allowed) return ControlMode::off;
+  return t.cbf_active ? ControlMode::cbf : ControlMode::nominal;
+}
+
+// A fetch in flight: answered at due_ns.
+struct PendingFetch {
+  std::int64_t id;
+  std::int64_t due_ns;
+};
+
+}  // namespace
+
+LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& rec) {
+  vm::Scenario scenario = vm::load_scenario(o.scenario_path);
+  if (o.seed) scenario.seed = *o.seed;
+  if (o.duration_s) {
+    if (!(*o.duration_s > 0)) throw std::invalid_argument("duration must be > 0 s");
+    scenario.duration_s = *o.duration_s;
+  }
+  const vm::VehicleParams params = vm::params_for(scenario, o.params_path);
+  fw::Firmware firmware(firmware_config(o));
+  vm::Plant plant(scenario, params, vm::default_route(), o.epoch_ns);
+
+  vsl::PostingLog feed(feed_gantries(), vsl::PostingRules{});
+  const std::int64_t snapshot_period_ns = static_cast<std::int64_t>(std::llround(o.snapshot_period_s * 1e9));
+  const std::int64_t latency_ns = static_cast<std::int64_t>(std::llround(o.vsl_latency_s * 1e9));
+  if (snapshot_period_ns <= 0) throw std::invalid_argument("snapshot period must be > 0 s");
+  if (latency_ns < 0) throw std::invalid_argument("VSL latency must be >= 0 s");
+  std::string snapshot_json;        // the feed's current snapshot, serialised once per build
+  std::int64_t next_build_ns = o.epoch_ns;
+  std::uint64_t snapshot_version = 0, firmware_has_version = 0;
+  std::vector<PendingFetch> fetches;
+
+  LockstepResult result;
+  result.run.scenario = scenario.name;
+  result.run.seed = scenario.seed;
+  result.run.mode = "lockstep";
+  for (const auto& g : fw::Corridor::embedded().gantries()) result.gantries.push_back({g.id, g.mile_marker});
+
+  // The bus of one plant step: the car's frames and the firmware's, written in time order.
+  std::vector<can::Frame> step_frames;
+  const can::BusName bus_name(o.bus_name);
+  fw::FirmwareOutputs out;
+  bool started = false;
+  std::size_t next_frame = 0;  // plant frames of this step not yet given to the firmware
+
+  auto answer_fetches = [&](std::int64_t upto_ns) {
+    for (std::size_t i = 0; i < fetches.size();) {
+      if (fetches[i].due_ns > upto_ns) {
+        ++i;
+        continue;
+      }
+      fw::VslResponse r;
+      r.id = fetches[i].id;
+      if (firmware_has_version == snapshot_version) {
+        r.http_status = 304;  // If-None-Match with the current ETag
+        r.not_modified = true;
+      } else {
+        r.http_status = 200;
+        r.body = snapshot_json;
+        firmware_has_version = snapshot_version;
+        ++result.vsl_snapshots;
+      }
+      if (rec.vsl) {
+        *rec.vsl << "{\"t_ns\":" << fetches[i].due_ns << ",\"id\":" << r.id << ",\"status\":" << r.http_status;
+        if (!r.body.empty()) *rec.vsl << ",\"snapshot\":" << r.body;
+        *rec.vsl << "}\n";
+      }
+      firmware.on_vsl_response(r, fetches[i].due_ns);
+      fetches.erase(fetches.begin() + static_cast<long>(i));
+    }
+  };
+
+  while (plant.end() == vm::PlantEnd::running) {
+    const vm::PlantStep& ps = plant.step();
+    const std::int64_t now = plant.bus_time_ns();
+    step_frames.clear();
+
+    // Traffic operations post; the feed rebuilds its snapshot on its own period.
+    for (const auto& p : ps.postings) {
+      const std::int64_t at = o.epoch_ns + static_cast<std::int64_t>(std::llround(p.t * 1e9));
+      try {
+        feed.append(vsl::PostingRequest{p.gantry_id, p.mph, "bench", "traffic-ops"}, at);
+        ++result.postings;
+      } catch (const std::invalid_argument&) {
+        ++result.rejected_postings;  // the feed refuses what a real one would (unknown gantry, bad mph)
+      }
+    }
+    while (next_build_ns <= now) {
+      snapshot_json = vsl::to_json(feed.snapshot(next_build_ns));
+      ++snapshot_version;
+      next_build_ns += snapshot_period_ns;
+    }
+
+    // GPS sentences of this step (stamped with their epoch time, inside this step).
+    std::vector<std::pair<std::int64_t, std::string>> sentences;
+    for (const auto& fix : ps.fixes) {
+      const std::string both = vm::format_epoch(fix);
+      std::size_t start = 0;
+      while (start < both.size()) {
+        std::size_t end = both.find("\r\n", start);
+        if (end == std::string::npos) end = both.size();
+        if (end > start) sentences.emplace_back(fix.utc_ns, both.substr(start, end - start));
+        start = end + 2;
+      }
+    }
+    std::size_t next_sentence = 0;
+    next_frame = 0;
+
+    // Inputs stamped <= t reach the firmware before its step at t.
+    auto deliver_upto = [&](std::int64_t t) {
+      while (next_frame < ps.frames.size() && ps.frames[next_frame].t_ns <= t) {
+        firmware.on_frame(ps.frames[next_frame], ps.frames[next_frame].t_ns);
+        ++next_frame;
+      }
+      while (next_sentence < sentences.size() && sentences[next_sentence].first <= t) {
+        if (rec.gps) write_sentence(*rec.gps, sentences[next_sentence].first, sentences[next_sentence].second);
+        firmware.on_nmea(sentences[next_sentence].second, sentences[next_sentence].first);
+        ++next_sentence;
+      }
+      answer_fetches(t);
+    };
+
+    for (std::int64_t d = started ? firmware.next_deadline_ns() : o.epoch_ns; d <= now;
+         d = firmware.next_deadline_ns()) {
+      started = true;  // the first step starts the firmware's schedules at scenario time 0
+      deliver_upto(d);
+      firmware.step(d, out);
+      for (auto f : out.frames) {
+        f.bus = bus_name;
+        plant.on_frame(f);
+        step_frames.push_back(f);
+        if (f.id == 0x343 && !f.extended) ++result.acc_frames;
+        ++result.frames;
+      }
+      if (out.fetch) {
+        fetches.push_back({out.fetch->id, d + latency_ns});
+        ++result.vsl_fetches;
+      }
+    }
+    deliver_upto(now);
+
+    if (rec.bus) {
+      for (auto f : ps.frames) {
+        f.bus = bus_name;
+        step_frames.push_back(f);
+      }
+      std::stable_sort(step_frames.begin(), step_frames.end(),
+                       [](const can::Frame& a, const can::Frame& b) { return a.t_ns < b.t_ns; });
+      for (const auto& f : step_frames) rec.bus(f);
+    }
+    result.frames += ps.frames.size();
+
+    // The 10 Hz series: the plant's truth and the firmware's state at the same instant.
+    const vm::PlantState& st = plant.state();
+    if (std::llround(st.t_s * 100.0) % 10 == 0) {
+      const fw::Telemetry t = firmware.telemetry(now);
+      Sample s;
+      s.t_s = st.t_s;
+      s.mile_marker = st.mile_marker;
+      s.v = st.v_mps;
+      s.v_gr = t.v_gr;
+      s.ramp = t.ramp;
+      s.u_nom = t.u_nom;
+      s.u_safe = t.u_safe;
+      s.u_cmd = t.u_cmd;
+      s.mode = control_mode(t);
+      s.gantry = t.gantry;
+      s.lead_gap_m = st.lead_gap_m.value_or(kNaN);
+      s.lead_speed_mps = st.lead_speed_mps.value_or(kNaN);
+      s.pilot_v = st.pilot_speed_mps.value_or(kNaN);
+      s.engaged = t.controls_allowed;
+      s.in_corridor = t.in_corridor;
+      s.cbf_active = t.cbf_active && t.controls_allowed;
+      s.driver_intervened = st.driver_driving || st.cruise != vm::CruiseMode::engaged;
+      s.collision = plant.end() == vm::PlantEnd::collision;
+      s.time_gap_s = st.lead_gap_m && st.v_mps > 0.1 ? *st.lead_gap_m / st.v_mps : kNaN;
+      result.samples.push_back(s);
+    }
+  }
+
+  result.end_reason = plant.end_reason();
+  result.collision = plant.end() == vm::PlantEnd::collision;
+  result.run.simulated_s = plant.time_s();
+  AnalysisConfig cfg = o.analysis;
+  if (cfg.gantry_mile_markers.empty()) cfg.gantry_mile_markers = gantry_mile_markers(result.gantries);
+  result.analysis = analyse(result.samples, cfg);
+  return result;
+}
+
+void write_reports(const LockstepResult& r, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream j(dir / "report.json", std::ios::binary);
+    if (!j) throw std::runtime_error("cannot write " + (dir / "report.json").string());
+    j << report_json_text(make_report_json(r.run, r.analysis));
+  }
+  HtmlOptions h;
+  h.gantries = r.gantries;
+  std::ofstream html(dir / "report.html", std::ios::binary);
+  if (!html) throw std::runtime_error("cannot write " + (dir / "report.html").string());
+  html << make_report_html(r.run, r.analysis, r.samples, h);
+}
+
+LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto bus = can::open_log_writer((dir / "bus.log").string(), can::LogFormat::candump);
+  std::ofstream gps(dir / "gps.nmea", std::ios::binary);
+  std::ofstream vsl(dir / "vsl.jsonl", std::ios::binary);
+  if (!gps || !vsl) throw std::runtime_error("cannot write into " + dir.string());
+  LockstepRecorders rec;
+  rec.bus = [&](const can::Frame& f) { bus->write(f); };
+  rec.gps = &gps;
+  rec.vsl = &vsl;
+  LockstepResult r = run_lockstep(o, rec);
+  bus->close();
+  gps.close();
+  vsl.close();
+  write_timeseries_file(dir / "timeseries.csv", r.samples);
+  r.run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_reports(r, dir);
+  return r;
+}
+
+}  // namespace sail::bench
