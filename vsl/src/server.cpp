@@ -173,7 +173,38 @@ struct Server::Impl {
   int bound_port = -1;
   std::atomic<bool> listener_done{false};
 
-  std::atomic<std::shared_ptr<const Cached>> current;
+  // The served snapshot. Swapped under a mutex with a generation counter; each worker
+  // thread keeps its own copy of the pointer and re-reads it only when the generation
+  // moved, so the hot path is one relaxed atomic load. (std::atomic<shared_ptr> spins
+  // on a lock bit in libstdc++ 12: with 64 busy workers on 2 cores a preempted holder
+  // made others spin for whole time slices, hundreds of ms at p99.)
+  const std::uint64_t server_id = next_server_id++;
+  std::mutex current_mutex;
+  std::shared_ptr<const Cached> current_ptr;
+  std::atomic<std::uint64_t> generation{0};
+  static inline std::atomic<std::uint64_t> next_server_id{1};
+
+  // Valid until this thread's next call (the thread-local copy keeps it alive).
+  const Cached& load_current() {
+    struct Seen {
+      std::uint64_t server = 0, generation = 0;
+      std::shared_ptr<const Cached> snapshot;
+    };
+    thread_local Seen seen;
+    const std::uint64_t g = generation.load(std::memory_order_acquire);
+    if (seen.server != server_id || seen.generation != g || !seen.snapshot) {
+      std::lock_guard lk(current_mutex);
+      seen.snapshot = current_ptr;
+      seen.generation = generation.load(std::memory_order_relaxed);
+      seen.server = server_id;
+    }
+    return *seen.snapshot;
+  }
+  void store_current(std::shared_ptr<const Cached> c) {
+    std::lock_guard lk(current_mutex);
+    current_ptr = std::move(c);
+    generation.fetch_add(1, std::memory_order_release);
+  }
   std::mutex state_mutex;  // last_error, stop flags
   std::condition_variable state_cv;
   bool stopping = false, stopped = false, started = false;
@@ -200,7 +231,7 @@ struct Server::Impl {
       c->rows = Representation::of(to_rows_json(c->snapshot));
       c->built_at = std::chrono::steady_clock::now();
       c->build_s = std::chrono::duration<double>(c->built_at - t0).count();
-      current.store(std::move(c));
+      store_current(std::move(c));
       ++builds_ok;
       std::lock_guard lk(state_mutex);
       if (!last_error.empty()) cfg.log("snapshot build recovered");
@@ -235,7 +266,7 @@ struct Server::Impl {
   bool stale(const Cached& c) const { return age_s(c) > 3 * cfg.snapshot_period_s + 1; }
 
   void serve_document(const httplib::Request& req, httplib::Response& res, bool rows) {
-    auto c = current.load();
+    const Cached* c = &load_current();
     res.set_header("Cache-Control", "no-cache");  // revalidate every time: a speed limit must not be served stale
     res.set_header("Vary", "Accept-Encoding");
     res.set_header("X-Snapshot-Age-S", seconds_text(age_s(*c)));
@@ -304,7 +335,7 @@ struct Server::Impl {
   }
 
   void healthz(httplib::Response& res) {
-    auto c = current.load();
+    const Cached* c = &load_current();
     std::string err;
     {
       std::lock_guard lk(state_mutex);
@@ -334,7 +365,7 @@ struct Server::Impl {
   }
 
   void metrics(httplib::Response& res) {
-    auto c = current.load();
+    const Cached* c = &load_current();
     std::string out;
     out += "# HELP sail_vsl_requests_total HTTP requests answered, by endpoint and status code.\n";
     out += "# TYPE sail_vsl_requests_total counter\n";
