@@ -350,7 +350,9 @@ struct Firmware::Impl {
     const Gps2VslOutputs& g = gps.step(gin, dt);
     if (was_gps_ok && !g.gps_ok) {
       ++counters.gps_lost;
-      log(out, t, "GPS lost: no fix for " + std::to_string(cfg.gps2vsl.gps_timeout_s) + " s, leaving VSL mode");
+      char b[96];
+      std::snprintf(b, sizeof b, "GPS lost: no fix for %g s, leaving VSL mode", cfg.gps2vsl.gps_timeout_s);
+      log(out, t, b);
     } else if (!was_gps_ok && g.gps_ok && counters.gps_lost > 0) {
       log(out, t, "GPS back");
     }

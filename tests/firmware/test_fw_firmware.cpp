@@ -8,6 +8,8 @@
 
 #include "fw_test_util.hpp"
 #include "sail/can/integrity.hpp"
+#include "sail/can/dbc.hpp"
+#include "sail/firmware/embedded.hpp"
 #include "sail/firmware/firmware.hpp"
 
 namespace sail::fw {
@@ -215,6 +217,9 @@ TEST(FwFirmware, GpsLostLeavesVslMode) {
   EXPECT_EQ(h.fw->chain().mux_why, MuxReason::outside_corridor);
   EXPECT_EQ(h.fw->counters().gps_lost, 1u);
   EXPECT_EQ(h.lines.back().why_vsl, VslStatus::gps_lost);
+  int lost_lines = 0;
+  for (const auto& l : h.log) lost_lines += l.find("GPS lost: no fix for 2 s, leaving VSL mode") != std::string::npos;
+  EXPECT_EQ(lost_lines, 1);  // once per episode
 }
 
 TEST(FwFirmware, TelemetryFramesCarryTheState) {
@@ -298,6 +303,39 @@ TEST(FwFirmware, UnexpectedResponsesAreCounted) {
   EXPECT_EQ(h.fw->counters().vsl_timeouts, 1u);
   h.fw->on_vsl_response(VslResponse{asked, 200, h.vsl_body, {}, false}, h.t);
   EXPECT_EQ(h.fw->counters().vsl_unexpected, 3u);  // 99, the dropped one's -1, the late one
+}
+
+}  // namespace
+}  // namespace sail::fw
+
+namespace sail::fw {
+namespace {
+
+TEST(FwTelemetryDbc, ParsesStrictlyWithCycleTimesChecksumsAndChoices) {
+  can::DbcParseOptions strict;
+  strict.strict = true;
+  const can::Database db = can::parse_dbc_text(dbc::sail_firmware_text(), "sail_firmware.dbc", strict);
+  EXPECT_TRUE(db.warnings.empty());
+  ASSERT_EQ(db.messages.size(), 3u);
+  for (const auto& m : db.messages) {
+    EXPECT_GE(m.id, 0x6F0u);
+    EXPECT_LE(m.id, 0x6F2u);
+    EXPECT_EQ(project_codec().find(m.id, false), nullptr) << "id used by the RAV4 DBC: " << m.id;
+    ASSERT_TRUE(m.cycle_time_s.has_value());
+    EXPECT_DOUBLE_EQ(*m.cycle_time_s, 0.1);
+    EXPECT_EQ(can::checksum_scheme_for(m, ""), "toyota");
+  }
+  const can::Message* state = db.find("SAIL_FW_STATE");
+  ASSERT_NE(state, nullptr);
+  const can::Signal* why = state->find_signal("WHY_SETPOINT");
+  ASSERT_NE(why, nullptr);
+  for (MuxReason r : {MuxReason::controls_not_allowed, MuxReason::vsl, MuxReason::vsl_capped, MuxReason::outside_corridor,
+                      MuxReason::vsl_missing, MuxReason::vsl_stale})
+    EXPECT_EQ(*why->choice(static_cast<int>(r)), to_string(r));
+  const can::Signal* vsl = state->find_signal("WHY_VSL");
+  for (int k = 0; k <= 7; ++k) EXPECT_EQ(*vsl->choice(k), to_string(static_cast<VslStatus>(k)));
+  const can::Signal* eng = state->find_signal("WHY_ENGAGE");
+  for (int k = 0; k <= 8; ++k) EXPECT_EQ(*eng->choice(k), to_string(static_cast<EngagementReason>(k)));
 }
 
 }  // namespace
