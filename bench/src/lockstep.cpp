@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "sail/can/log.hpp"
 #include "sail/firmware/embedded.hpp"
 #include "sail/firmware/firmware.hpp"
@@ -72,7 +74,9 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     scenario.duration_s = *o.duration_s;
   }
   const vm::VehicleParams params = vm::params_for(scenario, o.params_path);
+  std::string result_config_json;
   fw::Firmware firmware(firmware_config(o));
+  result_config_json = firmware.config().to_json().dump();
   vm::Plant plant(scenario, params, vm::default_route(), o.epoch_ns);
 
   vsl::PostingLog feed(feed_gantries(), vsl::PostingRules{});
@@ -86,6 +90,8 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   std::vector<PendingFetch> fetches;
 
   LockstepResult result;
+  result.firmware_config_json = result_config_json;
+  result.epoch_ns = o.epoch_ns;
   result.run.scenario = scenario.name;
   result.run.seed = scenario.seed;
   result.run.mode = "lockstep";
@@ -98,31 +104,33 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   bool started = false;
   std::size_t next_frame = 0;  // plant frames of this step not yet given to the firmware
 
-  auto answer_fetches = [&](std::int64_t upto_ns) {
-    for (std::size_t i = 0; i < fetches.size();) {
-      if (fetches[i].due_ns > upto_ns) {
-        ++i;
-        continue;
-      }
-      fw::VslResponse r;
-      r.id = fetches[i].id;
-      if (firmware_has_version == snapshot_version) {
-        r.http_status = 304;  // If-None-Match with the current ETag
-        r.not_modified = true;
-      } else {
-        r.http_status = 200;
-        r.body = snapshot_json;
-        firmware_has_version = snapshot_version;
-        ++result.vsl_snapshots;
-      }
-      if (rec.vsl) {
-        *rec.vsl << "{\"t_ns\":" << fetches[i].due_ns << ",\"id\":" << r.id << ",\"status\":" << r.http_status;
-        if (!r.body.empty()) *rec.vsl << ",\"snapshot\":" << r.body;
-        *rec.vsl << "}\n";
-      }
-      firmware.on_vsl_response(r, fetches[i].due_ns);
-      fetches.erase(fetches.begin() + static_cast<long>(i));
+  // Answers the oldest fetch in flight (fetches are due in the order they were asked).
+  auto answer_fetch = [&]() {
+    const PendingFetch pf = fetches.front();
+    fetches.erase(fetches.begin());
+    fw::VslResponse r;
+    r.id = pf.id;
+    if (firmware_has_version == snapshot_version) {
+      r.http_status = 304;  // If-None-Match with the current ETag
+      r.not_modified = true;
+    } else {
+      r.http_status = 200;
+      r.body = snapshot_json;
+      firmware_has_version = snapshot_version;
+      ++result.vsl_snapshots;
     }
+    if (rec.vsl) {
+      *rec.vsl << "{\"t_ns\":" << pf.due_ns << ",\"id\":" << r.id << ",\"status\":" << r.http_status;
+      if (!r.body.empty()) {
+        // One line per response: the feed's text without its line breaks (JSON strings
+        // hold none, so this is the same JSON).
+        std::string line = r.body;
+        std::erase(line, '\n');
+        *rec.vsl << ",\"snapshot\":" << line;
+      }
+      *rec.vsl << "}\n";
+    }
+    firmware.on_vsl_response(r, pf.due_ns);
   };
 
   while (plant.end() == vm::PlantEnd::running) {
@@ -161,18 +169,26 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     std::size_t next_sentence = 0;
     next_frame = 0;
 
-    // Inputs stamped <= t reach the firmware before its step at t.
+    // Inputs stamped <= t reach the firmware before its step at t, in time order (ties:
+    // CAN, then GPS, then HTTP), the order replay_firmware() rebuilds from the recordings.
     auto deliver_upto = [&](std::int64_t t) {
-      while (next_frame < ps.frames.size() && ps.frames[next_frame].t_ns <= t) {
-        firmware.on_frame(ps.frames[next_frame], ps.frames[next_frame].t_ns);
-        ++next_frame;
+      for (;;) {
+        const std::int64_t tf = next_frame < ps.frames.size() ? ps.frames[next_frame].t_ns : INT64_MAX;
+        const std::int64_t tg = next_sentence < sentences.size() ? sentences[next_sentence].first : INT64_MAX;
+        const std::int64_t tv = fetches.empty() ? INT64_MAX : fetches.front().due_ns;
+        const std::int64_t first = std::min({tf, tg, tv});
+        if (first > t || first == INT64_MAX) return;
+        if (tf == first) {
+          firmware.on_frame(ps.frames[next_frame], tf);
+          ++next_frame;
+        } else if (tg == first) {
+          if (rec.gps) write_sentence(*rec.gps, tg, sentences[next_sentence].second);
+          firmware.on_nmea(sentences[next_sentence].second, tg);
+          ++next_sentence;
+        } else {
+          answer_fetch();
+        }
       }
-      while (next_sentence < sentences.size() && sentences[next_sentence].first <= t) {
-        if (rec.gps) write_sentence(*rec.gps, sentences[next_sentence].first, sentences[next_sentence].second);
-        firmware.on_nmea(sentences[next_sentence].second, sentences[next_sentence].first);
-        ++next_sentence;
-      }
-      answer_fetches(t);
     };
 
     for (std::int64_t d = started ? firmware.next_deadline_ns() : o.epoch_ns; d <= now;
@@ -274,6 +290,19 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
   write_timeseries_file(dir / "timeseries.csv", r.samples);
   r.run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_reports(r, dir);
+  nlohmann::json run;
+  run["format"] = "sail.bench_run/1";
+  run["scenario"] = r.run.scenario;
+  run["scenario_path"] = o.scenario_path;
+  run["seed"] = r.run.seed;
+  run["mode"] = r.run.mode;
+  run["epoch_ns"] = r.epoch_ns;
+  run["simulated_s"] = r.run.simulated_s;
+  run["snapshot_period_s"] = o.snapshot_period_s;
+  run["vsl_latency_s"] = o.vsl_latency_s;
+  run["firmware_config"] = nlohmann::json::parse(r.firmware_config_json);
+  std::ofstream rj(dir / "run.json", std::ios::binary);
+  rj << run.dump(2) << '\n';
   return r;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -12,7 +13,10 @@
 #include <vector>
 
 #include "sail/bench/bands.hpp"
+#include "sail/bench/from_log.hpp"
+#include "sail/bench/processes.hpp"
 #include "sail/bench/lockstep.hpp"
+#include "sail/bench/replay.hpp"
 #include "sail/vehicle_model/scenario.hpp"
 
 using namespace sail;
@@ -92,9 +96,163 @@ bench::LockstepOptions lockstep_options(const RunArgs& a) {
   return o;
 }
 
+// ---- real-time modes (processes, vm) and report DIR ----------------------------------
+
+// The summary table of a report rebuilt from a log (print_summary's layout).
+void print_log_summary(std::FILE* out, const bench::ReportFromLog& r, const fs::path& dir, const std::string& how) {
+  bench::LockstepResult l;
+  l.run = r.run;
+  l.analysis = r.analysis;
+  l.end_reason = how;
+  print_summary(out, l, dir);
+  if (!r.stats.has_plant_log)
+    std::fprintf(out, "(no plant log: pilot speed and lead gap are empty, so variability and the gap figures are null)\n");
+}
+
+// Prints each process that failed: its status and its last stderr lines.
+void print_process_problems(const bench::ProcessesResult& r) {
+  for (const auto& p : r.processes) {
+    if (p.ok) continue;
+    std::fprintf(stderr, "sail-bench: %s: %s%s%s\n", p.name.c_str(), p.status.c_str(),
+                 p.ended_early ? " (ended during the run)" : "", p.needed_sigkill ? " (did not stop on SIGINT: SIGKILL)" : "");
+    for (const auto& l : p.stderr_tail) std::fprintf(stderr, "    %s\n", l.c_str());
+  }
+  if (!r.problem.empty()) std::fprintf(stderr, "sail-bench: run failed: %s\n", r.problem.c_str());
+}
+
+bench::ProcessesOptions processes_options(const RunArgs& a, const std::string& mode) {
+  bench::ProcessesOptions o;
+  o.scenario_path = scenario_path(a.scenario);
+  o.seed = a.seed;
+  if (a.duration > 0) o.duration_s = a.duration;
+  o.params_path = a.params;
+  o.firmware_config_path = a.firmware_config;
+  o.mode = mode;
+  o.progress = !a.quiet;
+  return o;
+}
+
+int finish_processes(const bench::ProcessesResult& r, const RunArgs& a, const fs::path& dir) {
+  if (r.have_report && !a.quiet) print_log_summary(stdout, r.report, dir, "real time, " + std::to_string(r.processes.size()) + " processes");
+  if (!r.all_ok) {
+    print_process_problems(r);
+    return 1;
+  }
+  return r.report.analysis.safety.collisions > 0 ? 3 : 0;
+}
+
+// vm mode. On the host: tests/vm/run boots the guest and runs tests/vm/bench_run.sh, which
+// runs this same command in the guest (SAIL_VM=1 there), with the outputs written to the
+// run's read-write share and copied back into DIR (SAIL_VM_OUT_HOST). In the guest: the
+// processes mode on the guest's real vcan0, recorded by candump -L.
+int run_vm(const RunArgs& a, const fs::path& dir) {
+  const char* in_guest = std::getenv("SAIL_VM");
+  if (in_guest && std::string(in_guest) == "1") {
+    bench::ProcessesOptions o = processes_options(a, "vm");
+    o.bus = "socketcan:vcan0";
+    o.startup_timeout_s = 60;  // process start-up in a TCG guest takes seconds under load
+    return finish_processes(bench::run_processes_to_dir(o, dir), a, dir);
+  }
+  const fs::path source = fs::path(SAIL_BANDS_FILE).parent_path().parent_path();
+  const char* run_env = std::getenv("SAIL_VM_RUN");
+  const fs::path vm_run = run_env ? fs::path(run_env) : source / "tests/vm/run";
+  const fs::path guest_script = vm_run.parent_path() / "bench_run.sh";
+  if (!fs::exists(vm_run) || !fs::exists(guest_script))
+    throw std::runtime_error("no VM harness at " + vm_run.string() + " (set SAIL_VM_RUN to tests/vm/run)");
+  fs::create_directories(dir);
+  std::vector<std::string> args{"bash", vm_run.string(), guest_script.string(), bench::own_bin_dir().string(),
+                                fs::absolute(scenario_path(a.scenario)).string()};
+  auto add = [&](const char* flag, const std::string& v) { args.insert(args.end(), {flag, v}); };
+  if (a.seed) add("--seed", std::to_string(*a.seed));
+  if (a.duration > 0) add("--duration", fmt(a.duration, 3));
+  if (!a.params.empty()) add("--params", fs::absolute(a.params).string());
+  if (!a.firmware_config.empty()) add("--firmware-config", fs::absolute(a.firmware_config).string());
+  if (a.quiet) args.push_back("--quiet");
+  ::setenv("SAIL_VM_OUT_HOST", fs::absolute(dir).c_str(), 1);
+  if (!std::getenv("SAIL_VM_TIMEOUT")) {
+    const double duration = a.duration > 0 ? a.duration : vm::load_scenario(scenario_path(a.scenario)).duration_s;
+    ::setenv("SAIL_VM_TIMEOUT", std::to_string(static_cast<int>(duration) + 180).c_str(), 1);
+  }
+  if (!a.quiet) std::fprintf(stderr, "sail-bench: booting the VM (%s)\n", vm_run.c_str());
+  // The guest's stderr (progress, failures) is kept in DIR/logs/vm.stderr; its last lines
+  // are shown here. The summary is rebuilt on the host from the outputs that came back.
+  fs::create_directories(dir / "logs");
+  bench::ChildProcess vm_proc("tests/vm/run", args, dir / "logs" / "vm.stderr");
+  vm_proc.wait_for(std::chrono::hours(24));
+  const int rc = vm_proc.term_signal() ? 1 : vm_proc.exit_code();
+  if (rc != 0 && rc != 3) {
+    for (const auto& l : vm_proc.last_lines()) std::fprintf(stderr, "  vm: %s\n", l.c_str());
+    std::fprintf(stderr, "sail-bench: the vm run failed: tests/vm/run %s (124: guest timeout, 125: VM failure)\n",
+                 vm_proc.status_text().c_str());
+    return 1;
+  }
+  if (!a.quiet && fs::exists(dir / "report.json")) {
+    bench::ReportFromLogOptions o;
+    const nlohmann::json j = read_json((dir / "report.json").string());
+    o.scenario = j.value("scenario", "");
+    o.seed = j.value("seed", std::uint64_t{0});
+    o.mode = "vm";
+    o.wall_s = j.value("wall_s", 0.0);
+    print_log_summary(stdout, bench::report_from_log_dir(dir, o), dir, "real time in the VM, vcan0, candump -L");
+  }
+  return rc;
+}
+
+int cmd_run_real_time(const RunArgs& a) {
+  const std::string name = fs::path(scenario_path(a.scenario)).stem().string();
+  const fs::path dir = a.out.empty() ? fs::path("bench-out") / name : fs::path(a.out);
+  if (a.mode == "vm") return run_vm(a, dir);
+  return finish_processes(bench::run_processes_to_dir(processes_options(a, "processes"), dir), a, dir);
+}
+
+struct ReportArgs {
+  std::string dir, plant_log, scenario, mode, bands;
+  std::optional<std::uint64_t> seed;
+  bool quiet = false;
+};
+
+int cmd_report(const ReportArgs& a) {
+  bench::ReportFromLogOptions o;
+  // Rebuilding a run's folder keeps what its report.json said about the run.
+  const fs::path old = fs::path(a.dir) / "report.json";
+  if (fs::exists(old)) {
+    const nlohmann::json j = read_json(old.string());
+    if (j.contains("scenario") && j["scenario"].is_string()) o.scenario = j["scenario"].get<std::string>();
+    if (j.contains("seed") && j["seed"].is_number_unsigned()) o.seed = j["seed"].get<std::uint64_t>();
+    if (j.contains("mode") && j["mode"].is_string()) o.mode = j["mode"].get<std::string>();
+    if (j.contains("wall_s") && j["wall_s"].is_number()) o.wall_s = j["wall_s"].get<double>();
+  }
+  if (!a.scenario.empty()) o.scenario = a.scenario;
+  if (a.seed) o.seed = *a.seed;
+  if (!a.mode.empty()) o.mode = a.mode;
+  o.plant_log = a.plant_log;
+  const bench::ReportFromLog r = bench::report_from_log_dir(a.dir, o);
+  if (!r.stats.has_plant_log)
+    std::fprintf(stderr, "sail-bench: no plant log (%s/plant.csv or --plant-log): pilot speed and lead gap are empty\n",
+                 a.dir.c_str());
+  if (!a.quiet) {
+    std::printf("rebuilt from %s/bus.log: %llu frames (%llu SPEED, %llu telemetry, %llu ACC_CONTROL, %llu bad checksum)%s%s\n",
+                a.dir.c_str(), static_cast<unsigned long long>(r.stats.frames),
+                static_cast<unsigned long long>(r.stats.speed_frames),
+                static_cast<unsigned long long>(r.stats.telemetry_frames),
+                static_cast<unsigned long long>(r.stats.acc_frames),
+                static_cast<unsigned long long>(r.stats.bad_checksum), r.plant_log_path.empty() ? "" : " + ",
+                r.plant_log_path.c_str());
+    print_log_summary(stdout, r, a.dir, "rebuilt from the bus log");
+  }
+  if (a.bands.empty()) return 0;
+  // The figures against the bands of the report's scenario (real-time modes loosened).
+  const auto fails = bench::check_bands(read_json(a.bands), r.run.scenario, bench::make_report_json(r.run, r.analysis));
+  std::printf("%-20s %s  (mode %s, rise %d, fall %d, collisions %d, min time gap %s s)\n", r.run.scenario.c_str(),
+              fails.empty() ? "ok  " : "FAIL", r.run.mode.c_str(), r.analysis.rise.count, r.analysis.fall.count,
+              r.analysis.safety.collisions, fmt(r.analysis.safety.min_time_gap_s).c_str());
+  for (const auto& f : fails) std::printf("    %s\n", f.message.c_str());
+  if (!fails.empty()) std::printf("%zu figure(s) out of band (bands: %s)\n", fails.size(), a.bands.c_str());
+  return fails.empty() ? 0 : 1;
+}
+
 int cmd_run(const RunArgs& a) {
-  if (a.mode != "lockstep")
-    throw std::runtime_error("--mode " + a.mode + " is not available in this build (lockstep only so far)");
+  if (a.mode != "lockstep") return cmd_run_real_time(a);
   const bench::LockstepOptions o = lockstep_options(a);
   const std::string name = fs::path(o.scenario_path).stem().string();
   const fs::path dir = a.out.empty() ? fs::path("bench-out") / name : fs::path(a.out);
@@ -136,6 +294,58 @@ int cmd_check(const CheckArgs& a) {
   return failures ? 1 : 0;
 }
 
+struct ReplayArgs {
+  std::string log, gps, vsl, firmware_config, out;
+  std::optional<std::int64_t> start_ns;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int cmd_replay(const ReplayArgs& a) {
+  bench::ReplayOptions o;
+  fs::path log = a.log;
+  if (fs::is_directory(log)) log /= "bus.log";
+  o.bus_log = log;
+  const fs::path dir = log.parent_path().empty() ? fs::path(".") : log.parent_path();
+  // A bench run folder carries its other recordings and run.json beside the bus log.
+  nlohmann::json run;
+  if (fs::exists(dir / "run.json")) run = read_json((dir / "run.json").string());
+  if (!a.gps.empty()) o.gps = a.gps;
+  else if (fs::exists(dir / "gps.nmea")) o.gps = dir / "gps.nmea";
+  if (!a.vsl.empty()) o.vsl = a.vsl;
+  else if (fs::exists(dir / "vsl.jsonl")) o.vsl = dir / "vsl.jsonl";
+  if (!a.firmware_config.empty()) o.firmware_config_text = slurp(a.firmware_config);
+  else if (run.contains("firmware_config")) o.firmware_config_text = run["firmware_config"].dump();
+  if (!a.out.empty()) o.out = a.out;
+  if (a.start_ns) o.start_ns = a.start_ns;
+  else if (run.contains("epoch_ns")) o.start_ns = run["epoch_ns"].get<std::int64_t>();
+
+  const bench::ReplayResult r = bench::replay_firmware(o);
+  std::printf("replayed %s: %zu CAN frames, %zu NMEA sentences, %zu VSL responses in\n", o.bus_log.c_str(),
+              r.inputs_frames, r.inputs_sentences, r.inputs_vsl);
+  std::printf("ACC_CONTROL: %zu recorded, %zu replayed, %zu identical\n", r.recorded_frames, r.replayed_frames,
+              r.identical_frames);
+  std::printf("%-22s %14s\n", "signal", "max |error|");
+  for (const auto& s : r.signals) std::printf("%-22s %14.6g\n", s.signal.c_str(), s.max_abs_error);
+  if (r.first_telemetry_divergence)
+    std::printf("telemetry first differs: frame %zu (id 0x%X) at t = %.3f s\n", r.first_telemetry_divergence->index,
+                r.first_telemetry_divergence->id, r.first_telemetry_divergence->t_s);
+  if (r.first_divergence) {
+    const auto& d = *r.first_divergence;
+    std::printf("first divergence: frame %zu at t = %.3f s, %s: recorded %.6g, replayed %.6g\n", d.index, d.t_s,
+                d.signal.c_str(), d.recorded, d.replayed);
+    return 1;
+  }
+  std::printf("exact: the firmware reproduces the recorded ACC_CONTROL stream\n");
+  return r.exact() ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -169,10 +379,38 @@ int main(int argc, char** argv) {
   check->add_option("--out", ca.out, "also write each run's outputs into OUT/<scenario>");
   check->add_option("scenarios", ca.scenarios, "scenarios to check (default: every scenario of the bands file)");
 
+  ReplayArgs pa;
+  auto* replay = app.add_subcommand(
+      "replay", "feed a recorded drive's inputs (bus log, GPS, VSL responses) to the firmware core on their\n"
+                "recorded timing and diff its ACC_CONTROL stream against the recorded one; exit 1 on divergence");
+  replay->add_option("log", pa.log, "bus log (candump, libpanda or ASC), or a sail-bench run folder")->required();
+  replay->add_option("--gps", pa.gps, "NMEA log \"(seconds) sentence\" (default: gps.nmea beside the log)");
+  replay->add_option("--vsl", pa.vsl, "VSL responses (default: vsl.jsonl beside the log)");
+  replay->add_option("--firmware-config", pa.firmware_config,
+                     "firmware config JSON (default: the recorded run's, from run.json; else the defaults)");
+  replay->add_option("--out", pa.out, "write the replayed firmware frames (ACC_CONTROL, telemetry) to this candump log");
+  replay->add_option("--start-ns", pa.start_ns, "first firmware step, ns (default: run.json's epoch, else the first ACC_CONTROL)");
+
+  ReportArgs rpa;
+  auto* report = app.add_subcommand(
+      "report", "rebuild timeseries.csv, report.json and report.html of DIR from DIR/bus.log alone (SPEED,\n"
+                "ACC_CONTROL, the firmware's telemetry frames), plus DIR/plant.csv (sail-plant --log) when present\n"
+                "for pilot speed and lead gap; a log recorded on the real car gets the same analysis");
+  report->add_option("dir", rpa.dir, "folder holding bus.log (candump -L)")->required()->check(CLI::ExistingDirectory);
+  report->add_option("--plant-log", rpa.plant_log, "sail-plant --log CSV (default DIR/plant.csv when it exists; none: ignore it)");
+  report->add_option("--scenario", rpa.scenario, "scenario name in report.json (default: DIR/report.json's, else DIR's name)");
+  report->add_option("--seed", rpa.seed, "seed in report.json (default: DIR/report.json's, else 0)");
+  report->add_option("--mode", rpa.mode, "mode in report.json (default: DIR/report.json's, else log)");
+  report->add_option("--bands", rpa.bands, "also check the figures against this bands file (bench/bands.json format);\n"
+                                          "exit 1 when one is out of band")->check(CLI::ExistingFile);
+  report->add_flag("--quiet", rpa.quiet, "no summary table");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) return cmd_run(ra);
     if (*check) return cmd_check(ca);
+    if (*report) return cmd_report(rpa);
+    if (*replay) return cmd_replay(pa);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sail-bench: %s\n", e.what());
     return 2;

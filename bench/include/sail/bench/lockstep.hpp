@@ -63,6 +63,8 @@ struct LockstepResult {
   bool collision = false;
   std::uint64_t frames = 0;      // on the bus, both directions
   std::uint64_t acc_frames = 0;
+  std::string firmware_config_json;  // the effective firmware config (FirmwareConfig::to_json)
+  std::int64_t epoch_ns = 0;         // bus time of scenario time 0
   std::uint64_t vsl_fetches = 0, vsl_snapshots = 0, postings = 0, rejected_postings = 0;
 };
 
@@ -71,7 +73,8 @@ struct LockstepResult {
 LockstepResult run_lockstep(const LockstepOptions& options, const LockstepRecorders& recorders = {});
 
 // The files of a run in `dir` (created): bus.log (candump -L), gps.nmea, vsl.jsonl,
-// timeseries.csv, report.json, report.html. Times the run for wall_s.
+// timeseries.csv, report.json, report.html, and run.json (epoch, seed, scenario, the
+// effective firmware config: what `sail-bench replay` needs). Times the run for wall_s.
 LockstepResult run_lockstep_to_dir(const LockstepOptions& options, const std::filesystem::path& dir);
 
 // Writes report.json and report.html of a result into dir.

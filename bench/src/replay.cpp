@@ -1,0 +1,209 @@
+#include "sail/bench/replay.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "sail/can/codec.hpp"
+#include "sail/can/log.hpp"
+#include "sail/firmware/firmware.hpp"
+
+namespace sail::bench {
+
+namespace {
+
+constexpr std::uint32_t kAccControlId = 0x343;
+
+bool firmware_output(const can::Frame& f) {
+  return !f.extended && (f.id == kAccControlId || f.id == fw::kTelemetryStateId || f.id == fw::kTelemetrySpeedId ||
+                         f.id == fw::kTelemetryAccelId);
+}
+
+struct TimedLine {
+  std::int64_t t_ns;
+  std::string text;
+};
+
+// "(1637062200.100000) $GPRMC,..." -> (time, sentence); whole microseconds, exactly.
+std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path.string());
+  std::vector<TimedLine> out;
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    const std::size_t close = line.find(") ");
+    const std::size_t dot = line.find('.');
+    if (line[0] != '(' || close == std::string::npos || dot == std::string::npos || dot > close || close - dot != 7)
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) +
+                               ": expected \"(seconds.microseconds) sentence\"");
+    try {
+      const std::int64_t sec = std::stoll(line.substr(1, dot - 1));
+      const std::int64_t usec = std::stoll(line.substr(dot + 1, 6));
+      out.push_back({sec * 1'000'000'000LL + usec * 1000LL, line.substr(close + 2)});
+    } catch (const std::exception&) {
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": bad time stamp");
+    }
+  }
+  return out;
+}
+
+struct RecordedResponse {
+  std::int64_t t_ns;
+  fw::VslResponse response;
+};
+
+std::vector<RecordedResponse> read_vsl(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path.string());
+  std::vector<RecordedResponse> out;
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    try {
+      const auto j = nlohmann::json::parse(line);
+      RecordedResponse r;
+      r.t_ns = j.at("t_ns").get<std::int64_t>();
+      r.response.id = j.at("id").get<std::int64_t>();
+      r.response.http_status = j.at("status").get<int>();
+      r.response.not_modified = r.response.http_status == 304;
+      if (j.contains("snapshot")) r.response.body = j.at("snapshot").dump();
+      if (j.contains("error")) r.response.error = j.at("error").get<std::string>();
+      out.push_back(std::move(r));
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": " + e.what());
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+ReplayResult replay_firmware(const ReplayOptions& o) {
+  // The recorded bus: the car's frames are inputs, the firmware's ACC_CONTROL the reference.
+  std::vector<can::Frame> inputs, recorded, recorded_tel, replayed_tel;
+  {
+    auto reader = can::open_log_reader(o.bus_log.string());
+    while (auto f = reader->next()) {
+      if (firmware_output(*f)) {
+        if (f->id == kAccControlId) recorded.push_back(*f);
+        else recorded_tel.push_back(*f);
+      } else {
+        inputs.push_back(*f);
+      }
+    }
+  }
+  const std::vector<TimedLine> sentences = o.gps ? read_gps(*o.gps) : std::vector<TimedLine>{};
+  const std::vector<RecordedResponse> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<RecordedResponse>{};
+  if (recorded.empty() && !o.start_ns) throw std::runtime_error(o.bus_log.string() + ": no ACC_CONTROL frames to replay against");
+
+  ReplayResult result;
+  result.recorded_frames = recorded.size();
+  result.inputs_frames = inputs.size();
+  result.inputs_sentences = sentences.size();
+  result.inputs_vsl = responses.size();
+
+  fw::Firmware firmware(o.firmware_config_text.empty() ? fw::FirmwareConfig{}
+                                                       : fw::FirmwareConfig::from_text(o.firmware_config_text));
+  const std::int64_t start = o.start_ns.value_or(recorded.front().t_ns);
+  std::int64_t end = start;
+  if (!inputs.empty()) end = std::max(end, inputs.back().t_ns);
+  if (!recorded.empty()) end = std::max(end, recorded.back().t_ns + 999);  // the log keeps microseconds
+
+  std::size_t i_frame = 0, i_gps = 0, i_vsl = 0;
+  auto deliver_upto = [&](std::int64_t t) {
+    for (;;) {
+      const std::int64_t tf = i_frame < inputs.size() ? inputs[i_frame].t_ns : INT64_MAX;
+      const std::int64_t tg = i_gps < sentences.size() ? sentences[i_gps].t_ns : INT64_MAX;
+      const std::int64_t tv = i_vsl < responses.size() ? responses[i_vsl].t_ns : INT64_MAX;
+      const std::int64_t first = std::min({tf, tg, tv});
+      if (first > t || first == INT64_MAX) return;
+      if (tf == first) {
+        firmware.on_frame(inputs[i_frame], tf);
+        ++i_frame;
+      } else if (tg == first) {
+        firmware.on_nmea(sentences[i_gps].text, tg);
+        ++i_gps;
+      } else {
+        firmware.on_vsl_response(responses[i_vsl].response, tv);
+        ++i_vsl;
+      }
+    }
+  };
+
+  std::vector<can::Frame> replayed;
+  fw::FirmwareOutputs out;
+  std::unique_ptr<can::LogWriter> writer;
+  if (o.out) writer = can::open_log_writer(o.out->string(), can::LogFormat::candump);
+  const can::BusName bus = inputs.empty() ? can::BusName("can0") : inputs.front().bus;
+  // Inputs before the first step (the plant's first frames share its instant) go first.
+  for (std::int64_t d = start; d <= end; d = firmware.next_deadline_ns()) {
+    deliver_upto(d);
+    firmware.step(d, out);
+    for (auto f : out.frames) {
+      f.bus = bus;
+      if (writer) writer->write(f);
+      if (f.id == kAccControlId && !f.extended) replayed.push_back(f);
+      else replayed_tel.push_back(f);
+    }
+  }
+  result.replayed_frames = replayed.size();
+  if (writer) writer->close();
+  // The firmware's telemetry frames say which state diverged first (gantry, VSL, mode).
+  for (std::size_t k = 0; k < std::min(recorded_tel.size(), replayed_tel.size()); ++k) {
+    const can::Frame& r = recorded_tel[k];
+    const can::Frame& p = replayed_tel[k];
+    if (r.id != p.id || r.len != p.len || !std::equal(r.data.begin(), r.data.begin() + r.len, p.data.begin())) {
+      result.first_telemetry_divergence = TelemetryDivergence{k, static_cast<double>(r.t_ns - start) * 1e-9, r.id};
+      break;
+    }
+  }
+
+  // The diff: per signal max error over the common frames, and the first divergence.
+  const can::Codec& codec = fw::project_codec();
+  const can::CompiledMessage* acc = codec.find("ACC_CONTROL");
+  if (!acc) throw std::logic_error("the project DBC has no ACC_CONTROL");
+  for (std::size_t k = 0; k < acc->size(); ++k) result.signals.push_back({acc->signal(k).name, 0.0});
+  std::vector<double> a(acc->size()), b(acc->size());
+  const std::size_t common = std::min(recorded.size(), replayed.size());
+  for (std::size_t k = 0; k < common; ++k) {
+    const can::Frame& r = recorded[k];
+    const can::Frame& p = replayed[k];
+    codec.decode(*acc, r, a.data());
+    codec.decode(*acc, p, b.data());
+    bool same = true;
+    for (std::size_t s = 0; s < a.size(); ++s) {
+      const double err = std::fabs(a[s] - b[s]);
+      result.signals[s].max_abs_error = std::max(result.signals[s].max_abs_error, err);
+      if (a[s] != b[s]) {
+        same = false;
+        if (!result.first_divergence)
+          result.first_divergence = Divergence{k, static_cast<double>(r.t_ns - start) * 1e-9, acc->signal(s).name, a[s], b[s]};
+      }
+    }
+    // The log keeps microseconds: compare times at that resolution.
+    const bool same_time = r.t_ns / 1000 == p.t_ns / 1000;
+    if (!same_time && !result.first_divergence)
+      result.first_divergence = Divergence{k, static_cast<double>(r.t_ns - start) * 1e-9, "<timing>",
+                                           static_cast<double>(r.t_ns - start) * 1e-9,
+                                           static_cast<double>(p.t_ns - start) * 1e-9};
+    if (same && same_time && std::equal(r.data.begin(), r.data.begin() + r.len, p.data.begin()) && r.len == p.len)
+      ++result.identical_frames;
+  }
+  if (recorded.size() != replayed.size() && !result.first_divergence) {
+    result.first_divergence = Divergence{common,
+                                         common < recorded.size() ? static_cast<double>(recorded[common].t_ns - start) * 1e-9
+                                                                  : static_cast<double>(replayed[common].t_ns - start) * 1e-9,
+                                         "<count>", static_cast<double>(recorded.size()),
+                                         static_cast<double>(replayed.size())};
+  }
+  return result;
+}
+
+}  // namespace sail::bench
