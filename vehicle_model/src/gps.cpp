@@ -82,9 +82,16 @@ std::vector<GpsFix> GpsSensor::step(const GpsInput& input, double dt) {
   if (!std::isfinite(input.s_m) || !std::isfinite(input.speed_mps) || input.speed_mps < 0.0)
     throw std::invalid_argument("GpsSensor::step: expected a finite s and a speed >= 0, got s " +
                                 std::to_string(input.s_m) + " m, speed " + std::to_string(input.speed_mps) + " m/s");
-  // Time accumulates in double seconds (steps like 1/30 s do not drift); epochs are whole
-  // nanoseconds.
-  const double t_end_s = t_s_ + dt;
+  // Time is the start of a run of equal steps plus their count times the step (one
+  // rounding, so 70,960 steps of 10 ms end at 709.6 s, not 8 ns short of the 709.6 s fix,
+  // and steps like 1/30 s do not drift); epochs are whole nanoseconds.
+  if (dt != run_dt_) {
+    run_start_s_ = t_s_;
+    run_dt_ = dt;
+    run_steps_ = 0;
+  }
+  ++run_steps_;
+  const double t_end_s = run_start_s_ + static_cast<double>(run_steps_) * run_dt_;
   const std::int64_t t_end = std::llround(t_end_s * 1e9);
   std::vector<GpsFix> out;
   const double a = config_.noise_correlation_s > 0.0
