@@ -44,6 +44,10 @@ ChainOutputs ControlChain::step(const ChainInputs& in, double dt_s) {
   out.source = mux.source;
   out.mux_why = mux.why;
 
+  // Switch 1: while controls are not allowed the ramp sits on the measured speed itself
+  // (not rate-limited towards it), so engaging starts from the car's speed, never from a
+  // stale or initial value.
+  if (!mux_in.controls_allowed) ramp_.reset(in.v_mps);
   out.ramp_mps = ramp_.step(RampInputs{mux.v_gr_mps}, dt_s).value_mps;
   out.u_nom_mps2 = nominal_.step(NominalPInputs{out.ramp_mps, in.v_mps}, dt_s).u_nom_mps2;
 

@@ -141,7 +141,11 @@ TEST(FwChainInvariant, CommandWithinLimitsJerkLimitedAndRampWithinRates) {
       }
       ASSERT_EQ(o.mode == ControlMode::cbf, o.u_safe_mps2 < o.u_nom_mps2);
       ASSERT_DOUBLE_EQ(o.u_min_mps2, std::min(o.u_nom_mps2, o.u_safe_mps2));
-      if (!first) {
+      // Not allowed: the ramp sits on the measured speed (engaging starts from it); allowed:
+      // it moves within its rates from wherever it was.
+      if (!o.allowed) {
+        ASSERT_DOUBLE_EQ(o.ramp_mps, in.v_mps);
+      } else if (!first) {
         const double d = o.ramp_mps - prev_ramp;
         ASSERT_LE(d, cfg.ramp.up_rate_mps2 * dt + 1e-12);
         ASSERT_GE(d, -cfg.ramp.down_rate_mps2 * dt - 1e-12);
