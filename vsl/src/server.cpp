@@ -4,6 +4,8 @@
 #include <zlib.h>
 
 #include <array>
+#include <cctype>
+#include <cstdlib>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -452,7 +454,9 @@ struct Server::Impl {
       cfg.log(m);
       send_error(r, 500, m);
     });
-    http.set_logger([this](const httplib::Request& q, const httplib::Response& r) {
+    // Counted before the response is written (the logger runs after), so a client that
+    // reads /metrics right after an answer sees that answer counted.
+    http.set_post_routing_handler([this](const httplib::Request& q, httplib::Response& r) {
       ++requests[endpoint_of(q.path)][code_slot(r.status)];
     });
   }
