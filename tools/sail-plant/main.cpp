@@ -1,10 +1,20 @@
 // sail-plant: the RAV4 and its world against whatever controller is on the bus.
 #include <CLI/CLI.hpp>
 
+#include <curl/curl.h>
+
 #include <atomic>
+#include <cctype>
+#include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <deque>
+#include <fstream>
 #include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
 
 #include "sail/can/bus.hpp"
 #include "sail/can/clock.hpp"
@@ -21,7 +31,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
 struct Args {
-  std::string bus, gps, scenario, params, log, record, postings;
+  std::string bus, gps, scenario, params, log, record, postings, vsl_url, vsl_token_file, gps_log;
   bool realtime = false;
   double duration = 0;
 };
@@ -31,6 +41,132 @@ std::string opt(const std::optional<double>& v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3f", *v);
   return b;
+}
+
+std::string read_token(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the VSL token file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string t = ss.str();
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.pop_back();
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.front()))) t.erase(t.begin());
+  if (t.empty()) throw std::runtime_error(path + ": the VSL token file is empty");
+  return t;
+}
+
+// Posts the traffic operations' postings to sail-vsl (POST /vsl/postings, bearer token) on
+// its own thread: the real-time loop only queues a body, so a slow server (SQLite fsyncs
+// each POST) never delays the car's frames. One POST per plant step that has postings (a
+// JSON list), in order. Failures are logged and counted, not fatal: a real traffic
+// operations centre does not stop the traffic when its feed is down.
+class VslPoster {
+ public:
+  VslPoster(std::string base_url, std::string token)
+      : url_(std::move(base_url)), auth_("Authorization: Bearer " + token) {
+    while (!url_.empty() && url_.back() == '/') url_.pop_back();
+    url_ += "/vsl/postings";
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    worker_ = std::thread([this] { loop(); });
+  }
+  ~VslPoster() { finish(std::chrono::seconds(5)); }
+  VslPoster(const VslPoster&) = delete;
+  VslPoster& operator=(const VslPoster&) = delete;
+
+  void post(std::string body) {
+    {
+      std::lock_guard lk(mu_);
+      queue_.push_back(std::move(body));
+    }
+    cv_.notify_one();
+  }
+  // Sends what is queued (waiting at most `grace`), then stops the thread.
+  void finish(std::chrono::milliseconds grace) {
+    if (!worker_.joinable()) return;
+    {
+      std::unique_lock lk(mu_);
+      cv_done_.wait_for(lk, grace, [&] { return queue_.empty() && !busy_; });
+      stop_ = true;
+    }
+    cv_.notify_one();
+    worker_.join();
+    std::fprintf(stderr, "sail-plant: VSL postings: %llu POSTs accepted, %llu failed, %zu not sent\n",
+                 static_cast<unsigned long long>(ok_), static_cast<unsigned long long>(failed_), queue_.size());
+    curl_global_cleanup();
+  }
+
+ private:
+  void loop() {
+    CURL* curl = curl_easy_init();
+    curl_slist* headers = curl_slist_append(nullptr, "Content-Type: application/json");
+    headers = curl_slist_append(headers, auth_.c_str());
+    while (true) {
+      std::string body;
+      {
+        std::unique_lock lk(mu_);
+        cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
+        if (queue_.empty() || stop_) break;
+        body = std::move(queue_.front());
+        queue_.pop_front();
+        busy_ = true;
+      }
+      std::string response;
+      curl_easy_reset(curl);
+      curl_easy_setopt(curl, CURLOPT_URL, url_.c_str());
+      curl_easy_setopt(curl, CURLOPT_HTTPHEADER, headers);
+      curl_easy_setopt(curl, CURLOPT_POSTFIELDS, body.c_str());
+      curl_easy_setopt(curl, CURLOPT_POSTFIELDSIZE, static_cast<long>(body.size()));
+      curl_easy_setopt(curl, CURLOPT_CONNECTTIMEOUT_MS, 2000L);
+      curl_easy_setopt(curl, CURLOPT_TIMEOUT_MS, 5000L);
+      curl_easy_setopt(curl, CURLOPT_NOSIGNAL, 1L);
+      curl_easy_setopt(curl, CURLOPT_WRITEFUNCTION, +[](char* p, size_t sz, size_t n, void* ud) -> size_t {
+        static_cast<std::string*>(ud)->append(p, sz * n);
+        return sz * n;
+      });
+      curl_easy_setopt(curl, CURLOPT_WRITEDATA, &response);
+      const CURLcode rc = curl_easy_perform(curl);
+      long status = 0;
+      curl_easy_getinfo(curl, CURLINFO_RESPONSE_CODE, &status);
+      if (rc == CURLE_OK && status >= 200 && status < 300) {
+        ++ok_;
+      } else {
+        ++failed_;
+        while (!response.empty() && (response.back() == '\n' || response.back() == '\r')) response.pop_back();
+        std::fprintf(stderr, "sail-plant: POST %s failed: %s%s%s\n", url_.c_str(),
+                     rc != CURLE_OK ? curl_easy_strerror(rc) : ("HTTP " + std::to_string(status)).c_str(),
+                     response.empty() ? "" : ": ", response.c_str());
+      }
+      {
+        std::lock_guard lk(mu_);
+        busy_ = false;
+      }
+      cv_done_.notify_all();
+    }
+    curl_slist_free_all(headers);
+    curl_easy_cleanup(curl);
+  }
+
+  std::string url_, auth_;
+  std::mutex mu_;
+  std::condition_variable cv_, cv_done_;
+  std::deque<std::string> queue_;
+  bool stop_ = false, busy_ = false;
+  std::uint64_t ok_ = 0, failed_ = 0;  // touched by the worker only (read after join)
+  std::thread worker_;
+};
+
+// "(1637062200.100000) $GPRMC,...*hh": candump's time stamp, then the sentence.
+void write_sentences(std::FILE* out, std::int64_t t_ns, const std::string& both) {
+  const std::int64_t us = t_ns / 1000;
+  std::size_t start = 0;
+  while (start < both.size()) {
+    std::size_t end = both.find("\r\n", start);
+    if (end == std::string::npos) end = both.size();
+    if (end > start)
+      std::fprintf(out, "(%lld.%06lld) %.*s\n", static_cast<long long>(us / 1'000'000),
+                   static_cast<long long>(us % 1'000'000), static_cast<int>(end - start), both.data() + start);
+    start = end + 2;
+  }
 }
 
 int run(const Args& a) {
@@ -66,6 +202,17 @@ int run(const Args& a) {
     if (!postings) throw std::runtime_error(a.postings + ": cannot open for writing");
   }
 
+  std::FILE* gps_log = nullptr;
+  if (!a.gps_log.empty()) {
+    gps_log = std::fopen(a.gps_log.c_str(), "w");
+    if (!gps_log) throw std::runtime_error(a.gps_log + ": cannot open for writing");
+  }
+  std::unique_ptr<VslPoster> poster;
+  if (!a.vsl_url.empty()) {
+    if (a.vsl_token_file.empty()) throw std::invalid_argument("--vsl-url needs --vsl-token-file (sail-vsl serve's bearer token)");
+    poster = std::make_unique<VslPoster>(a.vsl_url, read_token(a.vsl_token_file));
+  }
+
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   const std::int64_t t0 = clock.now_ns();
@@ -94,10 +241,21 @@ int run(const Args& a) {
       }
       ++frames_sent;
     }
-    if (gps)
-      for (const auto& fix : out.fixes) gps->write(vm::format_epoch(fix));
+    if (gps || gps_log)
+      for (const auto& fix : out.fixes) {
+        const std::string both = vm::format_epoch(fix);
+        if (gps) gps->write(both);
+        if (gps_log) write_sentences(gps_log, fix.utc_ns, both);
+      }
     if (postings)
       for (const auto& p : out.postings) std::fprintf(postings, "{\"t_s\": %.3f, \"gantry\": %d, \"mph\": %d}\n", p.t, p.gantry_id, p.mph);
+    if (poster && !out.postings.empty()) {
+      std::string body = "[";
+      for (const auto& p : out.postings)
+        body += (body.size() > 1 ? ", " : "") + std::string("{\"gantry\": ") + std::to_string(p.gantry_id) +
+                ", \"mph\": " + std::to_string(p.mph) + ", \"source\": \"sail-plant\", \"operator\": \"traffic-ops\"}";
+      poster->post(body + "]");
+    }
     const vm::PlantState& s = plant.state();
     if (log && std::lround(s.t_s * 100) % 10 == 0)
       std::fprintf(log, "%.2f,%.4f,%.2f,%.3f,%.3f,%.3f,%s,%.3f,%d,%s,%s,%s,%d,%s\n", s.t_s, s.mile_marker, s.s_m, s.v_mps,
@@ -106,6 +264,8 @@ int run(const Args& a) {
                    opt(s.pilot_speed_mps).c_str(), s.lead_distance_can, s.cruise_fault.c_str());
   }
   if (recorder) recorder->close();
+  if (gps_log) std::fclose(gps_log);
+  if (poster) poster->finish(std::chrono::seconds(5));
   if (log && log != stdout) std::fclose(log);
   if (postings) std::fclose(postings);
   const vm::PlantState& s = plant.state();
@@ -126,6 +286,8 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  sail-plant --bus socketcan:can0 --gps pty:/tmp/gps --scenario vehicle_model/scenarios/i24_morning.json --realtime\n"
       "  sail-plant --scenario vehicle_model/scenarios/step_up.json --duration 60 --record plant.log --log state.csv\n"
+      "  sail-plant --bus udp://127.0.0.1:20000?peer=127.0.0.1:20001 --gps pty:/tmp/gps --realtime \\\n"
+      "      --scenario step_up.json --vsl-url http://127.0.0.1:8080 --vsl-token-file token   # postings to sail-vsl\n"
       "Exit status: 0 when the scenario or route ends, 3 after a collision, 1 on errors, 2 on usage errors.",
       "sail-plant"};
   app.set_version_flag("--version", std::string("sail-plant ") + SAIL_VERSION);
@@ -139,6 +301,11 @@ int main(int argc, char** argv) {
   app.add_option("--log", a.log, "10 Hz state CSV (t, mile marker, speed, command, cruise, lead...); - for stdout");
   app.add_option("--record", a.record, "Record the bus (the car's frames and what it receives) to a log (.log candump, .asc, .csv)");
   app.add_option("--postings", a.postings, "Write the traffic operations' VSL postings as JSON lines");
+  app.add_option("--vsl-url", a.vsl_url,
+                 "Also POST each step's postings to sail-vsl at this base URL (http://HOST:PORT; POST /vsl/postings,\n"
+                 "a JSON list, source sail-plant), from a thread of their own so the car's timing never waits");
+  app.add_option("--vsl-token-file", a.vsl_token_file, "File holding sail-vsl serve's bearer token (with --vsl-url)");
+  app.add_option("--gps-log", a.gps_log, "Write every NMEA sentence as \"(seconds) sentence\" lines (bench gps.nmea)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,136 @@
+// The bench's 10 Hz time series rebuilt from a recorded bus (sail-bench report DIR), so a
+// log from the real car, a processes/vm run or a lockstep run gets the same analysis.
+//
+// What comes from where:
+//   bus (always)     v from SPEED (the car's speedometer, km/h -> m/s); v_gr, ramp, u_nom,
+//                    u_safe, u_cmd, mode, gantry, in_corridor, cbf_active,
+//                    controls_allowed and the mile marker from the firmware's telemetry
+//                    frames SAIL_FW_STATE/SPEED/ACCEL (0x6F0-0x6F2, dbc/sail_firmware.dbc);
+//                    u_cmd from ACC_CONTROL's ACCEL_CMD when the log has no telemetry;
+//                    driver_intervened from PCM_CRUISE (CRUISE_ACTIVE, GAS_RELEASED) and
+//                    BRAKE_MODULE (BRAKE_PRESSED).
+//   plant log        (sail-plant --log, when given) pilot speed, lead gap and speed, the
+//                    true mile marker, collisions, and driver_intervened by the plant's
+//                    own rule (driver has the car, or cruise not engaged), as lockstep.
+// Without a plant log the lead gap, lead speed, time gap and pilot speed columns are empty:
+// the bus carries the radar's view, not the truth, and no pilot car at all. Then the
+// variability rows have no samples (their figures are null in report.json), safety has
+// min_gap_m and min_time_gap_s null and counts no collision (the bus cannot show one);
+// sail-bench report says so on stderr (FromLogStats::has_plant_log).
+//
+// Time: sample k is at t0 + k * 100 ms, holding the latest value of each signal at or
+// before that instant (zero-order hold), so a sample sees the telemetry frame stamped at
+// the same instant, as lockstep's samples see the firmware's state at the plant's step.
+// t0 is the first frame's time unless given. A plant log's t_s counts from the plant's
+// start, whose first frame (0.37 ms after its start) is the bus's first frame when the
+// plant records the bus; rows are matched to samples by the nearest 100 ms.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sail/bench/analysis.hpp"
+#include "sail/bench/report.hpp"
+#include "sail/bench/timeseries.hpp"
+#include "sail/can/frame.hpp"
+
+namespace sail::bench {
+
+// One line of sail-plant --log (10 Hz state CSV). Absent optionals are NaN.
+struct PlantLogRow {
+  double t_s = 0;
+  double mile_marker = kNaN;
+  double v_mps = kNaN;
+  std::string cruise;  // off, main_on, engaged, faulted
+  bool driver = false;
+  double lead_gap_m = kNaN;
+  double lead_speed_mps = kNaN;
+  double pilot_v_mps = kNaN;
+};
+
+// The header sail-plant writes, without the newline.
+std::string_view plant_log_header() noexcept;
+// Throws std::runtime_error "<source>:<line>: <what>" on a bad header or row.
+std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& source_name);
+
+struct FromLogOptions {
+  std::optional<std::int64_t> t0_ns;  // time zero; default the first frame's
+  double sample_period_s = 0.1;
+};
+
+struct FromLogStats {
+  std::uint64_t frames = 0;            // given to add()
+  std::uint64_t speed_frames = 0;      // SPEED decoded
+  std::uint64_t telemetry_frames = 0;  // SAIL_FW_* decoded
+  std::uint64_t acc_frames = 0;        // ACC_CONTROL decoded
+  std::uint64_t bad_checksum = 0;      // SPEED/telemetry/ACC_CONTROL frames ignored
+  std::uint64_t out_of_order = 0;      // frames older than the last sample (applied late)
+  bool has_plant_log = false;
+  std::int64_t t0_ns = 0;
+  std::int64_t last_ns = 0;            // the last frame's time
+};
+
+// Streams frames (in time order, as a log holds them) into 10 Hz samples. Pure: no I/O,
+// no clock; memory grows with the samples only, not with the frames.
+class SampleBuilder {
+ public:
+  explicit SampleBuilder(FromLogOptions options = {});
+  void add(const can::Frame& frame);
+  // Samples up to the last frame's time, with the plant log's columns merged (null:
+  // none). The builder is spent afterwards.
+  std::vector<Sample> finish(const std::vector<PlantLogRow>* plant_log = nullptr);
+  [[nodiscard]] const FromLogStats& stats() const noexcept { return stats_; }
+
+ private:
+  void emit_until(std::int64_t t_ns);
+  FromLogOptions options_;
+  FromLogStats stats_;
+  std::vector<Sample> samples_;
+  bool started_ = false;
+  std::int64_t next_sample_ns_ = 0;
+  std::int64_t period_ns_ = 100'000'000;
+  // Latest decoded values.
+  double v_ = kNaN, v_gr_ = kNaN, ramp_ = kNaN, u_nom_ = kNaN, u_safe_ = kNaN, u_cmd_ = kNaN;
+  double acc_cmd_ = kNaN, mile_marker_ = kNaN;
+  int gantry_ = kNoGantry;
+  bool allowed_ = false, in_corridor_ = false, cbf_ = false, telemetry_seen_ = false;
+  bool cruise_active_ = false, gas_pressed_ = false, brake_pressed_ = false;
+};
+
+// The samples of a frame sequence (convenience for tests and small logs).
+std::vector<Sample> samples_from_frames(const std::vector<can::Frame>& frames,
+                                        const std::vector<PlantLogRow>* plant_log = nullptr,
+                                        const FromLogOptions& options = {}, FromLogStats* stats = nullptr);
+
+// The corridor's gantries (the firmware's compiled-in table), for figures and analysis.
+std::vector<Gantry> corridor_gantries();
+
+// What a rebuilt report says about the run; what the log cannot say comes from here.
+struct ReportFromLogOptions {
+  std::string scenario;  // "" = the folder's name
+  std::uint64_t seed = 0;
+  std::string mode = "log";
+  std::optional<double> wall_s;  // default: the log's span (a real-time recording)
+  FromLogOptions from_log;
+  AnalysisConfig analysis;
+  std::string plant_log;  // "" = DIR/plant.csv when it exists; "none" = do not use one
+};
+
+struct ReportFromLog {
+  RunInfo run;
+  std::vector<Sample> samples;
+  Analysis analysis;
+  FromLogStats stats;
+  std::string plant_log_path;  // the one used, "" when none
+};
+
+// The I/O wrapper: reads DIR/bus.log (candump -L) and the plant log, writes
+// DIR/timeseries.csv, DIR/report.json and DIR/report.html. Throws std::runtime_error
+// naming the file on unreadable input and when the log has no SPEED frame at all.
+ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& options = {});
+
+}  // namespace sail::bench

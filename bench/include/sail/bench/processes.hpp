@@ -1,0 +1,141 @@
+// Processes mode (and the guest side of vm mode): the real programs as separate processes
+// in real time, as on the bench: sail-vsl serve (HTTP on loopback), sail-plant --realtime
+// and sail-firmware, talking CAN over a bus and NMEA over a pty.
+//
+// Topology (a udp:// endpoint has exactly one peer, cannelloni-style, so the loopback bus
+// is a pair and nothing else can listen in):
+//   udp       sail-plant udp://127.0.0.1:A?peer=127.0.0.1:B  <->  sail-firmware udp://B?peer=A.
+//             The plant records the bus (--record bus.log): every frame it sends at its
+//             send time and every frame it receives (ACC_CONTROL, the firmware's telemetry)
+//             at its receive time: the whole bus, as the pair is the whole bus. A third
+//             listener (sail-can record) would need a hub that udp:// does not have.
+//   socketcan:IFACE (vm mode, a real vcan0): plant and firmware both on IFACE, the bus
+//             recorded by can-utils `candump -L IFACE` into bus.log, kernel time stamps.
+//   GPS       sail-plant --gps pty:RUN/gps (the plant makes the pty and the link);
+//             sail-firmware --gps RUN/gps once the link exists. The plant also writes every
+//             sentence to gps.nmea (--gps-log).
+//   VSL       sail-vsl init (a fresh database of the corridor's gantries), then sail-vsl
+//             serve --listen 127.0.0.1:0 with a random bearer token (file mode 600); the
+//             port is read from its "serving http://..." line. The plant POSTs the traffic
+//             operations' postings itself (sail-plant --vsl-url --vsl-token-file), and the
+//             firmware fetches http://127.0.0.1:PORT/vsl/current.json.
+// Start order: vsl (ready when it prints its URL), [candump], plant, firmware (when the
+// GPS link exists). The run ends when the plant ends its scenario; then the firmware, the
+// recorder and the server get SIGINT, and SIGKILL after stop_grace_s. A process that ended
+// before it was told to (other than the plant finishing), or that did not exit 0 (the plant:
+// 0, or 3 after a collision), is reported with its status and its last stderr lines.
+//
+// Outputs in DIR: bus.log, plant.csv (sail-plant --log), gps.nmea, postings.jsonl,
+// telemetry.log (sail-firmware's state lines), logs/<program>.stderr, then timeseries.csv,
+// report.json, report.html rebuilt from bus.log and plant.csv (from_log.hpp). vsl.jsonl is
+// not written in this mode: the snapshots travel over HTTP inside sail-firmware.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <condition_variable>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sail/bench/from_log.hpp"
+
+namespace sail::bench {
+
+// One child process: argv[0] is the program's path (no PATH search unless it has no '/'),
+// stdin /dev/null, stdout to `stdout_path` ("" = /dev/null), stderr through a pipe that a
+// thread drains into `stderr_log` (the whole text) and a buffer of the last lines.
+class ChildProcess {
+ public:
+  ChildProcess(std::string name, std::vector<std::string> argv, const std::filesystem::path& stderr_log,
+               const std::string& stdout_path = "");
+  // SIGKILLs the child if it still runs, and reaps it.
+  ~ChildProcess();
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
+
+  [[nodiscard]] const std::string& name() const noexcept { return name_; }
+  [[nodiscard]] pid_t pid() const noexcept { return pid_; }
+  // Reaps without blocking; true when the child has ended.
+  bool poll();
+  // Waits until the child ends or `timeout` passes; true when it ended.
+  bool wait_for(std::chrono::milliseconds timeout);
+  void send_signal(int sig);
+  // SIGINT, up to `grace` for it to end, then SIGKILL. True when SIGINT was enough.
+  bool stop(std::chrono::milliseconds grace);
+  // Waits for a stderr line containing `needle`: the line, or nullopt when the child ended
+  // or `timeout` passed first.
+  std::optional<std::string> wait_for_line(const std::string& needle, std::chrono::milliseconds timeout);
+  // The last stderr lines (at most 20), oldest first; complete once the child has ended.
+  [[nodiscard]] std::vector<std::string> last_lines() const;
+
+  [[nodiscard]] bool ended() const noexcept { return ended_; }
+  [[nodiscard]] int exit_code() const noexcept { return exit_code_; }      // -1 when signalled
+  [[nodiscard]] int term_signal() const noexcept { return term_signal_; }  // 0 when exited
+  // "exit 0", "exit 3", "killed by SIGKILL", "running".
+  [[nodiscard]] std::string status_text() const;
+
+ private:
+  void drain(int fd, const std::filesystem::path& log_path);
+  void record_status(int status);
+  std::string name_;
+  pid_t pid_ = -1;
+  bool ended_ = false;
+  int exit_code_ = -1, term_signal_ = 0;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::string> lines_;
+  bool stderr_closed_ = false;
+  std::thread drainer_;
+};
+
+struct ProcessesOptions {
+  std::string scenario_path;
+  std::optional<std::uint64_t> seed;    // written into a copy of the scenario
+  std::optional<double> duration_s;     // sail-plant --duration
+  std::string params_path;              // sail-plant --params
+  std::string firmware_config_path;     // sail-firmware --config
+  std::string bin_dir;                  // sail-plant, sail-firmware, sail-vsl; "" = next to this program
+  std::string bus = "udp";              // "udp" (loopback pair) or "socketcan:IFACE" (candump records)
+  std::string mode = "processes";       // report.json's mode
+  double snapshot_period_s = 15.0;      // sail-vsl serve --snapshot-period (the feed's 15 s)
+  double startup_timeout_s = 15.0;      // for the server's URL and the GPS link
+  double stop_grace_s = 5.0;            // SIGINT to SIGKILL
+  AnalysisConfig analysis;
+  bool progress = true;                 // one line per step on stderr
+};
+
+struct ProcessOutcome {
+  std::string name;
+  std::string status;                      // ChildProcess::status_text()
+  bool ok = false;                         // ended as it should (see the file comment)
+  bool ended_early = false;                // ended before the run asked it to
+  bool needed_sigkill = false;
+  std::vector<std::string> stderr_tail;    // last lines, for a report of what went wrong
+};
+
+struct ProcessesResult {
+  ReportFromLog report;                    // rebuilt from bus.log (empty when there is none)
+  bool have_report = false;
+  std::vector<ProcessOutcome> processes;   // in start order
+  bool all_ok = false;
+  std::string problem;                     // why the run failed, "" when all_ok
+  double wall_s = 0;
+};
+
+// The directory of the running program (/proc/self/exe), where its sibling programs are.
+std::filesystem::path own_bin_dir();
+
+// Runs the scenario as processes and writes the outputs into dir (created). Throws
+// std::runtime_error for a missing program or a bad option; a process that fails is
+// reported in the result, not thrown.
+ProcessesResult run_processes_to_dir(const ProcessesOptions& options, const std::filesystem::path& dir);
+
+}  // namespace sail::bench

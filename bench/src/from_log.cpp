@@ -1,0 +1,353 @@
+#include "sail/bench/from_log.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <istream>
+#include <map>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "sail/can/codec.hpp"
+#include "sail/can/integrity.hpp"
+#include "sail/can/log.hpp"
+#include "sail/firmware/firmware.hpp"
+#include "sail/firmware/corridor.hpp"
+
+namespace sail::bench {
+
+namespace {
+
+constexpr std::string_view kPlantLogHeader =
+    "t_s,mile_marker,s_m,v_mps,a_mps2,cmd_mps2,cruise,set_speed_mps,driver,lead_gap_m,lead_speed_mps,pilot_v_mps,"
+    "lead_distance_can,fault";
+constexpr std::size_t kPlantLogFields = 14;
+
+constexpr std::uint32_t kSpeedId = 0xB4;        // SPEED (180)
+constexpr std::uint32_t kPcmCruiseId = 0x1D2;   // PCM_CRUISE (466)
+constexpr std::uint32_t kBrakeModuleId = 0x226; // BRAKE_MODULE (550)
+constexpr std::uint32_t kAccControlId = 0x343;  // ACC_CONTROL (835)
+constexpr std::int64_t kUSafeNoneRaw = 32767;   // SAIL_FW_ACCEL U_SAFE: no lead constrains
+
+// The compiled messages and the indexes of the signals read, looked up once.
+struct Plan {
+  const can::Codec* car = nullptr;
+  const can::Codec* tel = nullptr;
+  const can::CompiledMessage *speed, *pcm, *brake, *acc, *state, *tspeed, *accel;
+  int speed_v, pcm_active, pcm_gas_released, brake_pressed, acc_cmd;
+  int st_allowed, st_corridor, st_cbf, st_gantry, st_mm;
+  int sp_vgr, sp_ramp;
+  int ac_nom, ac_safe, ac_cmd;
+
+  static int must(const can::CompiledMessage* m, std::string_view signal) {
+    const int i = m->index_of(signal);
+    if (i < 0) throw std::logic_error("DBC has no signal " + std::string(signal) + " in " + m->message->name);
+    return i;
+  }
+  static const can::CompiledMessage* must(const can::Codec& c, std::uint32_t id) {
+    const auto* m = c.find(id, false);
+    if (!m) throw std::logic_error("DBC has no message " + std::to_string(id));
+    return m;
+  }
+
+  Plan() {
+    car = &fw::project_codec();
+    tel = &fw::telemetry_codec();
+    speed = must(*car, kSpeedId);
+    pcm = must(*car, kPcmCruiseId);
+    brake = must(*car, kBrakeModuleId);
+    acc = must(*car, kAccControlId);
+    state = must(*tel, fw::kTelemetryStateId);
+    tspeed = must(*tel, fw::kTelemetrySpeedId);
+    accel = must(*tel, fw::kTelemetryAccelId);
+    speed_v = must(speed, "SPEED");
+    pcm_active = must(pcm, "CRUISE_ACTIVE");
+    pcm_gas_released = must(pcm, "GAS_RELEASED");
+    brake_pressed = must(brake, "BRAKE_PRESSED");
+    acc_cmd = must(acc, "ACCEL_CMD");
+    st_allowed = must(state, "CONTROLS_ALLOWED");
+    st_corridor = must(state, "IN_CORRIDOR");
+    st_cbf = must(state, "CBF_ACTIVE");
+    st_gantry = must(state, "GANTRY_ID");
+    st_mm = must(state, "MILE_MARKER");
+    sp_vgr = must(tspeed, "V_GR");
+    sp_ramp = must(tspeed, "RAMP");
+    ac_nom = must(accel, "U_NOM");
+    ac_safe = must(accel, "U_SAFE");
+    ac_cmd = must(accel, "U_CMD");
+  }
+};
+
+const Plan& plan() {
+  static const Plan p;
+  return p;
+}
+
+// A message with a CHECKSUM signal carries the Toyota checksum in its last byte.
+bool checksum_ok(const can::CompiledMessage& m, const can::Frame& f) {
+  if (m.index_of("CHECKSUM") < 0) return true;
+  return f.len > 0 && f.data[f.len - 1] == can::toyota_checksum(f);
+}
+
+std::vector<std::string_view> split_csv(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    if (comma == std::string_view::npos || out.size() + 1 == kPlantLogFields) {
+      out.push_back(line.substr(start));  // the last field (fault) may hold commas
+      return out;
+    }
+    out.push_back(line.substr(start, comma - start));
+    start = comma + 1;
+  }
+}
+
+}  // namespace
+
+std::string_view plant_log_header() noexcept { return kPlantLogHeader; }
+
+std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& source) {
+  std::vector<PlantLogRow> rows;
+  std::string line;
+  std::uint64_t n = 0;
+  auto fail = [&](const std::string& what) {
+    throw std::runtime_error(source + ":" + std::to_string(n) + ": " + what);
+  };
+  auto number = [&](std::string_view field, const char* name, bool optional) {
+    if (field.empty()) {
+      if (!optional) fail(std::string("empty ") + name);
+      return kNaN;
+    }
+    const std::string text(field);
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() + text.size()) fail(std::string("bad ") + name + " \"" + text + "\"");
+    return v;
+  };
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (n == 1) {
+      if (line != kPlantLogHeader) fail("not a sail-plant --log header (expected \"" + std::string(kPlantLogHeader) + "\")");
+      continue;
+    }
+    if (line.empty()) continue;
+    const auto f = split_csv(line);
+    if (f.size() != kPlantLogFields)
+      fail("expected " + std::to_string(kPlantLogFields) + " fields, got " + std::to_string(f.size()));
+    PlantLogRow r;
+    r.t_s = number(f[0], "t_s", false);
+    r.mile_marker = number(f[1], "mile_marker", true);
+    r.v_mps = number(f[3], "v_mps", false);
+    r.cruise = std::string(f[6]);
+    if (f[8] != "0" && f[8] != "1") fail("bad driver \"" + std::string(f[8]) + "\" (0 or 1)");
+    r.driver = f[8] == "1";
+    r.lead_gap_m = number(f[9], "lead_gap_m", true);
+    r.lead_speed_mps = number(f[10], "lead_speed_mps", true);
+    r.pilot_v_mps = number(f[11], "pilot_v_mps", true);
+    rows.push_back(std::move(r));
+  }
+  if (n == 0) fail("empty file (no header)");
+  return rows;
+}
+
+SampleBuilder::SampleBuilder(FromLogOptions options) : options_(options) {
+  if (!(options_.sample_period_s > 0)) throw std::invalid_argument("sample period must be > 0 s");
+  period_ns_ = static_cast<std::int64_t>(std::llround(options_.sample_period_s * 1e9));
+  (void)plan();  // the DBCs parse here, not inside the first add()
+}
+
+void SampleBuilder::emit_until(std::int64_t t_ns) {
+  // Samples strictly before t_ns: a frame stamped at a sample's instant belongs to it.
+  while (next_sample_ns_ < t_ns) {
+    Sample s;
+    s.t_s = static_cast<double>(next_sample_ns_ - stats_.t0_ns) * 1e-9;
+    s.mile_marker = mile_marker_;
+    s.v = v_;
+    s.v_gr = v_gr_;
+    s.ramp = ramp_;
+    s.u_nom = u_nom_;
+    s.u_safe = u_safe_;
+    s.u_cmd = telemetry_seen_ ? u_cmd_ : acc_cmd_;
+    s.mode = !allowed_ ? ControlMode::off : cbf_ ? ControlMode::cbf : ControlMode::nominal;
+    s.gantry = gantry_;
+    s.engaged = allowed_;
+    s.in_corridor = in_corridor_;
+    s.cbf_active = cbf_ && allowed_;
+    s.driver_intervened = !cruise_active_ || gas_pressed_ || brake_pressed_;
+    samples_.push_back(s);
+    next_sample_ns_ += period_ns_;
+  }
+}
+
+void SampleBuilder::add(const can::Frame& f) {
+  ++stats_.frames;
+  if (!started_) {
+    started_ = true;
+    stats_.t0_ns = options_.t0_ns.value_or(f.t_ns);
+    // Sample 1 is the first, as lockstep's first sample is after the plant's first 100 ms.
+    next_sample_ns_ = stats_.t0_ns + period_ns_;
+  }
+  if (f.t_ns < next_sample_ns_ - period_ns_) ++stats_.out_of_order;
+  emit_until(f.t_ns);
+  if (f.t_ns > stats_.last_ns) stats_.last_ns = f.t_ns;
+  if (f.extended || f.rtr || f.error) return;
+
+  const Plan& p = plan();
+  double v[64];
+  std::int64_t raw[64];
+  auto decode = [&](const can::Codec& c, const can::CompiledMessage& m) {
+    if (!checksum_ok(m, f)) {
+      ++stats_.bad_checksum;
+      return false;
+    }
+    return c.decode(m, f, v, nullptr, raw) == can::DecodeStatus::ok;
+  };
+  switch (f.id) {
+    case kSpeedId:
+      if (decode(*p.car, *p.speed)) {
+        v_ = v[p.speed_v] / 3.6;
+        ++stats_.speed_frames;
+      }
+      break;
+    case kPcmCruiseId:
+      if (decode(*p.car, *p.pcm)) {
+        cruise_active_ = v[p.pcm_active] != 0;
+        gas_pressed_ = v[p.pcm_gas_released] == 0;
+      }
+      break;
+    case kBrakeModuleId:
+      if (decode(*p.car, *p.brake)) brake_pressed_ = v[p.brake_pressed] != 0;
+      break;
+    case kAccControlId:
+      if (decode(*p.car, *p.acc)) {
+        acc_cmd_ = v[p.acc_cmd];
+        ++stats_.acc_frames;
+      }
+      break;
+    case fw::kTelemetryStateId:
+      if (decode(*p.tel, *p.state)) {
+        allowed_ = v[p.st_allowed] != 0;
+        in_corridor_ = v[p.st_corridor] != 0;
+        cbf_ = v[p.st_cbf] != 0;
+        gantry_ = static_cast<int>(raw[p.st_gantry]);
+        // 0 is the firmware's "unknown" (no fix, or off the centre line).
+        mile_marker_ = raw[p.st_mm] == 0 ? kNaN : v[p.st_mm];
+        telemetry_seen_ = true;
+        ++stats_.telemetry_frames;
+      }
+      break;
+    case fw::kTelemetrySpeedId:
+      if (decode(*p.tel, *p.tspeed)) {
+        v_gr_ = v[p.sp_vgr];
+        ramp_ = v[p.sp_ramp];
+        ++stats_.telemetry_frames;
+      }
+      break;
+    case fw::kTelemetryAccelId:
+      if (decode(*p.tel, *p.accel)) {
+        u_nom_ = v[p.ac_nom];
+        u_safe_ = raw[p.ac_safe] == kUSafeNoneRaw ? INFINITY : v[p.ac_safe];
+        u_cmd_ = v[p.ac_cmd];
+        telemetry_seen_ = true;
+        ++stats_.telemetry_frames;
+      }
+      break;
+    default:
+      break;
+  }
+}
+
+std::vector<Sample> SampleBuilder::finish(const std::vector<PlantLogRow>* plant_log) {
+  if (started_) emit_until(stats_.last_ns + 1);
+  if (plant_log) {
+    stats_.has_plant_log = true;
+    std::unordered_map<long long, const PlantLogRow*> by_tick;
+    for (const auto& r : *plant_log) by_tick[std::llround(r.t_s / options_.sample_period_s)] = &r;
+    for (auto& s : samples_) {
+      const auto it = by_tick.find(std::llround(s.t_s / options_.sample_period_s));
+      if (it == by_tick.end()) continue;
+      const PlantLogRow& r = *it->second;
+      if (std::isfinite(r.mile_marker)) s.mile_marker = r.mile_marker;
+      s.lead_gap_m = r.lead_gap_m;
+      s.lead_speed_mps = r.lead_speed_mps;
+      s.pilot_v = r.pilot_v_mps;
+      s.driver_intervened = r.driver || r.cruise != "engaged";
+      s.collision = std::isfinite(r.lead_gap_m) && r.lead_gap_m <= 0;
+      s.time_gap_s = std::isfinite(r.lead_gap_m) && r.v_mps > 0.1 ? r.lead_gap_m / r.v_mps : kNaN;
+    }
+  }
+  return std::move(samples_);
+}
+
+std::vector<Sample> samples_from_frames(const std::vector<can::Frame>& frames, const std::vector<PlantLogRow>* plant_log,
+                                        const FromLogOptions& options, FromLogStats* stats) {
+  SampleBuilder b(options);
+  for (const auto& f : frames) b.add(f);
+  auto samples = b.finish(plant_log);
+  if (stats) *stats = b.stats();
+  return samples;
+}
+
+std::vector<Gantry> corridor_gantries() {
+  std::vector<Gantry> out;
+  for (const auto& g : fw::Corridor::embedded().gantries()) out.push_back({g.id, g.mile_marker});
+  return out;
+}
+
+ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& o) {
+  namespace fs = std::filesystem;
+  const fs::path bus_path = dir / "bus.log";
+  if (!fs::exists(bus_path)) throw std::runtime_error("no " + bus_path.string());
+  ReportFromLog out;
+
+  can::LogReadOptions ro;
+  ro.format = can::LogFormat::candump;
+  auto reader = can::open_log_reader(bus_path.string(), ro);
+  SampleBuilder builder(o.from_log);
+  while (auto f = reader->next()) builder.add(*f);
+
+  std::vector<PlantLogRow> plant;
+  if (o.plant_log != "none") {
+    const fs::path p = o.plant_log.empty() ? dir / "plant.csv" : fs::path(o.plant_log);
+    if (!o.plant_log.empty() || fs::exists(p)) {
+      std::ifstream in(p, std::ios::binary);
+      if (!in) throw std::runtime_error("cannot open plant log " + p.string());
+      plant = read_plant_log(in, p.string());
+      out.plant_log_path = p.string();
+    }
+  }
+  out.samples = builder.finish(out.plant_log_path.empty() ? nullptr : &plant);
+  out.stats = builder.stats();
+  if (out.stats.speed_frames == 0)
+    throw std::runtime_error(bus_path.string() + ": no SPEED frame (0xB4) in " + std::to_string(out.stats.frames) +
+                             " frames: not a log of the car's bus");
+
+  out.run.scenario = o.scenario.empty() ? fs::absolute(dir).lexically_normal().filename().string() : o.scenario;
+  if (out.run.scenario.empty()) out.run.scenario = fs::absolute(dir).lexically_normal().parent_path().filename().string();
+  out.run.seed = o.seed;
+  out.run.mode = o.mode;
+  out.run.simulated_s = out.samples.empty() ? 0.0 : out.samples.back().t_s;
+  out.run.wall_s = o.wall_s.value_or(static_cast<double>(out.stats.last_ns - out.stats.t0_ns) * 1e-9);
+
+  const std::vector<Gantry> gantries = corridor_gantries();
+  AnalysisConfig cfg = o.analysis;
+  if (cfg.gantry_mile_markers.empty()) cfg.gantry_mile_markers = gantry_mile_markers(gantries);
+  out.analysis = analyse(out.samples, cfg);
+
+  write_timeseries_file(dir / "timeseries.csv", out.samples);
+  {
+    std::ofstream j(dir / "report.json", std::ios::binary);
+    if (!j) throw std::runtime_error("cannot write " + (dir / "report.json").string());
+    j << report_json_text(make_report_json(out.run, out.analysis));
+  }
+  HtmlOptions h;
+  h.gantries = gantries;
+  std::ofstream html(dir / "report.html", std::ios::binary);
+  if (!html) throw std::runtime_error("cannot write " + (dir / "report.html").string());
+  html << make_report_html(out.run, out.analysis, out.samples, h);
+  return out;
+}
+
+}  // namespace sail::bench
