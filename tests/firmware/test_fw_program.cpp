@@ -126,7 +126,9 @@ TEST(FwIntegrationProgram, RunsOnUdpAndStopsCleanlyOnSigterm) {
   ASSERT_GE(running.size(), 40u) << err;
   const double mean =
       static_cast<double>(running.back().t_ns - running.front().t_ns) / static_cast<double>(running.size() - 1);
-  EXPECT_NEAR(mean, 1e9 / 30.0, 1e9 / 30.0 * 0.02) << "mean ACC_CONTROL period on loopback";
+  // A loose band: this runs in real time on a shared machine (the exact 30 Hz +-2% check
+  // is frame by frame in FwIntegration.SimBusAndHttpServerThroughOutages).
+  EXPECT_NEAR(mean, 1e9 / 30.0, 1e9 / 30.0 * 0.10) << "mean ACC_CONTROL period on loopback";
   ASSERT_EQ(cancel.size(), 15u);
   for (const auto& f : cancel) EXPECT_EQ(test::decode(f).at("ACCEL_CMD"), 0.0);
   EXPECT_GE(telemetry_frames, 3u * 15);
