@@ -8,6 +8,10 @@ namespace sail::bench {
 
 namespace {
 
+// Below this the pilot's speed is constant up to rounding (a cruise-controlled or free-flow
+// pilot): there is no variability to reduce, and dividing by it gives absurd percentages.
+constexpr double kMinPilotCv = 1e-6;
+
 bool is_active(const Sample& s) { return s.engaged && s.in_corridor && std::isfinite(s.v_gr); }
 
 // +1 when mile markers grow along the run (eastbound), -1 when they fall (westbound, the
@@ -202,7 +206,7 @@ std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, cons
     row.pilot_std_mps = p.std;
     row.ego_mean_mps = e.mean;
     row.ego_std_mps = e.std;
-    if (row.samples > 0 && p.mean != 0 && e.mean != 0 && p.std != 0) {
+    if (row.samples > 0 && p.mean > 0 && e.mean > 0 && p.std / p.mean >= kMinPilotCv) {
       const double cv_pilot = p.std / p.mean, cv_ego = e.std / e.mean;
       row.reduction_pct = 100.0 * (1.0 - cv_ego / cv_pilot);
     }

@@ -250,6 +250,21 @@ TEST(BenchVariability, HandComputedSegments) {
   EXPECT_TRUE(std::isnan(rows[2].reduction_pct));
 }
 
+TEST(BenchVariability, APilotAtConstantSpeedHasNothingToReduce) {
+  std::vector<Sample> s;
+  for (int k = 0; k < 10; ++k) {
+    Sample x = active_sample(k, 26.0 + 0.1 * (k % 2), 26.0);
+    x.pilot_v = 29.0576 + (k == 3 ? 4e-15 : 0.0);  // rounding noise only
+    s.push_back(x);
+  }
+  const auto rows = variability(s, {{"all", 71.0, 69.0}});
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].samples, 10);
+  EXPECT_GT(rows[0].pilot_std_mps, 0.0);
+  EXPECT_NEAR(rows[0].ego_std_mps, 0.05, 1e-12);
+  EXPECT_TRUE(std::isnan(rows[0].reduction_pct));
+}
+
 TEST(BenchVariability, DefaultSegmentsAreThirdsInTravelDirection) {
   const auto segs = default_segments(variability_series());
   ASSERT_EQ(segs.size(), 3u);

@@ -87,8 +87,8 @@ struct DurationStats {
 // deviations over the samples in the segment that have both speeds (the pilot's speed at
 // the same instants, binned by the ego's position). reduction_pct = 100 (1 - CV_ego /
 // CV_pilot) with CV = std / mean: positive when the ego's speed varies less, relative to
-// its mean, than the pilot's (the paper's 10-25%). NaN when undefined (no samples, zero
-// pilot CV).
+// its mean, than the pilot's (the paper's 10-25%). NaN when undefined (no samples, or a
+// pilot CV below 1e-6: a pilot at constant speed up to rounding has nothing to reduce).
 struct VariabilityRow {
   std::string segment;
   int samples = 0;
