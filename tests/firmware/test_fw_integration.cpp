@@ -2,7 +2,16 @@
 // server through the real VslClient (libcurl): snapshots that change, go down (500,
 // slow, truncated, malformed) and come back. The ACC_CONTROL stream on the bus is checked
 // frame by frame.
+#include <arpa/inet.h>
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <stdlib.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
 
 #include <cmath>
 #include <vector>
@@ -187,6 +196,88 @@ TEST(FwIntegration, GpsReaderSkipsGarbageAndCountsOverlongLines) {
   EXPECT_EQ(fw.counters().nmea_malformed, 1u);
   EXPECT_THROW(GpsReader("bogus:thing"), std::invalid_argument);
   EXPECT_THROW(GpsReader("serial:/dev/ttyS0?baud=1234"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sail::fw
+
+namespace sail::fw {
+namespace {
+
+std::vector<std::string> poll_for(GpsReader& r, std::size_t want) {
+  std::vector<std::string> lines;
+  for (int i = 0; i < 200 && lines.size() < want; ++i) {
+    r.poll(static_cast<std::int64_t>(i) * 20 * test::kMs + 2 * test::kS, lines);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return lines;
+}
+
+TEST(FwIntegration, GpsReaderOnAPty) {
+  const int master = posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(grantpt(master), 0);
+  ASSERT_EQ(unlockpt(master), 0);
+  const std::string slave = ptsname(master);
+  GpsReader reader("pty:" + slave);
+  const std::string text = test::rmc(36.0, -86.6) + "\r\n" + test::gga(36.0, -86.6) + "\r\n";
+  ASSERT_EQ(write(master, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+  const auto lines = poll_for(reader, 2);
+  close(master);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[1], test::gga(36.0, -86.6));
+}
+
+TEST(FwIntegration, GpsReaderOnTcpReconnects) {
+  const int listener = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(listener, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(listen(listener, 4), 0);
+  socklen_t len = sizeof a;
+  getsockname(listener, reinterpret_cast<sockaddr*>(&a), &len);
+  GpsReader reader("tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port)));
+  std::vector<std::string> lines;
+  reader.poll(0, lines);  // connects (the listener's backlog accepts it)
+  for (int round = 0; round < 2; ++round) {
+    const int c = accept(listener, nullptr, nullptr);
+    ASSERT_GE(c, 0);
+    const std::string text = test::rmc(36.0 + round, -86.6) + "\r\n";
+    ASSERT_EQ(write(c, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+    const auto got = poll_for(reader, 1);
+    ASSERT_EQ(got.size(), 1u) << "round " << round;
+    EXPECT_EQ(got[0], test::rmc(36.0 + round, -86.6));
+    close(c);  // the server goes away; the reader reconnects a second later
+    std::vector<std::string> none;
+    reader.poll(3 * test::kS, none);
+    reader.poll(5 * test::kS, none);
+  }
+  close(listener);
+  EXPECT_GE(reader.stats().reconnects, 1u);
+}
+
+TEST(FwIntegration, OriginalRowFormatDrivesTheFirmware) {
+  Firmware fw;
+  test::ScriptedCar car;
+  double mm = 60.30;
+  std::int64_t t = 0;
+  FirmwareOutputs out;
+  for (; t < 5 * test::kS; t += 10 * test::kMs) {
+    mm -= car.v_mps * 0.01 / kMetresPerMile;
+    for (const auto& f : car.frames_until(t)) fw.on_frame(f, f.t_ns);
+    if (t % (100 * test::kMs) == 0) {
+      const LatLon p = fw.corridor().point_at(mm);
+      fw.on_nmea(test::rmc(p.lat_deg, p.lon_deg), t);
+    }
+    fw.step(t, out);
+    if (out.fetch)
+      fw.on_vsl_response(VslResponse{out.fetch->id, 200, R"([[1, "x", 74, "w", 60.13, 0, 0, 0, 70, 40]])", {}, false}, t);
+  }
+  EXPECT_EQ(fw.gps().gantry_id, 74);
+  EXPECT_EQ(fw.chain().mux_why, MuxReason::vsl);
+  EXPECT_NEAR(fw.chain().v_gr_mps, 40 * kMph, 1e-9);
 }
 
 }  // namespace
