@@ -26,6 +26,12 @@ if(SAIL_INTEGRATION_SOURCES)
     SAIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     SAIL_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   add_dependencies(sail_integration_tests sail-can sail-plant)
+  # The programs of the parts above the libraries, when they have landed.
+  foreach(dep sail-bench sail-firmware sail-vsl)
+    if(TARGET ${dep})
+      add_dependencies(sail_integration_tests ${dep})
+    endif()
+  endforeach()
   gtest_discover_tests(sail_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)
 endif()
 
@@ -43,4 +49,13 @@ endif()
 add_subdirectory(fuzz)
 if(SAIL_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)
+endif()
+
+# CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json.
+# i24_morning is not gated yet: with the documented default params the emulated RAV4
+# answers posted-speed steps faster than the paper's car (see README, "sail-bench").
+if(TARGET sail-bench)
+  add_test(NAME bench_check_standard_scenarios
+    COMMAND sail-bench check step_up step_down lead_brake cut_in fault_acc_timeout)
+  set_tests_properties(bench_check_standard_scenarios PROPERTIES LABELS closed-loop TIMEOUT 300)
 endif()
