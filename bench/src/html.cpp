@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -245,16 +246,29 @@ std::string figure_speed_mile_marker(const std::vector<Sample>& samples, const H
   // Gantries: solid grey at the gantry, dotted where gps2vsl selects it (the threshold
   // lies before the gantry in travel direction).
   const double before = westbound ? opt.gantry_threshold_mi : -opt.gantry_threshold_mi;
+  std::set<int> selected;
+  if (opt.only_selected_gantries)
+    for (const Sample& x : samples)
+      if (x.gantry != kNoGantry) selected.insert(x.gantry);
+  std::vector<Gantry> shown;
+  for (const Gantry& gy : opt.gantries)
+    if (gy.mile_marker >= sx.lo && gy.mile_marker <= sx.hi && (selected.empty() || selected.count(gy.id)))
+      shown.push_back(gy);
+  // In travel order, so labels can be thinned where gantries stand close together.
+  std::sort(shown.begin(), shown.end(), [&a](const Gantry& l, const Gantry& r) { return a.px(l.mile_marker) < a.px(r.mile_marker); });
+  double last_label = -1e9;
   std::string g = "<g font-size=\"9\" fill=\"#666666\">\n";
-  for (const Gantry& gy : opt.gantries) {
-    if (gy.mile_marker < sx.lo || gy.mile_marker > sx.hi) continue;
+  for (const Gantry& gy : shown) {
     const double x = a.px(gy.mile_marker), xt = a.px(gy.mile_marker + before);
     g += "<line x1=\"" + num(x) + "\" y1=\"" + num(a.top()) + "\" x2=\"" + num(x) + "\" y2=\"" + num(a.bottom()) +
          "\" stroke=\"#9a9a9a\" stroke-width=\"1\"/>\n";
     if (xt >= a.left() && xt <= a.right())
       g += "<line x1=\"" + num(xt) + "\" y1=\"" + num(a.top()) + "\" x2=\"" + num(xt) + "\" y2=\"" + num(a.bottom()) +
            "\" stroke=\"#d62728\" stroke-width=\"0.8\" stroke-dasharray=\"2 3\"/>\n";
-    g += "<text x=\"" + num(x) + "\" y=\"" + num(a.top() - 3) + "\" text-anchor=\"middle\">" + std::to_string(gy.id) + "</text>\n";
+    if (x - last_label >= 16) {  // two-digit ids at 9 px need about 12 px
+      g += "<text x=\"" + num(x) + "\" y=\"" + num(a.top() - 3) + "\" text-anchor=\"middle\">" + std::to_string(gy.id) + "</text>\n";
+      last_label = x;
+    }
   }
   s += g + "</g>\n";
   draw_series(s, a, mm, pilot, kPilot, max_points);

@@ -89,6 +89,34 @@ TEST(BenchReportHtml, GantriesThresholdsModesAndTables) {
   EXPECT_NE(h.find("mile marker (westbound, travel left to right)"), std::string::npos);
 }
 
+TEST(BenchReportHtml, OnlyTheSelectedGantriesAndLabelsThatFit) {
+  // 100 s westbound from mm 70 to mm 69.9, the firmware on gantry 60 then 59.
+  std::vector<Sample> s;
+  for (int k = 0; k < 1000; ++k) {
+    Sample x = test::active_sample(k, 25.0, 25.0);
+    x.mile_marker = 70.0 - k * 0.0001;
+    x.gantry = k < 500 ? 60 : 59;
+    s.push_back(x);
+  }
+  // Gantry ids stand above the plot (y 41); time ticks like 60 stand below it.
+  const std::string label = "y=\"41.0\" text-anchor=\"middle\">";
+  HtmlOptions opt;
+  // 59 and 60 westbound; 20 an eastbound gantry at the same place; 58 close to 59.
+  opt.gantries = {{60, 69.97}, {59, 69.93}, {58, 69.929}, {20, 69.95}};
+  const std::string h = make_report_html(RunInfo{}, analyse(s), s, opt);
+  EXPECT_EQ(count(h, "stroke=\"#9a9a9a\" stroke-width=\"1\"/>"), 2u);
+  EXPECT_NE(h.find(label + "60</text>"), std::string::npos);
+  EXPECT_NE(h.find(label + "59</text>"), std::string::npos);
+  EXPECT_EQ(h.find(label + "20</text>"), std::string::npos);
+
+  opt.only_selected_gantries = false;
+  const std::string all = make_report_html(RunInfo{}, analyse(s), s, opt);
+  EXPECT_EQ(count(all, "stroke=\"#9a9a9a\" stroke-width=\"1\"/>"), 4u);
+  EXPECT_NE(all.find(label + "20</text>"), std::string::npos);
+  // 58 stands 0.001 mi (a pixel) from 59: its line is drawn, its label would overlap.
+  EXPECT_EQ(count(all, label + "59</text>") + count(all, label + "58</text>"), 1u);
+}
+
 TEST(BenchReportHtml, EmptyRunStillRendersFourFiguresAndEscapesText) {
   RunInfo r;
   r.scenario = "<odd & \"name\">";

@@ -40,6 +40,10 @@ std::string report_json_text(const nlohmann::json& report);
 
 struct HtmlOptions {
   std::vector<Gantry> gantries;       // drawn in the speed-over-mile-marker figure
+  // Draw only the gantries the firmware selected during the run (ids in the samples'
+  // gantry column), so a corridor table with both directions shows the travelled ones;
+  // all of them when no sample names a gantry.
+  bool only_selected_gantries = true;
   double gantry_threshold_mi = 0.15;  // gps2vsl picks a gantry this far before it
   int max_points = 1200;              // per line: longer series are min/max decimated
 };
