@@ -118,5 +118,53 @@ TEST(SailBench, BadInputsGiveClearErrors) {
   EXPECT_NE(r.err.find("missing.log"), std::string::npos) << r.err;
 }
 
+TEST(SailBench, SweepShardsMergeToTheSameRowsAsOneRun) {
+  TempDir d;
+  std::ofstream(d / "m.json") << R"({"scenarios": ["step_up"], "seeds": {"from": 1, "count": 3},
+    "variations": [{"name": "base"}, {"name": "kp1", "firmware": {"nominal": {"k_p_per_s": 1.0}}}]})";
+  auto whole = run(kBench + " sweep --matrix " + (d / "m.json") + " --jobs 2 --out " + (d / "all"));
+  ASSERT_EQ(whole.status, 0) << whole.out << whole.err;
+  EXPECT_NE(whole.out.find("6 of 6 jobs on 2 threads"), std::string::npos) << whole.out;
+  for (const char* shard : {"0/2", "1/2"}) {
+    std::string out = "s";
+    out += shard[0];  // s0, s1 (built by append: GCC 12 warns on the concatenation chain)
+    std::string cmd = kBench;
+    cmd.append(" sweep --matrix ").append(d / "m.json").append(" --shard ").append(shard).append(" --out ").append(d / out);
+    const auto r = run(cmd);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("3 of 6 jobs"), std::string::npos) << r.out;
+  }
+  const auto m = run(kBench + " merge " + (d / "s0") + " " + (d / "s1") + " -o " + (d / "merged.csv"));
+  ASSERT_EQ(m.status, 0) << m.err;
+  // Same jobs, same figures (the wall time column differs).
+  auto figures = [](const std::string& csv) { return std::regex_replace(csv, std::regex(R"(,[^,]*,[^,]*\n)"), "\n"); };
+  EXPECT_EQ(figures(slurp(d / "merged.csv")), figures(slurp(d / "all/sweep.csv")));
+  EXPECT_TRUE(std::filesystem::exists(d.path / "all/step_up/kp1/seed-3/report.json"));
+  // The gain changes the drive: the two variations' rows differ.
+  EXPECT_NE(m.out.find("step_up / base"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("step_up / kp1"), std::string::npos) << m.out;
+}
+
+TEST(SailBench, SweepRefusesBadMatricesAndShards) {
+  TempDir d;
+  std::ofstream(d / "m.json") << R"({"scenarios": ["step_up"], "seeds": [1, -2]})";
+  auto r = run(kBench + " sweep --matrix " + (d / "m.json") + " --out " + (d / "o"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m.json: seeds[1]: expected an integer >= 0"), std::string::npos) << r.err;
+  std::ofstream(d / "m2.json") << R"({"scenarios": ["step_up"], "variations": [{"name": "a"}, {"name": "a"}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m2.json") + " --out " + (d / "o"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("variations[1].name: \"a\" is used twice"), std::string::npos) << r.err;
+  std::ofstream(d / "m3.json") << R"({"scenarios": ["step_up"]})";
+  r = run(kBench + " sweep --matrix " + (d / "m3.json") + " --shard 2/2 --out " + (d / "o"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--shard: expected I/N with 0 <= I < N"), std::string::npos) << r.err;
+  // The same job in two shards is refused by merge.
+  ASSERT_EQ(run(kBench + " sweep --matrix " + (d / "m3.json") + " --out " + (d / "x")).status, 0);
+  r = run(kBench + " merge " + (d / "x") + " " + (d / "x"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("job 0 appears in two shards"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace sail::test

@@ -2,6 +2,8 @@
 // the VSL feed, measures it like the paper does, writes the reports, and gates CI on them.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +19,7 @@
 #include "sail/bench/processes.hpp"
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/replay.hpp"
+#include "sail/bench/sweep.hpp"
 #include "sail/vehicle_model/scenario.hpp"
 
 using namespace sail;
@@ -346,6 +349,86 @@ int cmd_replay(const ReplayArgs& a) {
   return r.exact() ? 0 : 1;
 }
 
+struct SweepArgs {
+  std::string matrix, out, shard = "0/1";
+  unsigned jobs = 1;
+  bool record = false;
+};
+
+// Per (scenario, variation): the seeds' rows summarised.
+void print_sweep_table(const std::vector<bench::SweepRow>& rows) {
+  struct Acc {
+    int runs = 0, errors = 0, collisions = 0;
+    double rise = 0, fall = 0, min_gap = INFINITY, sim = 0, wall = 0;
+    int nrise = 0, nfall = 0;
+  };
+  std::vector<std::pair<std::string, Acc>> groups;
+  for (const auto& r : rows) {
+    const std::string key = r.scenario + " / " + r.variation;
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == key; });
+    if (it == groups.end()) it = groups.insert(groups.end(), {key, Acc{}});
+    Acc& a = it->second;
+    ++a.runs;
+    if (!r.error.empty()) {
+      ++a.errors;
+      continue;
+    }
+    a.collisions += r.collisions;
+    if (std::isfinite(r.rise_mean_s)) a.rise += r.rise_mean_s, ++a.nrise;
+    if (std::isfinite(r.fall_mean_s)) a.fall += r.fall_mean_s, ++a.nfall;
+    if (std::isfinite(r.min_time_gap_s)) a.min_gap = std::min(a.min_gap, r.min_time_gap_s);
+    a.sim += r.simulated_s;
+    a.wall += r.wall_s;
+  }
+  std::printf("%-34s %5s %6s %11s %11s %10s %12s\n", "scenario / variation", "runs", "errors", "rise_mean_s",
+              "fall_mean_s", "collisions", "min_tgap_s");
+  for (const auto& [key, a] : groups)
+    std::printf("%-34s %5d %6d %11s %11s %10d %12s\n", key.c_str(), a.runs, a.errors,
+                fmt(a.nrise ? a.rise / a.nrise : NAN).c_str(), fmt(a.nfall ? a.fall / a.nfall : NAN).c_str(),
+                a.collisions, fmt(std::isfinite(a.min_gap) ? a.min_gap : NAN).c_str());
+}
+
+int cmd_sweep(const SweepArgs& a) {
+  const auto jobs = bench::parse_matrix(slurp(a.matrix), a.matrix, scenario_path);
+  const bench::Shard shard = bench::parse_shard(a.shard);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto rows = bench::run_sweep(jobs, shard, a.jobs, a.out, a.record);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double sim = 0;
+  int errors = 0;
+  for (const auto& r : rows) sim += r.simulated_s, errors += !r.error.empty();
+  std::printf("shard %zu/%zu: %zu of %zu jobs on %u threads, %.0f simulated s in %.2f s wall (%.0fx real time)\n",
+              shard.index, shard.count, rows.size(), jobs.size(), a.jobs, sim, wall, wall > 0 ? sim / wall : 0.0);
+  print_sweep_table(rows);
+  for (const auto& r : rows)
+    if (!r.error.empty()) std::fprintf(stderr, "sail-bench: job %zu (%s, %s, seed %llu): %s\n", r.job, r.scenario.c_str(),
+                                       r.variation.c_str(), static_cast<unsigned long long>(r.seed), r.error.c_str());
+  std::printf("rows: %s\n", (fs::path(a.out) / "sweep.csv").c_str());
+  return errors ? 1 : 0;
+}
+
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
+  std::vector<bench::SweepRow> rows;
+  for (const auto& d : dirs) {
+    const fs::path p = fs::is_directory(d) ? fs::path(d) / "sweep.csv" : fs::path(d);
+    for (auto& r : bench::read_sweep_csv(p)) rows.push_back(std::move(r));
+  }
+  std::sort(rows.begin(), rows.end(), [](const auto& x, const auto& y) { return x.job < y.job; });
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    if (rows[i].job == rows[i - 1].job)
+      throw std::runtime_error("job " + std::to_string(rows[i].job) + " appears in two shards");
+  print_sweep_table(rows);
+  if (!out.empty()) {
+    std::ofstream o(out, std::ios::binary);
+    if (!o) throw std::runtime_error("cannot write " + out);
+    o << bench::sweep_csv_header() << '\n';
+    for (const auto& r : rows) o << bench::sweep_csv_line(r) << '\n';
+  }
+  int errors = 0;
+  for (const auto& r : rows) errors += !r.error.empty();
+  return errors ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -405,12 +488,32 @@ int main(int argc, char** argv) {
                                           "exit 1 when one is out of band")->check(CLI::ExistingFile);
   report->add_flag("--quiet", rpa.quiet, "no summary table");
 
+  SweepArgs sa;
+  auto* sweep = app.add_subcommand(
+      "sweep", "run a matrix of scenarios x seeds x variations in lockstep on a thread pool (--shard splits it\n"
+               "across machines: GNU parallel, Slurm array jobs, Kubernetes indexed jobs); rows in OUT/sweep.csv");
+  sweep->add_option("--matrix", sa.matrix, "matrix JSON: {\"scenarios\": [...], \"seeds\": [...] or {\"from\", \"count\"},\n"
+                                           "\"variations\": [{\"name\", \"firmware\": {...}, \"params\": FILE}]}")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sweep->add_option("--jobs", sa.jobs, "threads")->capture_default_str()->check(CLI::Range(1u, 1024u));
+  sweep->add_option("--shard", sa.shard, "run the jobs whose number modulo N is I (I/N, from 0/N)")->capture_default_str();
+  sweep->add_option("--out", sa.out, "output folder: sweep.csv and <scenario>/<variation>/seed-<N>/report.json")->required();
+  sweep->add_flag("--record", sa.record, "write every output of each run (bus.log, ...), not only report.json");
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+  auto* merge = app.add_subcommand("merge", "merge the sweep.csv of shards (folders or files) into one table");
+  merge->add_option("dirs", merge_dirs, "shard output folders or sweep.csv files")->required();
+  merge->add_option("-o,--out", merge_out, "write the merged sweep.csv here");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) return cmd_run(ra);
     if (*check) return cmd_check(ca);
     if (*report) return cmd_report(rpa);
     if (*replay) return cmd_replay(pa);
+    if (*sweep) return cmd_sweep(sa);
+    if (*merge) return cmd_merge(merge_dirs, merge_out);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sail-bench: %s\n", e.what());
     return 2;
