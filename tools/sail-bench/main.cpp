@@ -438,7 +438,10 @@ int main(int argc, char** argv) {
       "paper, writes report.json and report.html, and fails CI when a figure leaves its band.\n\n"
       "  sail-bench run i24_morning                 the paper's morning drive, lockstep, report in bench-out/\n"
       "  sail-bench run step_up --seed 7 --out DIR  any shipped scenario name or a scenario file\n"
-      "  sail-bench check                           every scenario of bench/bands.json against its bands\n"};
+      "  sail-bench check                           every scenario of bench/bands.json against its bands\n"
+      "  sail-bench replay bench-out/i24_morning     the recorded inputs through the firmware again, diffed\n"
+      "  sail-bench sweep --matrix m.json --jobs 2 --out sweep/   scenarios x seeds x variations\n\n"
+      "Exit status: 0 ok, 1 a check or replay failed (or a sweep job did), 2 bad input, 3 a collision in run.\n"};
   app.set_version_flag("--version", std::string("sail-bench ") + SAIL_VERSION);
   app.require_subcommand(1);
 
@@ -447,7 +450,10 @@ int main(int argc, char** argv) {
   run->add_option("scenario", ra.scenario, "scenario file, or a shipped name (i24_morning, step_up, ...)")->required();
   run->add_option("--out", ra.out, "output folder (default bench-out/<scenario>): bus.log, gps.nmea, vsl.jsonl,\n"
                                    "timeseries.csv, report.json, report.html");
-  run->add_option("--mode", ra.mode, "lockstep: plant, firmware and VSL feed in one process on a simulated clock")
+  run->add_option("--mode", ra.mode,
+                  "lockstep (default): plant, firmware core and VSL feed in one process on a simulated clock,\n"
+                  "deterministic for a seed; processes: sail-vsl, sail-plant and sail-firmware as separate\n"
+                  "programs in real time over udp:// loopback; vm: the processes on a real vcan0 in the VM harness")
       ->check(CLI::IsMember({"lockstep", "processes", "vm"}));
   run->add_option("--seed", ra.seed, "seed (default: the scenario's)");
   run->add_option("--params", ra.params, "vehicle params file (default: the scenario's)");
