@@ -1,7 +1,7 @@
 #include "sail/vehicle_model/nmea.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 
 namespace sail::vm {
@@ -33,9 +33,29 @@ std::int64_t floor_div(std::int64_t a, std::int64_t b) {
   return q;
 }
 
+// Number formatting without printf (GPS output runs 10 times a second per receiver, and
+// snprintf's %f was most of its cost): zero-padded integers, and fixed decimals through
+// std::to_chars, which rounds exactly like printf's %.Nf.
+void put_uint(std::string& out, std::uint64_t v, int width) {
+  char digits[24];
+  int n = 0;
+  do {
+    digits[n++] = static_cast<char>('0' + v % 10);
+    v /= 10;
+  } while (v);
+  for (int i = n; i < width; ++i) out += '0';
+  while (n) out += digits[--n];
+}
+
+void put_fixed(std::string& out, double v, int decimals) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  out.append(buf, r.ptr);
+}
+
 struct UtcFields {
-  char time[48];  // hhmmss.ss
-  char date[48];  // ddmmyy
+  std::string time;  // hhmmss.ss
+  std::string date;  // ddmmyy
 };
 
 UtcFields utc_fields(std::int64_t utc_ns) {
@@ -45,22 +65,32 @@ UtcFields utc_fields(std::int64_t utc_ns) {
   const std::int64_t cs_of_day = cs - days * 8640000;
   const Civil c = civil_from_days(days);
   UtcFields f;
-  std::snprintf(f.time, sizeof f.time, "%02d%02d%02d.%02d", static_cast<int>(cs_of_day / 360000),
-                static_cast<int>(cs_of_day / 6000 % 60), static_cast<int>(cs_of_day / 100 % 60),
-                static_cast<int>(cs_of_day % 100));
-  std::snprintf(f.date, sizeof f.date, "%02u%02u%02d", c.day, c.month, ((c.year % 100) + 100) % 100);
+  put_uint(f.time, static_cast<std::uint64_t>(cs_of_day / 360000), 2);
+  put_uint(f.time, static_cast<std::uint64_t>(cs_of_day / 6000 % 60), 2);
+  put_uint(f.time, static_cast<std::uint64_t>(cs_of_day / 100 % 60), 2);
+  f.time += '.';
+  put_uint(f.time, static_cast<std::uint64_t>(cs_of_day % 100), 2);
+  put_uint(f.date, c.day, 2);
+  put_uint(f.date, c.month, 2);
+  put_uint(f.date, static_cast<std::uint64_t>(((c.year % 100) + 100) % 100), 2);
   return f;
 }
 
-void require(bool ok, const char* sentence, const char* field, const std::string& what) {
-  if (!ok) throw std::invalid_argument(std::string(sentence) + " " + field + ": " + what);
+[[noreturn]] void fail(const char* sentence, const char* field, const std::string& what) {
+  throw std::invalid_argument(std::string(sentence) + " " + field + ": " + what);
 }
+// The message is built only when the check fails: formatting runs 10 times a second per
+// GPS and used to spend a third of its time printing numbers for errors never thrown.
+#define SAIL_NMEA_REQUIRE(ok, sentence, field, what) \
+  do {                                               \
+    if (!(ok)) fail(sentence, field, what);          \
+  } while (0)
 
 void check_format(const NmeaFormat& format, const char* sentence) {
   bool ok = format.talker.size() == 2;
   for (char c : format.talker) ok = ok && ((c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'));
-  require(ok, sentence, "talker", "expected two upper-case letters or digits, got \"" + format.talker + "\"");
-  require(format.minute_decimals >= 1 && format.minute_decimals <= 6, sentence, "minute_decimals",
+  SAIL_NMEA_REQUIRE(ok, sentence, "talker", "expected two upper-case letters or digits, got \"" + format.talker + "\"");
+  SAIL_NMEA_REQUIRE(format.minute_decimals >= 1 && format.minute_decimals <= 6, sentence, "minute_decimals",
           "expected 1..6, got " + std::to_string(format.minute_decimals));
 }
 
@@ -73,18 +103,20 @@ std::string angle(double value_deg, bool latitude, int decimals) {
   const std::int64_t per_deg = 60 * scale;
   const std::int64_t deg = units / per_deg;
   const std::int64_t rem = units % per_deg;
-  char buf[32];
-  std::snprintf(buf, sizeof buf, latitude ? "%02lld%02lld.%0*lld,%c" : "%03lld%02lld.%0*lld,%c",
-                static_cast<long long>(deg), static_cast<long long>(rem / scale), decimals,
-                static_cast<long long>(rem % scale),
-                latitude ? (value_deg < 0.0 ? 'S' : 'N') : (value_deg < 0.0 ? 'W' : 'E'));
-  return buf;
+  std::string out;
+  put_uint(out, static_cast<std::uint64_t>(deg), latitude ? 2 : 3);
+  put_uint(out, static_cast<std::uint64_t>(rem / scale), 2);
+  out += '.';
+  put_uint(out, static_cast<std::uint64_t>(rem % scale), decimals);
+  out += ',';
+  out += latitude ? (value_deg < 0.0 ? 'S' : 'N') : (value_deg < 0.0 ? 'W' : 'E');
+  return out;
 }
 
 void check_position(const GpsFix& fix, const char* sentence) {
-  require(std::isfinite(fix.lat_deg) && std::abs(fix.lat_deg) <= 90.0, sentence, "latitude",
+  SAIL_NMEA_REQUIRE(std::isfinite(fix.lat_deg) && std::abs(fix.lat_deg) <= 90.0, sentence, "latitude",
           "expected -90..90 degrees, got " + std::to_string(fix.lat_deg));
-  require(std::isfinite(fix.lon_deg) && std::abs(fix.lon_deg) <= 180.0, sentence, "longitude",
+  SAIL_NMEA_REQUIRE(std::isfinite(fix.lon_deg) && std::abs(fix.lon_deg) <= 180.0, sentence, "longitude",
           "expected -180..180 degrees, got " + std::to_string(fix.lon_deg));
 }
 
@@ -102,19 +134,22 @@ char mode_indicator(int quality) {
 }  // namespace
 
 std::string nmea_frame(std::string_view body) {
-  char tail[8];
-  std::snprintf(tail, sizeof tail, "*%02X\r\n", nmea_checksum(body));
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  const unsigned sum = nmea_checksum(body);
   std::string s;
   s.reserve(body.size() + 6);
   s += '$';
   s += body;
-  s += tail;
+  s += '*';
+  s += kHex[(sum >> 4) & 0xF];
+  s += kHex[sum & 0xF];
+  s += "\r\n";
   return s;
 }
 
 std::string format_rmc(const GpsFix& fix, const NmeaFormat& format) {
   check_format(format, "RMC");
-  require(fix.fix_quality >= 0 && fix.fix_quality <= 8, "RMC", "fix_quality",
+  SAIL_NMEA_REQUIRE(fix.fix_quality >= 0 && fix.fix_quality <= 8, "RMC", "fix_quality",
           "expected 0..8, got " + std::to_string(fix.fix_quality));
   const UtcFields utc = utc_fields(fix.utc_ns);
   const bool valid = fix.fix_quality > 0;
@@ -123,17 +158,20 @@ std::string format_rmc(const GpsFix& fix, const NmeaFormat& format) {
   body += valid ? ",A," : ",V,";
   if (valid) {
     check_position(fix, "RMC");
-    require(std::isfinite(fix.speed_mps) && fix.speed_mps >= 0.0, "RMC", "speed",
+    SAIL_NMEA_REQUIRE(std::isfinite(fix.speed_mps) && fix.speed_mps >= 0.0, "RMC", "speed",
             "expected a finite speed >= 0 m/s, got " + std::to_string(fix.speed_mps));
-    require(std::isfinite(fix.course_deg), "RMC", "course", "expected a finite course");
+    SAIL_NMEA_REQUIRE(std::isfinite(fix.course_deg), "RMC", "course", "expected a finite course");
     double course = std::fmod(fix.course_deg, 360.0);
     if (course < 0.0) course += 360.0;
     if (std::round(course * 100.0) >= 36000.0) course = 0.0;  // 359.996 would print 360.00
-    char num[40];
-    body += angle(fix.lat_deg, true, format.minute_decimals) + ",";
-    body += angle(fix.lon_deg, false, format.minute_decimals) + ",";
-    std::snprintf(num, sizeof num, "%.2f,%.2f,", fix.speed_mps / kMpsPerKnot, course);
-    body += num;
+    body += angle(fix.lat_deg, true, format.minute_decimals);
+    body += ',';
+    body += angle(fix.lon_deg, false, format.minute_decimals);
+    body += ',';
+    put_fixed(body, fix.speed_mps / kMpsPerKnot, 2);
+    body += ',';
+    put_fixed(body, course, 2);
+    body += ',';
   } else {
     body += ",,,,,,";
   }
@@ -145,33 +183,44 @@ std::string format_rmc(const GpsFix& fix, const NmeaFormat& format) {
 
 std::string format_gga(const GpsFix& fix, const NmeaFormat& format) {
   check_format(format, "GGA");
-  require(fix.fix_quality >= 0 && fix.fix_quality <= 8, "GGA", "fix_quality",
+  SAIL_NMEA_REQUIRE(fix.fix_quality >= 0 && fix.fix_quality <= 8, "GGA", "fix_quality",
           "expected 0..8, got " + std::to_string(fix.fix_quality));
-  require(fix.satellites >= 0 && fix.satellites <= 99, "GGA", "satellites",
+  SAIL_NMEA_REQUIRE(fix.satellites >= 0 && fix.satellites <= 99, "GGA", "satellites",
           "expected 0..99, got " + std::to_string(fix.satellites));
-  require(std::isfinite(fix.hdop) && fix.hdop >= 0.0 && fix.hdop < 100.0, "GGA", "hdop",
+  SAIL_NMEA_REQUIRE(std::isfinite(fix.hdop) && fix.hdop >= 0.0 && fix.hdop < 100.0, "GGA", "hdop",
           "expected 0..99.99, got " + std::to_string(fix.hdop));
   const UtcFields utc = utc_fields(fix.utc_ns);
   const bool valid = fix.fix_quality > 0;
   std::string body = format.talker + "GGA,";
   body += utc.time;
   body += ',';
-  char num[64];
   if (valid) {
     check_position(fix, "GGA");
-    require(std::isfinite(fix.altitude_m) && std::abs(fix.altitude_m) < 1e5, "GGA", "altitude",
+    SAIL_NMEA_REQUIRE(std::isfinite(fix.altitude_m) && std::abs(fix.altitude_m) < 1e5, "GGA", "altitude",
             "expected a finite altitude, got " + std::to_string(fix.altitude_m));
-    require(std::isfinite(fix.geoid_separation_m) && std::abs(fix.geoid_separation_m) < 1e3, "GGA",
+    SAIL_NMEA_REQUIRE(std::isfinite(fix.geoid_separation_m) && std::abs(fix.geoid_separation_m) < 1e3, "GGA",
             "geoid_separation", "expected a finite separation, got " + std::to_string(fix.geoid_separation_m));
-    body += angle(fix.lat_deg, true, format.minute_decimals) + ",";
-    body += angle(fix.lon_deg, false, format.minute_decimals) + ",";
-    std::snprintf(num, sizeof num, "%d,%02d,%.2f,%.1f,M,%.1f,M,,", fix.fix_quality, fix.satellites, fix.hdop,
-                  fix.altitude_m, fix.geoid_separation_m);
+    body += angle(fix.lat_deg, true, format.minute_decimals);
+    body += ',';
+    body += angle(fix.lon_deg, false, format.minute_decimals);
+    body += ',';
+    put_uint(body, static_cast<std::uint64_t>(fix.fix_quality), 1);
+    body += ',';
+    put_uint(body, static_cast<std::uint64_t>(fix.satellites), 2);
+    body += ',';
+    put_fixed(body, fix.hdop, 2);
+    body += ',';
+    put_fixed(body, fix.altitude_m, 1);
+    body += ",M,";
+    put_fixed(body, fix.geoid_separation_m, 1);
+    body += ",M,,";
   } else {
-    body += ",,,,";
-    std::snprintf(num, sizeof num, "0,%02d,%.2f,,,,,,", fix.satellites, fix.hdop);
+    body += ",,,,0,";
+    put_uint(body, static_cast<std::uint64_t>(fix.satellites), 2);
+    body += ',';
+    put_fixed(body, fix.hdop, 2);
+    body += ",,,,,,";
   }
-  body += num;
   return nmea_frame(body);
 }
 
