@@ -34,3 +34,16 @@ sail_vm_test(sail_can_filters sail_can_filters.sh)
 sail_vm_test(python_can python_can.sh)
 sail_vm_test(unit_socketcan unit_socketcan.sh)
 sail_vm_test(canplayer canplayer.sh)
+
+# sail-bench run --mode vm end to end: runs on the host (sail-bench boots the VM itself
+# through run + bench_run.sh), a 45 s real-time scenario in the guest on vcan0, the
+# outputs checked against the loosened step_up bands. About 60 s alone.
+add_test(NAME vm_bench
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_vm.sh ${CMAKE_BINARY_DIR}/bin
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(vm_bench PROPERTIES
+  LABELS vm
+  FIXTURES_REQUIRED sail_vm
+  SKIP_RETURN_CODE 77
+  TIMEOUT ${SAIL_VM_TEST_TIMEOUT}
+  ENVIRONMENT "SAIL_VM_TIMEOUT=${SAIL_VM_GUEST_TIMEOUT};SAIL_BIN_DIR=${CMAKE_BINARY_DIR}/bin")

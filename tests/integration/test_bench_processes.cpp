@@ -1,0 +1,129 @@
+// sail-bench run --mode processes: sail-vsl serve, sail-plant --realtime and sail-firmware
+// as separate processes in real time (udp:// loopback, GPS over a pty, HTTP on loopback).
+// One short real-time run (45 s) checked against bench/bands.json's step_up bands,
+// loosened for real time; a firmware that cannot start is reported with its stderr.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "integration/cli_util.hpp"
+
+namespace fs = std::filesystem;
+using namespace sail::test;
+using nlohmann::json;
+
+namespace {
+
+bool have_programs() {
+  for (const char* p : {"sail-bench", "sail-plant", "sail-firmware", "sail-vsl"})
+    if (!fs::exists(bin(p))) return false;
+  return true;
+}
+
+json read_json_file(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+// step_up cut to 45 s: 40 mph at t = 0, one 5 mph step up at t = 20 on the gantries the
+// car passes first (73, 72). The feed rebuilds its snapshot every 15 s, so the firmware
+// ingests the step about 10 s later and the rise has 10 s to finish.
+void write_short_scenario(const fs::path& path) {
+  json s = read_json_file(source("vehicle_model/scenarios/step_up.json"));
+  s["name"] = "step_up_short";
+  s["duration_s"] = 45;
+  json schedule = json::array();
+  for (const auto& p : s["vsl"]["schedule"])
+    if (p["t_s"] == 0) schedule.push_back(p);
+  for (int g : {73, 72, 71}) schedule.push_back({{"t_s", 20}, {"gantry", g}, {"mph", 45}});
+  s["vsl"]["schedule"] = schedule;
+  std::ofstream(path) << s.dump(1);
+}
+
+// bench/bands.json's step_up bands for the one 5 mph step this scenario has, and the
+// file's loosening for real-time modes.
+void write_short_bands(const fs::path& path) {
+  const json all = read_json_file(source("bench/bands.json"));
+  json band = all["scenarios"]["step_up"];
+  json steps = json::array();
+  for (const auto& st : band["rise"]["steps"])
+    if (std::abs(st["step_mps"].get<double>() - 2.2352) < 1e-6) steps.push_back(st);
+  EXPECT_EQ(steps.size(), 1u);
+  band["rise"]["steps"] = steps;
+  band["rise"]["count_min"] = 1;
+  json out = {{"loosened", all["loosened"]}, {"scenarios", {{"step_up_short", band}}}};
+  std::ofstream(path) << out.dump(1);
+}
+
+std::size_t count_lines_with(const std::string& text, const std::string& needle) {
+  std::size_t n = 0, at = 0;
+  while ((at = text.find(needle, at)) != std::string::npos) ++n, at += needle.size();
+  return n;
+}
+
+}  // namespace
+
+TEST(BenchProcesses, ShortStepUpInRealTimeHoldsTheLoosenedBands) {
+  if (!have_programs()) GTEST_SKIP() << "sail-bench, sail-plant, sail-firmware or sail-vsl is not built";
+  TempDir d;
+  write_short_scenario(d.path / "step_up_short.json");
+  write_short_bands(d.path / "bands.json");
+  const fs::path out = d.path / "out";
+  const auto r = run(bin("sail-bench") + " run " + (d / "step_up_short.json") + " --mode processes --seed 3 --out " +
+                     out.string());
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("sail-bench: running step_up_short in real time (udp:// loopback, 3 processes)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("run failed"), std::string::npos) << r.err;
+
+  for (const char* f : {"bus.log", "plant.csv", "gps.nmea", "postings.jsonl", "telemetry.log", "timeseries.csv",
+                        "report.json", "report.html", "logs/sail-plant.stderr", "logs/sail-firmware.stderr",
+                        "logs/sail-vsl.stderr"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+
+  const json rep = read_json_file(out / "report.json");
+  EXPECT_EQ(rep["scenario"], "step_up_short");
+  EXPECT_EQ(rep["mode"], "processes");
+  EXPECT_EQ(rep["seed"], 3);
+  EXPECT_GT(rep["simulated_s"].get<double>(), 44.0);
+  EXPECT_GT(rep["wall_s"].get<double>(), 44.0);  // real time
+  EXPECT_EQ(rep["safety"]["collisions"], 0);
+
+  // The whole bus is in the plant's recording: its own frames and the firmware's.
+  const std::string bus = slurp(out / "bus.log");
+  EXPECT_GT(count_lines_with(bus, " can0 0B4#"), 2000u);  // SPEED at 50 Hz
+  EXPECT_GT(count_lines_with(bus, " can0 343#"), 1000u);  // ACC_CONTROL at 30 Hz
+  EXPECT_GT(count_lines_with(bus, " can0 6F0#"), 350u);   // telemetry at 10 Hz
+  // The postings went to sail-vsl over HTTP (t = 0 and t = 20: two POSTs).
+  const std::string plant_err = slurp(out / "logs/sail-plant.stderr");
+  EXPECT_NE(plant_err.find("sail-plant: VSL postings: 2 POSTs accepted, 0 failed, 0 not sent"), std::string::npos)
+      << plant_err;
+  EXPECT_EQ(count_lines_with(slurp(out / "postings.jsonl"), "\n"), 12u);  // 9 at t = 0, 3 at t = 20
+
+  // The step: exactly one counted 5 mph rise, and the loosened bands hold.
+  ASSERT_EQ(rep["rise"]["count"], 1) << rep.dump(1);
+  const auto b = run(bin("sail-bench") + " report --quiet --bands " + (d / "bands.json") + " " + out.string());
+  EXPECT_EQ(b.status, 0) << b.out << b.err;
+  EXPECT_EQ(b.out.rfind("step_up_short        ok    (mode processes, rise 1, fall 0, collisions 0", 0), 0u) << b.out;
+}
+
+TEST(BenchProcesses, AProcessThatDiesIsReportedWithItsStatusAndStderr) {
+  if (!have_programs()) GTEST_SKIP() << "sail-bench, sail-plant, sail-firmware or sail-vsl is not built";
+  TempDir d;
+  std::ofstream(d.path / "fw.json") << R"({"no_such_key": 1})";
+  const auto r = run(bin("sail-bench") + " run step_up --mode processes --duration 20 --firmware-config " +
+                     (d / "fw.json") + " --out " + (d / "out"));
+  EXPECT_EQ(r.status, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("sail-bench: sail-firmware: exit 1 (ended during the run)\n    sail-firmware: " + (d / "fw.json") + ": "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("sail-bench: run failed: sail-firmware ended during the run (exit 1)\n"), std::string::npos)
+      << r.err;
+  // The others were stopped cleanly by SIGINT: the plant at once, not after its 20 s.
+  const std::string plant_err = slurp(d.path / "out/logs/sail-plant.stderr");
+  EXPECT_NE(plant_err.find("sail-plant: ended: stopped by a signal"), std::string::npos) << plant_err;
+  EXPECT_NE(slurp(d.path / "out/logs/sail-vsl.stderr").find("sail-vsl: stopped"), std::string::npos);
+}
