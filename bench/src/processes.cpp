@@ -3,7 +3,7 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -21,8 +21,6 @@
 #include <stdexcept>
 
 #include "sail/vehicle_model/scenario.hpp"
-
-extern char** environ;
 
 namespace sail::bench {
 
@@ -54,35 +52,65 @@ ChildProcess::ChildProcess(std::string name, std::vector<std::string> argv, cons
   int pipefd[2];
   if (::pipe2(pipefd, O_CLOEXEC) != 0) throw std::runtime_error(name_ + ": pipe: " + errno_text(errno));
 
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, stdout_path.empty() ? "/dev/null" : stdout_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, pipefd[1], 2);  // dup2 clears O_CLOEXEC on fd 2
-  // The child starts with default signal dispositions and an empty mask, whatever ours are.
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  sigset_t all, none;
-  sigfillset(&all);
-  sigemptyset(&none);
-  posix_spawnattr_setsigdefault(&attr, &all);
-  posix_spawnattr_setsigmask(&attr, &none);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
-
+  // fork + exec rather than posix_spawn: the child asks for SIGTERM when the bench dies
+  // (PR_SET_PDEATHSIG), so a bench killed by a test timeout leaves no server or firmware
+  // behind, and it gets its own process group, so a Ctrl-C reaches the bench alone, which
+  // then stops the children in order. Everything the child needs is prepared here: between
+  // fork and exec only async-signal-safe calls.
   std::vector<char*> args;
   for (auto& a : argv) args.push_back(a.data());
   args.push_back(nullptr);
+  const std::string out_path = stdout_path.empty() ? "/dev/null" : stdout_path;
   const bool search = argv[0].find('/') == std::string::npos;
-  const int rc = search ? ::posix_spawnp(&pid_, args[0], &fa, &attr, args.data(), environ)
-                        : ::posix_spawn(&pid_, args[0], &fa, &attr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  posix_spawnattr_destroy(&attr);
+  const pid_t parent = ::getpid();
+  int errpipe[2];  // exec failure: the child writes errno here; success closes it (CLOEXEC)
+  if (::pipe2(errpipe, O_CLOEXEC) != 0) {
+    const int e = errno;
+    ::close(pipefd[0]);
+    ::close(pipefd[1]);
+    throw std::runtime_error(name_ + ": pipe: " + errno_text(e));
+  }
+  sigset_t none;
+  sigemptyset(&none);
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(127);  // the bench died before prctl
+    ::setpgid(0, 0);
+    for (int sig = 1; sig < NSIG; ++sig) ::signal(sig, SIG_DFL);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    const int in = ::open("/dev/null", O_RDONLY);
+    const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (in < 0 || out < 0 || ::dup2(in, 0) < 0 || ::dup2(out, 1) < 0 || ::dup2(pipefd[1], 2) < 0) {
+      const int e = errno;
+      [[maybe_unused]] const ssize_t w = ::write(errpipe[1], &e, sizeof e);
+      ::_exit(127);
+    }
+    if (search) ::execvp(args[0], args.data());
+    else ::execv(args[0], args.data());
+    const int e = errno;
+    [[maybe_unused]] const ssize_t w = ::write(errpipe[1], &e, sizeof e);
+    ::_exit(127);
+  }
+  const int fork_errno = errno;
   ::close(pipefd[1]);
-  if (rc != 0) {
+  ::close(errpipe[1]);
+  if (pid_ < 0) {
+    ::close(pipefd[0]);
+    ::close(errpipe[0]);
+    throw std::runtime_error(name_ + ": fork: " + errno_text(fork_errno));
+  }
+  int child_errno = 0;
+  ssize_t n;
+  do n = ::read(errpipe[0], &child_errno, sizeof child_errno);
+  while (n < 0 && errno == EINTR);
+  ::close(errpipe[0]);
+  if (n == static_cast<ssize_t>(sizeof child_errno)) {
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
     ::close(pipefd[0]);
     pid_ = -1;
-    throw std::runtime_error(name_ + ": cannot start " + argv[0] + ": " + errno_text(rc));
+    throw std::runtime_error(name_ + ": cannot start " + argv[0] + ": " + errno_text(child_errno));
   }
   drainer_ = std::thread([this, fd = pipefd[0], stderr_log] { drain(fd, stderr_log); });
 }
@@ -436,6 +464,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
           problem = fail_result(children[i]->name() + " ended during the run (" + children[i]->status_text() + ")");
         }
       if (Clock::now() >= deadline) problem = fail_result("sail-plant did not end its scenario in time");
+      if (o.stop_requested && o.stop_requested->load()) problem = fail_result("stopped by a signal");
       std::this_thread::sleep_for(milliseconds(50));
     }
   }

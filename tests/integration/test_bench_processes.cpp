@@ -127,3 +127,24 @@ TEST(BenchProcesses, AProcessThatDiesIsReportedWithItsStatusAndStderr) {
   EXPECT_NE(plant_err.find("sail-plant: ended: stopped by a signal"), std::string::npos) << plant_err;
   EXPECT_NE(slurp(d.path / "out/logs/sail-vsl.stderr").find("sail-vsl: stopped"), std::string::npos);
 }
+
+TEST(BenchProcesses, SigintStopsEveryProcessInOrderAndKeepsTheReport) {
+  if (!have_programs()) GTEST_SKIP() << "sail-bench, sail-plant, sail-firmware or sail-vsl is not built";
+  TempDir d;
+  // The children have their own process group: only the bench gets the SIGINT, and it
+  // stops them (the plant ends "stopped by a signal", the firmware sends its zero/cancel
+  // frames, the server stops), then builds the report from what was recorded.
+  const auto r = run("{ " + bin("sail-bench") + " run step_up --mode processes --quiet --out " + (d / "out") +
+                     " & pid=$!; sleep 8; kill -INT $pid; wait $pid; }");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("sail-bench: run failed: stopped by a signal\n"), std::string::npos) << r.err;
+  EXPECT_NE(slurp(d.path / "out/logs/sail-plant.stderr").find("sail-plant: ended: stopped by a signal; t "),
+            std::string::npos);
+  EXPECT_NE(slurp(d.path / "out/logs/sail-firmware.stderr").find("sail-firmware: stopped after sending 15 zero/cancel frames"),
+            std::string::npos);
+  EXPECT_NE(slurp(d.path / "out/logs/sail-vsl.stderr").find("sail-vsl: stopped\n"), std::string::npos);
+  const json rep = read_json_file(d.path / "out/report.json");
+  EXPECT_EQ(rep["mode"], "processes");
+  EXPECT_GT(rep["simulated_s"].get<double>(), 4.0);
+  EXPECT_LT(rep["simulated_s"].get<double>(), 20.0);
+}

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -123,6 +124,10 @@ void print_process_problems(const bench::ProcessesResult& r) {
   if (!r.problem.empty()) std::fprintf(stderr, "sail-bench: run failed: %s\n", r.problem.c_str());
 }
 
+// SIGINT/SIGTERM during a real-time run: stop the processes in order, keep the report.
+std::atomic<bool> g_stop_processes{false};
+extern "C" void on_stop_processes(int) { g_stop_processes = true; }
+
 bench::ProcessesOptions processes_options(const RunArgs& a, const std::string& mode) {
   bench::ProcessesOptions o;
   o.scenario_path = scenario_path(a.scenario);
@@ -132,6 +137,12 @@ bench::ProcessesOptions processes_options(const RunArgs& a, const std::string& m
   o.firmware_config_path = a.firmware_config;
   o.mode = mode;
   o.progress = !a.quiet;
+  o.stop_requested = &g_stop_processes;
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_processes;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   return o;
 }
 

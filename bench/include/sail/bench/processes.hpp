@@ -19,6 +19,8 @@
 //             port is read from its "serving http://..." line. The plant POSTs the traffic
 //             operations' postings itself (sail-plant --vsl-url --vsl-token-file), and the
 //             firmware fetches http://127.0.0.1:PORT/vsl/current.json.
+// Each child has its own process group (a Ctrl-C reaches the bench, which stops them in
+// order: see ProcessesOptions::stop_requested) and gets SIGTERM if the bench dies.
 // Start order: vsl (ready when it prints its URL), [candump], plant, firmware (when the
 // GPS link exists). The run ends when the plant ends its scenario; then the firmware, the
 // recorder and the server get SIGINT, and SIGKILL after stop_grace_s. A process that ended
@@ -33,6 +35,7 @@
 
 #include <sys/types.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -110,6 +113,9 @@ struct ProcessesOptions {
   double stop_grace_s = 5.0;            // SIGINT to SIGKILL
   AnalysisConfig analysis;
   bool progress = true;                 // one line per step on stderr
+  // Set (by a signal handler) to end the run early: everything is stopped in order and
+  // the report built from what was recorded; the result says "stopped by a signal".
+  const std::atomic<bool>* stop_requested = nullptr;
 };
 
 struct ProcessOutcome {
