@@ -90,6 +90,18 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   std::vector<PendingFetch> fetches;
 
   LockstepResult result;
+  // A schedule's postings at t = 0 are on the gantries when the run starts (the plant's
+  // traffic operations hand them out at their first 10 Hz step, after the feed's first
+  // build); the plant's copy of them later changes nothing.
+  if (scenario.vsl.mode == vm::VslSpec::Mode::schedule)
+    for (const auto& p : scenario.vsl.schedule)
+      if (p.t_s <= 0) {
+        try {
+          feed.append(vsl::PostingRequest{p.gantry, p.mph, "bench", "schedule"}, o.epoch_ns);
+        } catch (const std::invalid_argument&) {
+          ++result.rejected_postings;
+        }
+      }
   result.firmware_config_json = result_config_json;
   result.epoch_ns = o.epoch_ns;
   result.run.scenario = scenario.name;
