@@ -302,8 +302,9 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
   if (!fs::exists(bus_path)) throw std::runtime_error("no " + bus_path.string());
   ReportFromLog out;
 
+  // bus.log is candump -L when the bench wrote it; a log from the car (libpanda CSV, ASC)
+  // renamed to bus.log reads too: the format is detected from the content.
   can::LogReadOptions ro;
-  ro.format = can::LogFormat::candump;
   auto reader = can::open_log_reader(bus_path.string(), ro);
   SampleBuilder builder(o.from_log);
   while (auto f = reader->next()) builder.add(*f);

@@ -185,3 +185,18 @@ TEST(BenchReport, PlantLogFillsPilotSpeedAndLeadGap) {
   const json b = read_json_file(d.path / "run" / "report.json");
   EXPECT_TRUE(b["safety"]["min_gap_m"].is_number()) << b["safety"].dump();
 }
+
+TEST(BenchReport, ALibpandaLogFromTheCarReadsLikeTheCandumpLog) {
+  if (!have_bench() || !fs::exists(bin("sail-can"))) GTEST_SKIP() << "sail-bench or sail-can is not built";
+  // The real car's logger writes libpanda CSV: the same drive in that format, named
+  // bus.log, gives the same events (the format is read from the content).
+  TempDir d;
+  lockstep_then_copy(d, "step_up");
+  fs::create_directories(d.path / "panda");
+  const auto c = run(bin("sail-can") + " convert " + (d / "rebuilt/bus.log") + " " + (d / "panda/drive.csv"));
+  ASSERT_EQ(c.status, 0) << c.err;
+  fs::rename(d.path / "panda" / "drive.csv", d.path / "panda" / "bus.log");
+  const auto r = run(bin("sail-bench") + " report --quiet " + (d / "panda"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  expect_same_events(read_json_file(d.path / "lockstep" / "report.json"), read_json_file(d.path / "panda" / "report.json"));
+}

@@ -48,11 +48,10 @@ out=$work/out
 "$bin/sail-bench" run "$work/step_up_short.json" --mode vm --seed 5 --out "$out" >"$work/run.out" 2>"$work/run.err"
 rc=$?
 cat "$work/run.out"
+# tests/vm/run exits 77 only when this host cannot boot a TCG guest at all: a skip.
+if grep -q "tests/vm/run exit 77" "$work/run.err"; then cat "$work/run.err"; echo "skip: no VM on this host"; exit 77; fi
 check "sail-bench run --mode vm exits 0 (got $rc)" test "$rc" = 0
-if [ "$rc" != 0 ]; then
-  cat "$work/run.err" "$out/logs/vm.stderr" 2>/dev/null
-  [ "$rc" = 77 ] && exit 77
-fi
+[ "$rc" = 0 ] || cat "$work/run.err" "$out/logs/vm.stderr" 2>/dev/null
 for f in bus.log plant.csv gps.nmea telemetry.log timeseries.csv report.json report.html logs/candump.stderr; do
   check "$f came back from the guest" test -s "$out/$f" -o "$f" = logs/candump.stderr -a -e "$out/$f"
 done

@@ -128,7 +128,8 @@ struct ReportFromLog {
   std::string plant_log_path;  // the one used, "" when none
 };
 
-// The I/O wrapper: reads DIR/bus.log (candump -L) and the plant log, writes
+// The I/O wrapper: reads DIR/bus.log (candump -L, or any format can::open_log_reader
+// detects: libpanda CSV, ASC) and the plant log, writes
 // DIR/timeseries.csv, DIR/report.json and DIR/report.html. Throws std::runtime_error
 // naming the file on unreadable input and when the log has no SPEED frame at all.
 ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& options = {});
