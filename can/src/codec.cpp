@@ -154,18 +154,24 @@ double Codec::to_physical(const SignalPlan& p, std::uint64_t bits, std::int64_t*
 }
 
 namespace {
-// NaN and range handling, scaling and rounding of an integer field of up to 52 bits: the
-// common case, inlined into the encode loops.
-inline std::uint64_t integer_raw_bits(const SignalPlan& p, double physical, bool& sat) {
+// NaN to the range's low end (or the offset), then into the DBC range. A DBC range of
+// [0|0] (or min >= max) means "not given": only the bit width limits.
+inline double clamp_physical(const SignalPlan& p, double physical, bool& sat) {
   if (std::isnan(physical)) {
     physical = p.minimum < p.maximum ? p.minimum : p.offset;
     sat = true;
   }
-  // A DBC range of [0|0] (or min >= max) means "not given": only the bit width limits.
   if (p.minimum < p.maximum) {
     if (physical < p.minimum) physical = p.minimum, sat = true;
     if (physical > p.maximum) physical = p.maximum, sat = true;
   }
+  return physical;
+}
+
+// Range handling, scaling and rounding of an integer field of up to 52 bits: the common
+// case, inlined into the encode loops.
+inline std::uint64_t integer_raw_bits(const SignalPlan& p, double physical, bool& sat) {
+  physical = clamp_physical(p, physical, sat);
   // Plain double arithmetic is exact here and avoids long double on the encode path.
   const double r = p.divisor != 0 ? (physical - p.offset) * p.divisor : (physical - p.offset) / p.factor;
   std::int64_t ri;
@@ -189,14 +195,7 @@ std::uint64_t Codec::to_raw_bits(const SignalPlan& p, double physical, bool* sat
     if (saturated) *saturated = sat;
     return bits;
   }
-  if (std::isnan(physical)) {
-    physical = p.minimum < p.maximum ? p.minimum : p.offset;
-    sat = true;
-  }
-  if (p.minimum < p.maximum) {
-    if (physical < p.minimum) physical = p.minimum, sat = true;
-    if (physical > p.maximum) physical = p.maximum, sat = true;
-  }
+  physical = clamp_physical(p, physical, sat);
   std::uint64_t bits = 0;
   if (p.value_type == ValueType::float32) {
     bits = std::bit_cast<std::uint32_t>(static_cast<float>((physical - p.offset) / p.factor));
