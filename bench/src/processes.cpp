@@ -365,10 +365,10 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     }
   }
   // The schedule's postings at t = 0 go into the database before the server's first
-  // snapshot, so the scenario's opening limits are in force from the start; else the
-  // first snapshot period (15 s) shows the corridor's 70 mph defaults and step_up starts
-  // by speeding up to 70 mph. The plant posts them again at t = 0; a repeated posting
-  // changes nothing.
+  // snapshot, so the scenario's opening limits are in force from the start, as in
+  // lockstep's feed; else the first snapshot period (15 s) shows the corridor's 70 mph
+  // defaults and step_up starts by speeding up to 70 mph. The plant posts them again at
+  // t = 0; a repeated posting changes nothing.
   if (scenario.vsl.mode == vm::VslSpec::Mode::schedule)
     for (const auto& p : scenario.vsl.schedule) {
       if (p.t_s > 0) continue;
