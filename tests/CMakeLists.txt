@@ -52,10 +52,14 @@ if(SAIL_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.
 endif()
 
 # CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json.
-# i24_morning is not gated yet: with the documented default params the emulated RAV4
-# answers posted-speed steps faster than the paper's car (see README, "sail-bench").
+# i24_morning is gated on variability and safety; its rise and fall times are not yet:
+# with the documented default params the emulated RAV4 answers posted-speed steps faster
+# than the paper's car (see README, "sail-bench").
 if(TARGET sail-bench)
   add_test(NAME bench_check_standard_scenarios
     COMMAND sail-bench check step_up step_down lead_brake cut_in fault_acc_timeout)
-  set_tests_properties(bench_check_standard_scenarios PROPERTIES LABELS closed-loop TIMEOUT 300)
+  add_test(NAME bench_check_i24_morning_variability_safety
+    COMMAND sail-bench check i24_morning --figures variability,safety)
+  set_tests_properties(bench_check_standard_scenarios bench_check_i24_morning_variability_safety
+    PROPERTIES LABELS closed-loop TIMEOUT 300)
 endif()

@@ -104,6 +104,21 @@ TEST(SailBench, CheckPassesTheGatedScenariosAndNamesFailures) {
   EXPECT_NE(bad.out.find("band >= 50"), std::string::npos) << bad.out;
 }
 
+TEST(SailBench, CheckFiguresSelectsBandGroupsAndRefusesAnEmptySelection) {
+  TempDir d;
+  std::ofstream(d / "bands.json") << R"({"scenarios": {"step_up": {"rise": {"count_min": 50},
+    "safety": {"collisions_max": 0}}}})";
+  const auto safety = run(kBench + " check --bands " + (d / "bands.json") + " --figures safety step_up");
+  EXPECT_EQ(safety.status, 0) << safety.out << safety.err;
+  const auto none = run(kBench + " check --bands " + (d / "bands.json") + " --figures variability step_up");
+  EXPECT_EQ(none.status, 1) << none.out;
+  EXPECT_NE(none.out.find("step_up: no bands for --figures variability (nothing would be checked)"), std::string::npos)
+      << none.out;
+  const auto bad = run(kBench + " check --figures speed step_up");
+  EXPECT_EQ(bad.status, 2) << bad.out << bad.err;
+  EXPECT_NE(bad.err.find("--figures"), std::string::npos) << bad.err;
+}
+
 TEST(SailBench, BadInputsGiveClearErrors) {
   auto r = run(kBench + " run no_such_scenario --quiet");
   EXPECT_EQ(r.status, 2);

@@ -277,11 +277,25 @@ int cmd_run(const RunArgs& a) {
 
 struct CheckArgs {
   std::string bands = SAIL_BANDS_FILE, out;
-  std::vector<std::string> scenarios;
+  std::vector<std::string> scenarios, figures;
 };
 
+// The bands of the named figure groups only (rise, fall, variability, safety,
+// target_before_gantry): what a caller gates on while the rest is only reported.
+nlohmann::json select_figures(nlohmann::json bands, const std::vector<std::string>& figures) {
+  if (figures.empty()) return bands;
+  for (auto& [name, sc] : bands.at("scenarios").items()) {
+    if (!sc.is_object()) continue;
+    nlohmann::json kept = nlohmann::json::object();
+    for (const auto& f : figures)
+      if (sc.contains(f)) kept[f] = sc[f];
+    sc = kept;
+  }
+  return bands;
+}
+
 int cmd_check(const CheckArgs& a) {
-  const nlohmann::json bands = read_json(a.bands);
+  const nlohmann::json bands = select_figures(read_json(a.bands), a.figures);
   std::vector<std::string> names = a.scenarios;
   if (names.empty())
     for (const auto& [name, _] : bands.at("scenarios").items()) names.push_back(name);
@@ -297,7 +311,13 @@ int cmd_check(const CheckArgs& a) {
       r = bench::run_lockstep_to_dir(o, fs::path(a.out) / name);
     }
     const auto report = bench::make_report_json(r.run, r.analysis);
-    const auto fails = bench::check_bands(bands, name, report);
+    auto fails = bench::check_bands(bands, name, report);
+    const auto& sc = bands.at("scenarios");
+    if (!a.figures.empty() && sc.contains(name) && sc[name].is_object() && sc[name].empty()) {
+      std::string list;
+      for (const auto& f : a.figures) list += (list.empty() ? "" : ",") + f;
+      fails.push_back({name, name + ": no bands for --figures " + list + " (nothing would be checked)"});
+    }
     std::printf("%-20s %s  (rise %d, fall %d, collisions %d, min time gap %s s)\n", name.c_str(),
                 fails.empty() ? "ok  " : "FAIL", r.analysis.rise.count, r.analysis.fall.count,
                 r.analysis.safety.collisions, fmt(r.analysis.safety.min_time_gap_s).c_str());
@@ -478,6 +498,11 @@ int main(int argc, char** argv) {
   check->add_option("--bands", ca.bands, "bands file")->capture_default_str();
   check->add_option("--out", ca.out, "also write each run's outputs into OUT/<scenario>");
   check->add_option("scenarios", ca.scenarios, "scenarios to check (default: every scenario of the bands file)");
+  check->add_option("--figures", ca.figures, "check only these band groups (comma-separated): rise, fall, variability,\n"
+                                             "safety, target_before_gantry (default: all)")
+      ->delimiter(',')
+      ->allow_extra_args(false)
+      ->check(CLI::IsMember({"rise", "fall", "variability", "safety", "target_before_gantry"}));
 
   ReplayArgs pa;
   auto* replay = app.add_subcommand(
@@ -523,7 +548,11 @@ int main(int argc, char** argv) {
   merge->add_option("dirs", merge_dirs, "shard output folders or sweep.csv files")->required();
   merge->add_option("-o,--out", merge_out, "write the merged sweep.csv here");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // --help and --version exit 0, usage errors 2
+  }
   try {
     if (*run) return cmd_run(ra);
     if (*check) return cmd_check(ca);
