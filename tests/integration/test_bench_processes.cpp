@@ -103,6 +103,12 @@ TEST(BenchProcesses, ShortStepUpInRealTimeHoldsTheLoosenedBands) {
       << plant_err;
   EXPECT_EQ(count_lines_with(slurp(out / "postings.jsonl"), "\n"), 12u);  // 9 at t = 0, 3 at t = 20
 
+  // Every NMEA sentence the plant wrote to the pty, stamped like candump (gps.nmea).
+  const std::string nmea = slurp(out / "gps.nmea");
+  EXPECT_EQ(nmea.rfind("(", 0), 0u);
+  EXPECT_NE(nmea.find(") $GPRMC,"), std::string::npos);
+  EXPECT_GT(count_lines_with(nmea, ") $GPGGA,"), 400u);  // 10 Hz
+
   // The step: exactly one counted 5 mph rise, and the loosened bands hold.
   ASSERT_EQ(rep["rise"]["count"], 1) << rep.dump(1);
   const auto b = run(bin("sail-bench") + " report --quiet --bands " + (d / "bands.json") + " " + out.string());
@@ -147,4 +153,21 @@ TEST(BenchProcesses, SigintStopsEveryProcessInOrderAndKeepsTheReport) {
   EXPECT_EQ(rep["mode"], "processes");
   EXPECT_GT(rep["simulated_s"].get<double>(), 4.0);
   EXPECT_LT(rep["simulated_s"].get<double>(), 20.0);
+}
+
+TEST(BenchProcesses, SailPlantPostsToTheFeedButNeverStopsForIt) {
+  if (!fs::exists(bin("sail-plant"))) GTEST_SKIP() << "sail-plant is not built";
+  TempDir d;
+  const std::string scenario = source("vehicle_model/scenarios/step_up.json");
+  auto r = run(bin("sail-plant") + " --scenario " + scenario + " --vsl-url http://127.0.0.1:1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-plant: --vsl-url needs --vsl-token-file (sail-vsl serve's bearer token)\n");
+  // A feed that is down: the postings fail and are counted, the car drives on (exit 0).
+  std::ofstream(d.path / "token") << "secret\n";
+  r = run(bin("sail-plant") + " --scenario " + scenario + " --duration 2 --vsl-url http://127.0.0.1:1 --vsl-token-file " +
+          (d / "token"));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("sail-plant: POST http://127.0.0.1:1/vsl/postings failed: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sail-plant: VSL postings: 0 POSTs accepted, 1 failed, 0 not sent\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sail-plant: ended: scenario done after 2 s"), std::string::npos) << r.err;
 }
