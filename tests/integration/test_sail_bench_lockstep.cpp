@@ -3,7 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <fstream>
-#include <regex>
+#include <cstdio>
 
 #include "cli_util.hpp"
 
@@ -14,8 +14,35 @@ const std::string kBench = bin("sail-bench");
 
 nlohmann::json read_json(const std::string& path) { return nlohmann::json::parse(slurp(path)); }
 
+// report.json with the wall_s figure blanked (std::regex trips GCC 12's
+// maybe-uninitialized warning under the sanitizers, so plain string work).
 std::string without_wall(std::string text) {
-  return std::regex_replace(text, std::regex(R"("wall_s": [-0-9.e+]+)"), "\"wall_s\": 0");
+  const std::string key = "\"wall_s\": ";
+  const std::size_t at = text.find(key);
+  if (at == std::string::npos) return text;
+  const std::size_t from = at + key.size();
+  const std::size_t to = text.find_first_of(",\n}", from);
+  std::string out = text.substr(0, from);
+  out += '0';
+  out.append(text, to == std::string::npos ? text.size() : to);
+  return out;
+}
+
+// The sweep.csv text without its last two columns (wall_s and error).
+std::string figures_only(const std::string& csv) {
+  std::string out;
+  std::size_t start = 0;
+  while (start < csv.size()) {
+    std::size_t end = csv.find('\n', start);
+    if (end == std::string::npos) end = csv.size();
+    const std::string line = csv.substr(start, end - start);
+    const std::size_t last = line.rfind(',');
+    const std::size_t second = last == std::string::npos || last == 0 ? std::string::npos : line.rfind(',', last - 1);
+    out += line.substr(0, second);
+    out += '\n';
+    start = end + 1;
+  }
+  return out;
 }
 
 // One short run shared by the tests below (step_down to 170 s: 70 -> 65 mph at 60 s, 65 -> 55 mph at 150 s).
@@ -76,11 +103,16 @@ TEST_F(BenchRun, ReplayReproducesTheAccControlStreamExactly) {
   const auto r = run(kBench + " replay " + (*dir_ / "a"));
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("exact: the firmware reproduces the recorded ACC_CONTROL stream"), std::string::npos) << r.out;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(ACC_CONTROL: (\d+) recorded, (\d+) replayed, (\d+) identical)")));
-  EXPECT_EQ(m[1], m[2]);
-  EXPECT_EQ(m[1], m[3]);
-  EXPECT_EQ(std::stoi(m[1]), 170 * 30 + 1);  // 30 Hz from t = 0 to t = 170 s, both ends
+  const std::size_t at = r.out.find("ACC_CONTROL: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  unsigned recorded = 0, replayed = 0, identical = 0;
+  ASSERT_EQ(std::sscanf(r.out.c_str() + at, "ACC_CONTROL: %u recorded, %u replayed, %u identical", &recorded, &replayed,
+                        &identical),
+            3)
+      << r.out;
+  EXPECT_EQ(recorded, replayed);
+  EXPECT_EQ(recorded, identical);
+  EXPECT_EQ(recorded, 170u * 30u + 1u);  // 30 Hz from t = 0 to t = 170 s, both ends
 }
 
 TEST_F(BenchRun, ReplayWithAChangedGainReportsTheDivergence) {
@@ -152,8 +184,7 @@ TEST(SailBench, SweepShardsMergeToTheSameRowsAsOneRun) {
   const auto m = run(kBench + " merge " + (d / "s0") + " " + (d / "s1") + " -o " + (d / "merged.csv"));
   ASSERT_EQ(m.status, 0) << m.err;
   // Same jobs, same figures (the wall time column differs).
-  auto figures = [](const std::string& csv) { return std::regex_replace(csv, std::regex(R"(,[^,]*,[^,]*\n)"), "\n"); };
-  EXPECT_EQ(figures(slurp(d / "merged.csv")), figures(slurp(d / "all/sweep.csv")));
+  EXPECT_EQ(figures_only(slurp(d / "merged.csv")), figures_only(slurp(d / "all/sweep.csv")));
   EXPECT_TRUE(std::filesystem::exists(d.path / "all/step_up/kp1/seed-3/report.json"));
   // The gain changes the drive: the two variations' rows differ.
   EXPECT_NE(m.out.find("step_up / base"), std::string::npos) << m.out;
