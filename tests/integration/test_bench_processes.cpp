@@ -101,7 +101,9 @@ TEST(BenchProcesses, ShortStepUpInRealTimeHoldsTheLoosenedBands) {
   const std::string plant_err = slurp(out / "logs/sail-plant.stderr");
   EXPECT_NE(plant_err.find("sail-plant: VSL postings: 2 POSTs accepted, 0 failed, 0 not sent"), std::string::npos)
       << plant_err;
-  EXPECT_EQ(count_lines_with(slurp(out / "postings.jsonl"), "\n"), 12u);  // 9 at t = 0, 3 at t = 20
+  // Every posting of the schedule, one line each: step_up's at t = 0 and our 3 at t = 20.
+  EXPECT_EQ(count_lines_with(slurp(out / "postings.jsonl"), "\n"),
+            read_json_file(d.path / "step_up_short.json")["vsl"]["schedule"].size());
 
   // Every NMEA sentence the plant wrote to the pty, stamped like candump (gps.nmea).
   const std::string nmea = slurp(out / "gps.nmea");
