@@ -276,44 +276,45 @@ struct Firmware::Impl {
     return true;
   }
 
+  // One signal of an accepted (length and checksum checked) frame: only what the
+  // controller reads is decoded, not every signal of the message.
+  static double sig(const can::CompiledMessage& m, int i, const can::Frame& f) {
+    const can::SignalPlan& p = m.plans[static_cast<std::size_t>(i)];
+    return can::Codec::to_physical(p, can::extract_bits(p, f.data.data()));
+  }
+
   void on_frame(const can::Frame& f, std::int64_t t) {
     ++counters.frames;
     if (f.extended || f.rtr || f.error || f.fd) {
       ++counters.frames_other;
       return;
     }
-    double v[kMaxSignals];
     switch (f.id) {
       case kSpeedId:
         if (!accept(speed, f)) return;
-        codec.decode(*speed.m, f, v);
-        v_mps = v[i_speed] / 3.6;
+        v_mps = sig(*speed.m, i_speed, f) / 3.6;
         speed_t = t;
         return;
       case kPcmCruiseId:
         if (!accept(pcm, f)) return;
-        codec.decode(*pcm.m, f, v);
-        gas_released = v[i_gas] != 0.0;
-        cruise_state = static_cast<int>(v[i_cruise_state]);
+        gas_released = sig(*pcm.m, i_gas, f) != 0.0;
+        cruise_state = static_cast<int>(sig(*pcm.m, i_cruise_state, f));
         pcm_t = t;
         return;
       case kPcmCruise2Id:
         if (!accept(pcm2, f)) return;
-        codec.decode(*pcm2.m, f, v);
-        brake2 = v[i_brake2] != 0.0;
-        set_speed_mps = v[i_set_speed] / 3.6;
+        brake2 = sig(*pcm2.m, i_brake2, f) != 0.0;
+        set_speed_mps = sig(*pcm2.m, i_set_speed, f) / 3.6;
         pcm2_t = t;
         return;
       case kDsuCruiseId:
         if (!accept(dsu, f)) return;
-        codec.decode(*dsu.m, f, v);
-        lead_distance_m = v[i_lead];
+        lead_distance_m = sig(*dsu.m, i_lead, f);
         dsu_t = t;
         return;
       case kBrakeModuleId:
         if (!accept(brake, f)) return;
-        codec.decode(*brake.m, f, v);
-        brake_module = v[i_brake] != 0.0;
+        brake_module = sig(*brake.m, i_brake, f) != 0.0;
         brake_t = t;
         return;
       default:
@@ -322,11 +323,11 @@ struct Firmware::Impl {
     if (f.id >= kTrackFirstId && f.id < kTrackFirstId + kRadarTracks) {
       const std::size_t k = f.id - kTrackFirstId;
       if (!accept(tracks_in[k], f)) return;
-      codec.decode(*tracks_in[k].m, f, v);
-      tracks[k].long_dist_m = v[i_long];
-      tracks[k].lat_dist_m = v[i_lat];
-      tracks[k].rel_speed_mps = v[i_rel];
-      tracks[k].valid = v[i_valid] != 0.0;
+      const can::CompiledMessage& tm = *tracks_in[k].m;
+      tracks[k].long_dist_m = sig(tm, i_long, f);
+      tracks[k].lat_dist_m = sig(tm, i_lat, f);
+      tracks[k].rel_speed_mps = sig(tm, i_rel, f);
+      tracks[k].valid = sig(tm, i_valid, f) != 0.0;
       track_t[k] = t;
       return;
     }

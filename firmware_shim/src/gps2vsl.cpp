@@ -45,7 +45,11 @@ bool Gps2Vsl::follows(Direction d) const noexcept {
 }
 
 const Gantry* Gps2Vsl::next_gantry(Direction d, double mm) const noexcept {
-  const Gantry* best = nullptr;
+  if (d == next_dir_ && mm == next_mm_) return next_;
+  next_dir_ = d;
+  next_mm_ = mm;
+  next_ = nullptr;
+  const Gantry*& best = next_;
   for (const auto& g : corridor_->gantries()) {
     if (g.direction != d) continue;
     // Ahead in the direction of travel: westbound mile markers fall.

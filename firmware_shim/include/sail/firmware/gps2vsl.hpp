@@ -75,6 +75,11 @@ class Gps2Vsl {
   Gps2VslOutputs out_;
   double fix_age_s_ = INFINITY;
   std::optional<std::size_t> hint_;
+  // next_gantry's last answer: the step runs at 100 Hz, the position changes at the GPS's
+  // 10 Hz, and the search walks every gantry.
+  mutable Direction next_dir_ = Direction::unknown;
+  mutable double next_mm_ = NAN;
+  mutable const Gantry* next_ = nullptr;
   std::optional<LatLon> ref_;     // reference fix for heading and direction
   double ref_mile_marker_ = NAN;
 };
