@@ -480,7 +480,7 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "run one scenario closed loop and write its outputs into --out");
   run->add_option("scenario", ra.scenario, "scenario file, or a shipped name (i24_morning, step_up, ...)")->required();
   run->add_option("--out", ra.out, "output folder (default bench-out/<scenario>): bus.log, gps.nmea, vsl.jsonl,\n"
-                                   "timeseries.csv, report.json, report.html");
+                                   "timeseries.csv, report.json, report.html, run.json (what replay needs)");
   run->add_option("--mode", ra.mode,
                   "lockstep (default): plant, firmware core and VSL feed in one process on a simulated clock,\n"
                   "deterministic for a seed; processes: sail-vsl, sail-plant and sail-firmware as separate\n"
