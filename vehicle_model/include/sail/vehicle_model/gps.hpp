@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "sail/vehicle_model/polar_normal.hpp"
+#include "sail/vehicle_model/noise.hpp"
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/route.hpp"
 
@@ -87,7 +87,7 @@ class GpsSensor {
   std::uint64_t run_steps_ = 0;
   std::uint64_t next_epoch_ = 1;
   NoiseRng rng_;
-  PolarNormal normal_;
+  ZigguratNormal normal_;
   double east_err_m_ = 0.0;
   double north_err_m_ = 0.0;
   bool first_epoch_ = true;

@@ -19,7 +19,7 @@
 #include "sail/vehicle_model/dynamics.hpp"
 #include "sail/vehicle_model/gps.hpp"
 #include "sail/vehicle_model/params.hpp"
-#include "sail/vehicle_model/polar_normal.hpp"
+#include "sail/vehicle_model/noise.hpp"
 #include "sail/vehicle_model/radar.hpp"
 #include "sail/vehicle_model/route.hpp"
 #include "sail/vehicle_model/scenario.hpp"
@@ -117,7 +117,7 @@ class Plant {
   std::uint64_t bad_checksums_seen_ = 0;
   std::deque<Delayed> delayed_;
   NoiseRng noise_rng_;
-  PolarNormal speed_noise_;  // N(0, 1), scaled by the scenario's speed noise
+  ZigguratNormal speed_noise_;  // N(0, 1), scaled by the scenario's speed noise
   bool main_switch_ = false;
   CruiseOutputs cruise_out_;
   PlantState state_;

@@ -16,7 +16,7 @@
 #include <random>
 #include <vector>
 
-#include "sail/vehicle_model/polar_normal.hpp"
+#include "sail/vehicle_model/noise.hpp"
 #include "sail/vehicle_model/traffic.hpp"
 
 namespace sail::vm {
@@ -120,7 +120,7 @@ class Radar {
 
   RadarConfig config_;
   NoiseRng rng_;
-  PolarNormal normal_;
+  ZigguratNormal normal_;
   std::vector<Clutter> clutter_;
   int next_clutter_id_ = -1;  // clutter ids are negative, never reused
   std::array<int, kRadarTracks> slot_id_{};
