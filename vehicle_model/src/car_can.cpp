@@ -160,6 +160,14 @@ CarCanEmitter::CarCanEmitter(std::shared_ptr<const can::Codec> codec, std::int64
       }
       const std::uint64_t field = plan.mask << plan.word_shift;
       s.base_word &= ~(plan.kind == can::SignalPlan::Kind::intel ? field : __builtin_bswap64(field));
+      if (i > 0) {
+        const can::SignalPlan& prev = s.message->plans[static_cast<std::size_t>(set[i - 1].index)];
+        s.encodes_like_previous[static_cast<std::size_t>(i)] =
+            plan.value_type == prev.value_type && plan.length == prev.length && plan.is_signed == prev.is_signed &&
+            plan.mask == prev.mask && plan.factor == prev.factor && plan.offset == prev.offset &&
+            plan.divisor == prev.divisor && plan.minimum == prev.minimum && plan.maximum == prev.maximum &&
+            plan.raw_min == prev.raw_min && plan.raw_max == prev.raw_max;
+      }
     }
   }
 }
@@ -270,14 +278,17 @@ void CarCanEmitter::emit_due(std::size_t index, std::int64_t t_ns, const CarBusS
           s.set_values[n_set++] = value;
         });
         if (changed) {
-          std::uint64_t le = 0, be = 0;
+          std::uint64_t le = 0, be = 0, raw = 0;
           for (std::size_t i = 0; i < n_set; ++i) {
             const can::SignalPlan& plan = s.message->plans[static_cast<std::size_t>(s.set_index[i])];
             const double value = s.set_values[i];
-            bool sat = false;
-            const std::uint64_t raw = plan.value_type == can::ValueType::integer && plan.length <= 52
-                                          ? can::integer_raw_bits(plan, value, sat)
-                                          : can::Codec::to_raw_bits(plan, value, nullptr);
+            if (!(s.encodes_like_previous[i] &&
+                  std::bit_cast<std::uint64_t>(value) == std::bit_cast<std::uint64_t>(s.set_values[i - 1]))) {
+              bool sat = false;
+              raw = plan.value_type == can::ValueType::integer && plan.length <= 52
+                        ? can::integer_raw_bits(plan, value, sat)
+                        : can::Codec::to_raw_bits(plan, value, nullptr);
+            }
             if (plan.kind == can::SignalPlan::Kind::intel) le |= raw << plan.word_shift;
             else be |= raw << plan.word_shift;
           }

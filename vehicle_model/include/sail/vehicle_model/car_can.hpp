@@ -88,6 +88,9 @@ class CarCanEmitter {
     // Word path: the signals the car sets (indexes), their last values, and their word.
     std::array<int, kMaxSetSignals> set_index{};
     std::array<double, kMaxSetSignals> set_values{};
+    // Set signal i converts a value to raw bits exactly like signal i - 1 (the four wheel
+    // speeds): an equal value reuses that signal's raw bits instead of converting again.
+    std::array<bool, kMaxSetSignals> encodes_like_previous{};
     std::uint64_t last_word = 0;
   };
   // The signals the car sets in a message (always the same ones for a kind) and their values.
