@@ -253,9 +253,18 @@ void CarCanEmitter::step(std::int64_t t_ns, const CarBusState& state, std::vecto
   }
   for (std::uint32_t i : due_) emit_due(i, t_ns, state, out);
   // Schedule order is phase order on the 10 ms grid (see the constructor), so frames come
-  // out nearly in time order: insertion sort, one compare per frame when they are.
-  for (std::size_t i = first + 1; i < out.size(); ++i)
-    for (std::size_t j = i; j > first && out[j].t_ns < out[j - 1].t_ns; --j) std::swap(out[j], out[j - 1]);
+  // out nearly in time order: insertion sort, one compare per frame when they are, and a
+  // frame out of order is lifted out once and the later ones moved up behind it (a swap
+  // per position copied the 104-byte frames three times each).
+  can::Frame* const f = out.data();
+  const std::size_t n = out.size();
+  for (std::size_t i = first + 1; i < n; ++i) {
+    if (!(f[i].t_ns < f[i - 1].t_ns)) continue;
+    const can::Frame lifted = f[i];
+    std::size_t j = i;
+    for (; j > first && lifted.t_ns < f[j - 1].t_ns; --j) f[j] = f[j - 1];
+    f[j] = lifted;
+  }
 }
 
 void CarCanEmitter::emit_due(std::size_t index, std::int64_t t_ns, const CarBusState& state, std::vector<can::Frame>& out) {
