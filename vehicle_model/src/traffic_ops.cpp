@@ -148,15 +148,23 @@ void TrafficOps::step(double t, std::span<const Vehicle> vehicles, PostingSink& 
     const auto id = static_cast<std::size_t>(veh.id);
     if (id >= prev_.size()) prev_.resize(id + 1);
     Prev& p = prev_[id];
-    if (started_ && p.seen && veh.s > p.s) {
-      auto it = std::upper_bound(detector_s_sorted_.begin(), detector_s_sorted_.end(), p.s);
-      for (; it != detector_s_sorted_.end() && *it <= veh.s; ++it) {
-        const double f = (*it - p.s) / (veh.s - p.s);
-        const auto k = static_cast<std::size_t>(it - detector_s_sorted_.begin());
-        crossings_.push_back({t_prev_ + f * (t - t_prev_), detector_order_[k], p.v + f * (veh.v - p.v)});
+    const std::size_t n_det = detector_s_sorted_.size();
+    std::size_t k = p.next_detector;
+    if (!(p.seen && veh.s >= p.s)) {
+      // First sight (or a move back): search; afterwards k is the first detector beyond p.s.
+      k = static_cast<std::size_t>(std::upper_bound(detector_s_sorted_.begin(), detector_s_sorted_.end(), veh.s) -
+                                   detector_s_sorted_.begin());
+    } else {
+      if (started_ && veh.s > p.s) {
+        for (; k < n_det && detector_s_sorted_[k] <= veh.s; ++k) {
+          const double f = (detector_s_sorted_[k] - p.s) / (veh.s - p.s);
+          crossings_.push_back({t_prev_ + f * (t - t_prev_), detector_order_[k], p.v + f * (veh.v - p.v)});
+        }
+      } else {
+        for (; k < n_det && detector_s_sorted_[k] <= veh.s; ++k) {}
       }
     }
-    p = {veh.s, veh.v, true};
+    p = {veh.s, veh.v, true, k};
   }
   small_stable_sort(crossings_.begin(), crossings_.end(), [](const Crossing& a, const Crossing& b) { return a.t < b.t; });
 

@@ -123,6 +123,9 @@ class TrafficOps {
   struct Prev {
     double s = 0, v = 0;
     bool seen = false;
+    // The first detector beyond s (detector_s_sorted_ index): vehicles only move forward,
+    // so it is found by stepping from the last one instead of a search every 100 ms.
+    std::size_t next_detector = 0;
   };
   struct Crossing {
     double t;
