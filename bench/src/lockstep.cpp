@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "heap.hpp"
 #include "sail/can/log.hpp"
 #include "sail/firmware/embedded.hpp"
 #include "sail/firmware/firmware.hpp"
@@ -71,6 +72,7 @@ struct PendingFetch {
 }  // namespace
 
 LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& rec) {
+  keep_heap_mapped();  // see heap.hpp
   vm::Scenario scenario = vm::load_scenario(o.scenario_path);
   if (o.seed) scenario.seed = *o.seed;
   if (o.duration_s) {

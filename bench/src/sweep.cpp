@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "heap.hpp"
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/report.hpp"
 
@@ -279,6 +280,7 @@ std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& s
   };
   std::vector<std::thread> pool;
   const unsigned n = std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(std::max<std::size_t>(1, mine.size()))));
+  keep_heap_mapped();  // see heap.hpp: two workers ran 1.7x one without it
   for (unsigned t = 0; t < n; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   std::sort(rows.begin(), rows.end(), [](const SweepRow& a, const SweepRow& b) { return a.job < b.job; });
