@@ -1,4 +1,5 @@
 #include "sail/vehicle_model/gps.hpp"
+#include "sail/vehicle_model/round_half_away.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -92,7 +93,8 @@ void GpsSensor::step(const GpsInput& input, double dt, std::vector<GpsFix>& out)
   }
   ++run_steps_;
   const double t_end_s = run_start_s_ + static_cast<double>(run_steps_) * run_dt_;
-  const std::int64_t t_end = std::llround(t_end_s * 1e9);
+  // std::llround's libm call, inline (every step; exact below 2^63 ns, 292 years).
+  const std::int64_t t_end = static_cast<std::int64_t>(round_half_away(t_end_s * 1e9));
   while (static_cast<std::int64_t>(next_epoch_) * period_ns_ <= t_end) {
     // Only on epochs (a tenth of the plant's steps at 10 Hz): the AR(1) noise coefficients.
     const double a = config_.noise_correlation_s > 0.0
