@@ -1,12 +1,12 @@
 #include "sail/vehicle_model/radar.hpp"
-#include "sail/vehicle_model/small_sort.hpp"
 
+#include "error_text.hpp"
 #include "sail/vehicle_model/round_half_away.hpp"
+#include "sail/vehicle_model/small_sort.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -19,15 +19,9 @@ double uniform(NoiseRng& rng, double lo, double hi) { return lo + (hi - lo) * un
 
 double quantise(double x, double res, double lo, double hi) { return std::clamp(round_half_away(x / res), lo / res, hi / res) * res; }
 
-std::string num(double x) {
-  std::ostringstream os;
-  os.precision(10);
-  os << x;
-  return os.str();
-}
 
 void need(bool ok, const std::string& key, const std::string& expected, double got) {
-  if (!ok) throw std::invalid_argument(key + ": expected " + expected + ", got " + num(got));
+  if (!ok) throw std::invalid_argument(key + ": expected " + expected + ", got " + error_number(got));
 }
 
 }  // namespace
@@ -48,7 +42,7 @@ void RadarConfig::validate() const {
     const auto& w = outages[i];
     const std::string key = k + "outages[" + std::to_string(i) + "]";
     need(std::isfinite(w.t_begin), key + ".t_begin", "a finite time in s", w.t_begin);
-    need(std::isfinite(w.t_end) && w.t_end >= w.t_begin, key + ".t_end", ">= t_begin " + num(w.t_begin), w.t_end);
+    need(std::isfinite(w.t_end) && w.t_end >= w.t_begin, key + ".t_end", ">= t_begin " + error_number(w.t_begin), w.t_end);
   }
   need(clutter_count >= 0 && clutter_count < kRadarTracks, k + "clutter_count", "an integer in 0..15", clutter_count);
   need(std::isfinite(clutter_min_lat_m) && clutter_min_lat_m >= 0, k + "clutter_min_lat_m", "a distance >= 0 m",
@@ -102,7 +96,7 @@ RadarOutput Radar::step(double t, double dt, const RadarScene& scene) {
 }
 
 void Radar::step(double t, double dt, const RadarScene& scene, RadarOutput& out) {
-  if (!(std::isfinite(dt) && dt >= 0)) throw std::invalid_argument("Radar::step: expected dt >= 0 s, got " + num(dt));
+  if (!(std::isfinite(dt) && dt >= 0)) throw std::invalid_argument("Radar::step: expected dt >= 0 s, got " + error_number(dt));
   // Back to a default output in place: only the tracks that were valid hold anything (the
   // plant updates one 650-byte output 20 times a second; building and copying a new one
   // was most of the cost outside the measurement itself).

@@ -1,4 +1,5 @@
 #include "sail/vehicle_model/traffic.hpp"
+#include "error_text.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -7,7 +8,6 @@
 #include <istream>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <string_view>
 
@@ -32,15 +32,9 @@ double normal01(std::mt19937_64& rng) {  // Box-Muller, one value per two unifor
 }
 double exponential(std::mt19937_64& rng, double mean) { return -std::log(1.0 - uniform01(rng)) * mean; }
 
-std::string num(double x) {
-  std::ostringstream os;
-  os.precision(10);
-  os << x;
-  return os.str();
-}
 
 [[noreturn]] void bad(const std::string& key, const std::string& expected, double got) {
-  throw std::invalid_argument(key + ": expected " + expected + ", got " + num(got));
+  throw std::invalid_argument(key + ": expected " + expected + ", got " + error_number(got));
 }
 void need_finite(const std::string& key, double x) {
   if (!std::isfinite(x)) bad(key, "a finite number", x);
@@ -107,10 +101,10 @@ std::vector<std::string_view> split_commas(std::string_view line) {
 
 // Shared checks of a parsed row: finite, strictly increasing time, non-negative speed.
 void check_row(const std::string& name, std::size_t line, const std::vector<double>& t, double ti, double vi) {
-  if (!std::isfinite(ti)) line_error(name, line, "expected a finite time, got " + num(ti));
-  if (!std::isfinite(vi) || vi < 0) line_error(name, line, "expected a speed >= 0 m/s, got " + num(vi));
+  if (!std::isfinite(ti)) line_error(name, line, "expected a finite time, got " + error_number(ti));
+  if (!std::isfinite(vi) || vi < 0) line_error(name, line, "expected a speed >= 0 m/s, got " + error_number(vi));
   if (!t.empty() && !(ti > t.back()))
-    line_error(name, line, "expected time to increase (previous " + num(t.back()) + " s), got " + num(ti));
+    line_error(name, line, "expected time to increase (previous " + error_number(t.back()) + " s), got " + error_number(ti));
 }
 
 std::ifstream open_or_throw(const std::filesystem::path& path) {
@@ -127,18 +121,18 @@ std::ifstream open_or_throw(const std::filesystem::path& path) {
 void WaveFieldConfig::validate(const std::string& where) const {
   need_positive(where + ".free_speed_mps", free_speed_mps);
   if (!(std::isfinite(congested_speed_mps) && congested_speed_mps >= 0 && congested_speed_mps <= free_speed_mps))
-    bad(where + ".congested_speed_mps", "a speed in 0.." + num(free_speed_mps) + " m/s", congested_speed_mps);
+    bad(where + ".congested_speed_mps", "a speed in 0.." + error_number(free_speed_mps) + " m/s", congested_speed_mps);
   need_non_negative(where + ".amplitude_mps", amplitude_mps);
   need_positive(where + ".wave_speed_mps", wave_speed_mps);
   need_positive(where + ".period_s", period_s);
   need_finite(where + ".phase_m", phase_m);
   need_finite(where + ".zone_begin_m", zone_begin_m);
   need_finite(where + ".zone_end_m", zone_end_m);
-  if (zone_end_m < zone_begin_m) bad(where + ".zone_end_m", ">= zone_begin_m " + num(zone_begin_m), zone_end_m);
+  if (zone_end_m < zone_begin_m) bad(where + ".zone_end_m", ">= zone_begin_m " + error_number(zone_begin_m), zone_end_m);
   need_non_negative(where + ".zone_ramp_m", zone_ramp_m);
   need_finite(where + ".t_on_s", t_on_s);
   need_finite(where + ".t_off_s", t_off_s);
-  if (t_off_s < t_on_s) bad(where + ".t_off_s", ">= t_on_s " + num(t_on_s), t_off_s);
+  if (t_off_s < t_on_s) bad(where + ".t_off_s", ">= t_on_s " + error_number(t_on_s), t_off_s);
   need_non_negative(where + ".time_ramp_s", time_ramp_s);
 }
 
@@ -171,7 +165,7 @@ SpeedProfile::SpeedProfile(std::vector<double> t, std::vector<double> v, bool lo
     if (!(std::isfinite(v_[i]) && v_[i] >= 0))
       bad(source_ + " sample " + std::to_string(i) + " speed", "a speed >= 0 m/s", v_[i]);
     if (i > 0 && !(t_[i] > t_[i - 1]))
-      bad(source_ + " sample " + std::to_string(i) + " time", "more than the previous " + num(t_[i - 1]), t_[i]);
+      bad(source_ + " sample " + std::to_string(i) + " time", "more than the previous " + error_number(t_[i - 1]), t_[i]);
   }
   if (loop_) {
     const double t0 = t_.front();
@@ -347,9 +341,9 @@ void TrafficConfig::validate() const {
   need_non_negative("traffic.cut_in.min_rear_gap_m", c.min_rear_gap_m);
   need_non_negative("traffic.cut_in.min_rear_time_gap_s", c.min_rear_time_gap_s);
   need_non_negative("traffic.cut_in.min_front_gap_m", c.min_front_gap_m);
-  if (c.min_rear_gap_m < min_gap_m) bad("traffic.cut_in.min_rear_gap_m", ">= traffic.min_gap_m " + num(min_gap_m), c.min_rear_gap_m);
+  if (c.min_rear_gap_m < min_gap_m) bad("traffic.cut_in.min_rear_gap_m", ">= traffic.min_gap_m " + error_number(min_gap_m), c.min_rear_gap_m);
   if (c.min_front_gap_m < min_gap_m)
-    bad("traffic.cut_in.min_front_gap_m", ">= traffic.min_gap_m " + num(min_gap_m), c.min_front_gap_m);
+    bad("traffic.cut_in.min_front_gap_m", ">= traffic.min_gap_m " + error_number(min_gap_m), c.min_front_gap_m);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -482,7 +476,7 @@ Traffic::Traffic(TrafficConfig config, const EgoState& ego) : config_(std::move(
 }
 
 const std::vector<Vehicle>& Traffic::step(double dt, const EgoState& ego) {
-  if (!(std::isfinite(dt) && dt > 0)) throw std::invalid_argument("Traffic::step: expected dt > 0 s, got " + num(dt));
+  if (!(std::isfinite(dt) && dt > 0)) throw std::invalid_argument("Traffic::step: expected dt > 0 s, got " + error_number(dt));
   const double n = std::ceil(dt / config_.max_substep_s - 1e-9);
   const int substeps = std::max(1, static_cast<int>(n));
   const double h = dt / substeps;

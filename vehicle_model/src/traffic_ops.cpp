@@ -1,12 +1,12 @@
 #include "sail/vehicle_model/traffic_ops.hpp"
 #include "sail/vehicle_model/small_sort.hpp"
+#include "error_text.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -16,12 +16,6 @@ namespace {
 
 constexpr double kMphToMps = 0.44704;  // exact: 1609.344 m / 3600 s
 
-std::string num(double x) {
-  std::ostringstream os;
-  os.precision(10);
-  os << x;
-  return os.str();
-}
 
 [[noreturn]] void bad(const std::string& key, const std::string& expected, const std::string& got) {
   throw std::invalid_argument(key + ": expected " + expected + ", got " + got);
@@ -31,7 +25,7 @@ void check_sites(const std::string& key, const std::vector<Site>& sites) {
   std::set<int> ids;
   for (std::size_t i = 0; i < sites.size(); ++i) {
     const std::string k = key + "[" + std::to_string(i) + "]";
-    if (!std::isfinite(sites[i].s)) bad(k + ".s", "a finite route position in m", num(sites[i].s));
+    if (!std::isfinite(sites[i].s)) bad(k + ".s", "a finite route position in m", error_number(sites[i].s));
     if (!ids.insert(sites[i].id).second) bad(k + ".id", "a unique id", "a second " + std::to_string(sites[i].id));
   }
 }
@@ -40,11 +34,11 @@ void check_sites(const std::string& key, const std::vector<Site>& sites) {
 
 void TaperRule::validate() const {
   const std::string k = "vsl.rule.";
-  if (!(std::isfinite(aggregation_s) && aggregation_s > 0)) bad(k + "aggregation_s", "a number > 0", num(aggregation_s));
+  if (!(std::isfinite(aggregation_s) && aggregation_s > 0)) bad(k + "aggregation_s", "a number > 0", error_number(aggregation_s));
   const double ratio = posting_interval_s / aggregation_s;
   if (!(std::isfinite(posting_interval_s) && posting_interval_s > 0 && ratio >= 1 &&
         std::abs(ratio - std::round(ratio)) < 1e-9))
-    bad(k + "posting_interval_s", "a whole multiple of aggregation_s " + num(aggregation_s), num(posting_interval_s));
+    bad(k + "posting_interval_s", "a whole multiple of aggregation_s " + error_number(aggregation_s), error_number(posting_interval_s));
   if (step_mph <= 0) bad(k + "step_mph", "an integer > 0", std::to_string(step_mph));
   if (min_mph <= 0 || min_mph % step_mph != 0)
     bad(k + "min_mph", "a positive multiple of step_mph " + std::to_string(step_mph), std::to_string(min_mph));
@@ -53,10 +47,10 @@ void TaperRule::validate() const {
   if (max_upstream_step_mph < step_mph || max_upstream_step_mph % step_mph != 0)
     bad(k + "max_upstream_step_mph", "a positive multiple of step_mph " + std::to_string(step_mph),
         std::to_string(max_upstream_step_mph));
-  if (!std::isfinite(no_action_mph)) bad(k + "no_action_mph", "a finite speed in mph", num(no_action_mph));
-  if (!(std::isfinite(lookahead_m) && lookahead_m >= 0)) bad(k + "lookahead_m", "a distance >= 0 m", num(lookahead_m));
+  if (!std::isfinite(no_action_mph)) bad(k + "no_action_mph", "a finite speed in mph", error_number(no_action_mph));
+  if (!(std::isfinite(lookahead_m) && lookahead_m >= 0)) bad(k + "lookahead_m", "a distance >= 0 m", error_number(lookahead_m));
   if (!(std::isfinite(background_sample_s) && background_sample_s > 0 && background_sample_s <= aggregation_s))
-    bad(k + "background_sample_s", "a period in (0, aggregation_s]", num(background_sample_s));
+    bad(k + "background_sample_s", "a period in (0, aggregation_s]", error_number(background_sample_s));
 }
 
 void TrafficOpsConfig::validate() const {
@@ -69,7 +63,7 @@ void TrafficOpsConfig::validate() const {
   for (std::size_t i = 0; i < schedule.size(); ++i) {
     const auto& e = schedule[i];
     const std::string k = "vsl.schedule[" + std::to_string(i) + "]";
-    if (!(std::isfinite(e.t) && e.t >= 0)) bad(k + ".t", "a time >= 0 s", num(e.t));
+    if (!(std::isfinite(e.t) && e.t >= 0)) bad(k + ".t", "a time >= 0 s", error_number(e.t));
     if (!ids.count(e.gantry_id)) bad(k + ".gantry_id", "one of the route's gantries", std::to_string(e.gantry_id));
     if (e.mph < rule.min_mph || e.mph > rule.max_mph || e.mph % rule.step_mph != 0)
       bad(k + ".mph",
@@ -141,7 +135,7 @@ int TrafficOps::posted_mph(int gantry_id) const {
 
 void TrafficOps::step(double t, std::span<const Vehicle> vehicles, PostingSink& sink) {
   if (!std::isfinite(t) || (started_ && t < t_prev_))
-    throw std::invalid_argument("TrafficOps::step: expected a time >= the previous " + num(t_prev_) + " s, got " + num(t));
+    throw std::invalid_argument("TrafficOps::step: expected a time >= the previous " + error_number(t_prev_) + " s, got " + error_number(t));
   crossings_.clear();
   for (const Vehicle& veh : vehicles) {
     if (veh.id < 0) continue;  // untracked
