@@ -459,11 +459,13 @@ PathsResult<T> propagate(const CommandHistory<T>& h, const VehicleParamsT<T>& p,
 inline constexpr double kSeriesMax = 2e-3;
 template <typename T>
 T expm1_series(const T& z) {
-  return z * (1.0 + z * (1.0 / 2 + z * (1.0 / 6 + z * (1.0 / 24 + z * (1.0 / 120 + z * (1.0 / 720))))));
+  const T z2 = z * z;
+  return z * ((1.0 + z * (1.0 / 2)) + z2 * ((1.0 / 6 + z * (1.0 / 24)) + z2 * (1.0 / 120 + z * (1.0 / 720))));
 }
 template <typename T>
 T log1p_series(const T& y) {
-  return y * (1.0 + y * (-1.0 / 2 + y * (1.0 / 3 + y * (-1.0 / 4 + y * (1.0 / 5 + y * (-1.0 / 6))))));
+  const T y2 = y * y;
+  return y * ((1.0 + y * (-1.0 / 2)) + y2 * ((1.0 / 3 + y * (-1.0 / 4)) + y2 * (1.0 / 5 + y * (-1.0 / 6))));
 }
 
 // Exact solution of v' = k - b v^2 over [0, h] from v0 >= 0, stopping at v = 0.
@@ -504,8 +506,13 @@ Riccati<T> riccati(const T& v0, const T& k, const T& b, double h) {
     // With e = exp(-2x) - 1 (expm1, exact near 0): tanh x = -e / (2 + e) and
     // log(cosh x + w sinh x) = x + log1p(e (1 - w) / 2): two calls instead of four, and
     // no cancellation for the small x of a 10 ms step.
-    const T c = sqrt(k / b);
-    const T q = sqrt(k * b);
+    // The speed of the next step waits on this one: sqrt(k) once, scaled by sqrt(b) and
+    // its reciprocal (which depend on the params only, computed off that path), instead
+    // of a division and two square roots one after the other.
+    const T sqrt_k = sqrt(k);
+    const T sqrt_b = sqrt(b);
+    const T c = sqrt_k * (1.0 / sqrt_b);  // sqrt(k / b)
+    const T q = sqrt_k * sqrt_b;          // sqrt(k b)
     const T x = q * h;
     const T w = v0 / c;
     // For the small arguments of a plant step (|2x| and |y| about 1e-4) the Taylor series
@@ -513,8 +520,10 @@ Riccati<T> riccati(const T& v0, const T& k, const T& b, double h) {
     // resolution, and cost a few multiply-adds instead of two libm calls.
     const T z = -2.0 * x;
     const T em = std::fabs(value_of(z)) <= kSeriesMax ? expm1_series(z) : T(expm1(z));
-    const T th = -em / (2.0 + em);
-    r.v = c * (v0 + c * th) / (c + v0 * th);
+    // v = c (v0 + c th) / (c + v0 th) with th = -em / d, d = 2 + em: both over d, one
+    // division instead of two in a row.
+    const T d = 2.0 + em;
+    r.v = c * (v0 * d - c * em) / (c * d - v0 * em);
     const T y = 0.5 * em * (1.0 - w);
     r.dist = (x + (std::fabs(value_of(y)) <= kSeriesMax ? log1p_series(y) : T(log1p(y)))) / b;
     return r;
