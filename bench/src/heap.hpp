@@ -10,7 +10,7 @@ namespace sail::bench {
 // threads each such change interrupts the other cores to flush their TLBs. Padding each
 // grow and trim by 16 MiB keeps the pages mapped for the next run: BM_LockstepRecorded
 // +17%, BM_Sweep two threads 1.95x one instead of 1.7x. Process-wide, once, glibc only;
-// costs address space, not memory (untouched pages stay free).
+// the cost is up to 16 MiB per heap (one per worker thread) kept mapped after frees.
 void keep_heap_mapped();
 
 }  // namespace sail::bench
