@@ -14,6 +14,7 @@
 #include "sail/can/log.hpp"
 #include "sail/firmware/embedded.hpp"
 #include "sail/firmware/firmware.hpp"
+#include "sail/firmware/vsl_record.hpp"
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/plant.hpp"
 #include "sail/vsl/snapshot.hpp"
@@ -143,17 +144,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
       firmware_has_version = snapshot_version;
       ++result.vsl_snapshots;
     }
-    if (rec.vsl) {
-      *rec.vsl << "{\"t_ns\":" << pf.due_ns << ",\"id\":" << r.id << ",\"status\":" << r.http_status;
-      if (!r.body.empty()) {
-        // One line per response: the feed's text without its line breaks (JSON strings
-        // hold none, so this is the same JSON).
-        std::string line = r.body;
-        std::erase(line, '\n');
-        *rec.vsl << ",\"snapshot\":" << line;
-      }
-      *rec.vsl << "}\n";
-    }
+    if (rec.vsl) *rec.vsl << fw::vsl_record_line(r, pf.due_ns, fw::VslBodyKind::json) << '\n';  // the feed's JSON
     firmware.on_vsl_response(r, pf.due_ns);
   };
 

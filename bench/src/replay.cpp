@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "sail/can/codec.hpp"
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
+#include "sail/firmware/vsl_record.hpp"
 
 namespace sail::bench {
 
@@ -52,31 +52,18 @@ std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
   return out;
 }
 
-struct RecordedResponse {
-  std::int64_t t_ns;
-  fw::VslResponse response;
-};
-
-std::vector<RecordedResponse> read_vsl(const std::filesystem::path& path) {
+std::vector<fw::VslRecord> read_vsl(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path.string());
-  std::vector<RecordedResponse> out;
+  std::vector<fw::VslRecord> out;
   std::string line;
   std::size_t n = 0;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty()) continue;
     try {
-      const auto j = nlohmann::json::parse(line);
-      RecordedResponse r;
-      r.t_ns = j.at("t_ns").get<std::int64_t>();
-      r.response.id = j.at("id").get<std::int64_t>();
-      r.response.http_status = j.at("status").get<int>();
-      r.response.not_modified = r.response.http_status == 304;
-      if (j.contains("snapshot")) r.response.body = j.at("snapshot").dump();
-      if (j.contains("error")) r.response.error = j.at("error").get<std::string>();
-      out.push_back(std::move(r));
-    } catch (const nlohmann::json::exception& e) {
+      out.push_back(fw::parse_vsl_record_line(line));
+    } catch (const std::invalid_argument& e) {
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": " + e.what());
     }
   }
@@ -100,7 +87,7 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
     }
   }
   const std::vector<TimedLine> sentences = o.gps ? read_gps(*o.gps) : std::vector<TimedLine>{};
-  const std::vector<RecordedResponse> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<RecordedResponse>{};
+  const std::vector<fw::VslRecord> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<fw::VslRecord>{};
   if (recorded.empty() && !o.start_ns) throw std::runtime_error(o.bus_log.string() + ": no ACC_CONTROL frames to replay against");
 
   ReplayResult result;
