@@ -444,7 +444,8 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   if (problem.empty()) {
     std::vector<std::string> args{(bin / "sail-firmware").string(), "--bus", firmware_bus, "--gps",
                                   "pty:" + gps_link.string(), "--vsl-url", vsl_base + "/vsl/current.json",
-                                  "--telemetry-log", (dir / "telemetry.log").string()};
+                                  "--telemetry-log", (dir / "telemetry.log").string(), "--vsl-log",
+                                  (dir / "vsl.jsonl").string()};
     if (!o.firmware_config_path.empty()) args.insert(args.end(), {"--config", o.firmware_config_path});
     children.push_back(std::make_unique<ChildProcess>("sail-firmware", args, dir / "logs" / "sail-firmware.stderr"));
     firmware = children.back().get();

@@ -1,5 +1,6 @@
-// The built sail-firmware program: its dynamic dependencies, its command line, and a real
-// run over udp:// loopback against a local VSL server, stopped with SIGTERM.
+// The built sail-firmware program: its dynamic dependencies, its command line, a real run
+// over udp:// loopback against a local VSL server, stopped with SIGTERM, and its record of
+// the VSL responses (--vsl-log).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
@@ -12,13 +13,19 @@
 
 #include "fw_test_util.hpp"
 #include "integration/cli_util.hpp"
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include "sail/can/bus.hpp"
 #include "sail/can/clock.hpp"
 #include "sail/can/integrity.hpp"
+#include "sail/firmware/corridor.hpp"
+#include "sail/firmware/vsl_record.hpp"
 #include "vsl_test_server.hpp"
 
 extern char** environ;
@@ -135,6 +142,91 @@ TEST(FwIntegrationProgram, RunsOnUdpAndStopsCleanlyOnSigterm) {
   EXPECT_GE(server.requests(), 0);  // no gantry without GPS: no fetch needed
   const std::string log = sail::test::slurp(d / "telemetry.log");
   EXPECT_NE(log.find(" mode=off gantry=0 "), std::string::npos) << log.substr(0, 300);
+}
+
+// Driven westbound past a gantry's threshold (fixes from a local TCP NMEA source, 50 a
+// second) the firmware fetches the snapshot; --vsl-log records each response it was
+// handed, in the vsl.jsonl format replay reads, stamped with the bus clock (Unix ns on udp).
+TEST(FwIntegrationProgram, VslLogRecordsEveryResponseTheFirmwareGets) {
+  test::VslTestServer server;
+  server.set_body(test::snapshot(45));
+  auto car = can::open_bus("udp://127.0.0.1:0");
+  const std::string peer = car->uri().substr(6);
+  sail::test::TempDir d;
+  // 0.3 mile of fixes towards the first westbound gantry's 0.15-mile threshold and past it.
+  std::vector<std::string> fixes;
+  {
+    const Corridor corridor = Corridor::embedded();
+    const auto west = corridor.in_travel_order(Direction::west);
+    ASSERT_FALSE(west.empty());
+    const double mm_gantry = west.front().mile_marker;
+    for (double mm = mm_gantry + 0.35; mm > mm_gantry + 0.05; mm -= 0.005) {
+      const LatLon p = corridor.point_at(mm);
+      fixes.push_back(test::rmc(p.lat_deg, p.lon_deg) + "\r\n");
+    }
+  }
+  const int listener = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t alen = sizeof a;
+  ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(listener, 1), 0);
+  ASSERT_EQ(::getsockname(listener, reinterpret_cast<sockaddr*>(&a), &alen), 0);
+  const std::string gps_uri = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  std::thread gps_source([&] {
+    const int c = ::accept(listener, nullptr, nullptr);
+    if (c < 0) return;
+    for (const auto& f : fixes) {
+      if (::send(c, f.data(), f.size(), MSG_NOSIGNAL) < 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    ::close(c);
+  });
+  std::vector<std::string> args = {bin("sail-firmware"), "--bus", "udp://127.0.0.1:0?peer=" + peer, "--gps",
+                                   gps_uri, "--vsl-url", server.url(), "--vsl-log", d / "vsl.jsonl"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, (d / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const std::int64_t t_start = car->clock().now_ns();
+  ASSERT_EQ(posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  // Until the firmware has asked (as the fixes cross the threshold), then half a second more.
+  const auto start = std::chrono::steady_clock::now();
+  while (server.requests() == 0 && std::chrono::steady_clock::now() - start < std::chrono::seconds(10))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const std::int64_t t_end = car->clock().now_ns();
+  ::shutdown(listener, SHUT_RDWR);  // wakes the source's accept if the firmware never connected
+  gps_source.join();
+  ::close(listener);
+  const std::string err = sail::test::slurp(d / "stderr");
+  ASSERT_TRUE(WIFEXITED(status)) << err;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << err;
+  EXPECT_NE(err.find(" vsl_log_errors=0\n"), std::string::npos) << err;
+  ASSERT_GE(server.requests(), 1) << err;
+
+  std::ifstream in(d / "vsl.jsonl");
+  std::vector<VslRecord> records;
+  for (std::string line; std::getline(in, line);) records.push_back(parse_vsl_record_line(line));
+  ASSERT_GE(records.size(), 1u) << err;
+  const VslRecord& first = records.front();
+  EXPECT_EQ(first.response.id, 1);
+  EXPECT_EQ(first.response.http_status, 200);
+  EXPECT_EQ(nlohmann::json::parse(first.response.body), nlohmann::json::parse(test::snapshot(45)));
+  for (const auto& r : records) {
+    EXPECT_GE(r.t_ns, t_start);
+    EXPECT_LE(r.t_ns, t_end);
+  }
 }
 
 }  // namespace

@@ -79,9 +79,9 @@ TEST(BenchProcesses, ShortStepUpInRealTimeHoldsTheLoosenedBands) {
       << r.err;
   EXPECT_EQ(r.err.find("run failed"), std::string::npos) << r.err;
 
-  for (const char* f : {"bus.log", "plant.csv", "gps.nmea", "postings.jsonl", "telemetry.log", "timeseries.csv",
-                        "report.json", "report.html", "logs/sail-plant.stderr", "logs/sail-firmware.stderr",
-                        "logs/sail-vsl.stderr"})
+  for (const char* f : {"bus.log", "plant.csv", "gps.nmea", "postings.jsonl", "telemetry.log", "vsl.jsonl",
+                        "timeseries.csv", "report.json", "report.html", "logs/sail-plant.stderr",
+                        "logs/sail-firmware.stderr", "logs/sail-vsl.stderr"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
 
   const json rep = read_json_file(out / "report.json");
@@ -110,6 +110,28 @@ TEST(BenchProcesses, ShortStepUpInRealTimeHoldsTheLoosenedBands) {
   EXPECT_EQ(nmea.rfind("(", 0), 0u);
   EXPECT_NE(nmea.find(") $GPRMC,"), std::string::npos);
   EXPECT_GT(count_lines_with(nmea, ") $GPGGA,"), 400u);  // 10 Hz
+
+  // Every VSL response sail-firmware got over HTTP (--vsl-log), one JSON object a line,
+  // stamped within the run: at least the first full snapshot, then 200s or 304s.
+  std::ifstream vin(out / "vsl.jsonl");
+  std::size_t responses = 0, snapshots = 0;
+  for (std::string line; std::getline(vin, line); ++responses) {
+    const json r = json::parse(line);
+    EXPECT_GT(r.at("t_ns").get<std::int64_t>(), 1'600'000'000'000'000'000) << line;  // Unix ns
+    EXPECT_EQ(r.at("id").get<std::int64_t>(), static_cast<std::int64_t>(responses + 1)) << line;
+    const int status = r.at("status").get<int>();
+    EXPECT_TRUE(status == 200 || status == 304) << line;
+    if (r.contains("snapshot")) {
+      EXPECT_TRUE(r["snapshot"].at("gantries").is_array()) << line.substr(0, 200);
+      ++snapshots;
+    }
+  }
+  EXPECT_GE(snapshots, 1u);
+  EXPECT_GE(responses, 4u);  // every 5 s once a gantry is set, over 45 s
+  // Replay reads them beside the log (the real-time run does not replay exactly).
+  const auto rp = run(bin("sail-bench") + " replay " + out.string());
+  EXPECT_NE(rp.out.find(" NMEA sentences, " + std::to_string(responses) + " VSL responses in"), std::string::npos)
+      << rp.out << rp.err;
 
   // The step: exactly one counted 5 mph rise, and the loosened bands hold.
   ASSERT_EQ(rep["rise"]["count"], 1) << rep.dump(1);

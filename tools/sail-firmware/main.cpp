@@ -27,7 +27,7 @@ controller -> CBF filter -> limits -> libpanda engagement rules. Telemetry frame
 
 Examples:
   sail-firmware --bus socketcan:can0 --gps serial:/dev/ttyACM0?baud=9600 \
-      --vsl-url http://127.0.0.1:8080/vsl/current.json --telemetry-log state.log
+      --vsl-url http://127.0.0.1:8080/vsl/current.json --telemetry-log state.log --vsl-log vsl.jsonl
   sail-firmware --bus "udp://127.0.0.1:20001?peer=127.0.0.1:20000" --gps pty:/tmp/gps \
       --vsl-url http://127.0.0.1:8080/vsl/current.json --config fw.json
   sail-firmware --print-config > fw.json      # every parameter with its default
@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "JSON config file (any subset of --print-config's keys)");
   app.add_flag("--print-config", print_config, "print the effective config (defaults merged with --config) and exit");
   app.add_option("--telemetry-log", o.telemetry_log, "append the 10 Hz state line to this file");
+  app.add_option("--vsl-log", o.vsl_log,
+                 "append every VSL response received, one JSON line each (vsl.jsonl: what sail-bench replay reads)");
   app.add_option("--telemetry-udp", o.telemetry_udp, "also send each state line as a UDP datagram to HOST:PORT");
   app.add_option("--duration", o.duration_s, "stop after this many seconds (0: run until SIGINT/SIGTERM)")->default_val(0.0);
   app.set_version_flag("--version", std::string("sail-firmware ") + SAIL_VERSION);

@@ -1,15 +1,19 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
 #include "sail/can/bus.hpp"
 #include "sail/can/clock.hpp"
 #include "sail/firmware/shell.hpp"
+#include "sail/firmware/vsl_record.hpp"
 
 namespace sail::fw {
 
@@ -33,6 +37,22 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
     vsl = std::make_unique<VslClient>(options.vsl_url,
                                       VslClientOptions{config.vsl_connect_timeout_s, config.vsl_total_timeout_s});
   TelemetrySink sink(options.telemetry_log, options.telemetry_udp);
+  // The VSL responses, as the core gets them: with bus.log and the GPS log, the inputs
+  // `sail-bench replay` needs to replay a drive. Flushed per line, like the telemetry.
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> vsl_log(nullptr, &std::fclose);
+  if (!options.vsl_log.empty()) {
+    vsl_log.reset(std::fopen(options.vsl_log.c_str(), "a"));
+    if (!vsl_log) throw std::runtime_error("vsl log: cannot open " + options.vsl_log + ": " + std::strerror(errno));
+  }
+  std::uint64_t vsl_log_errors = 0;
+  auto give_vsl = [&](const VslResponse& r, std::int64_t now) {
+    if (vsl_log) {
+      const std::string line = vsl_record_line(r, now, VslBodyKind::unchecked) + "\n";
+      if (std::fwrite(line.data(), 1, line.size(), vsl_log.get()) != line.size() || std::fflush(vsl_log.get()) != 0)
+        ++vsl_log_errors;
+    }
+    fw.on_vsl_response(r, now);
+  };
   if (config.realtime_priority > 0) {
     // The control loop only (the VSL client's thread keeps the normal policy): a loaded
     // machine otherwise delays ACC_CONTROL by whole scheduler slices.
@@ -59,7 +79,7 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
     }
     if (out.fetch) {
       if (vsl) vsl->submit(*out.fetch);
-      else fw.on_vsl_response(VslResponse{out.fetch->id, 0, {}, "no VSL URL configured", false}, now);
+      else give_vsl(VslResponse{out.fetch->id, 0, {}, "no VSL URL configured", false}, now);
     }
     if (out.telemetry) sink.write(out.telemetry->line());
     for (const auto& l : out.log) log << "sail-firmware: " << l << "\n";
@@ -83,7 +103,7 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
     for (const auto& l : lines) fw.on_nmea(l, now);
     lines.clear();
     if (vsl)
-      while (auto r = vsl->poll()) fw.on_vsl_response(*r, now);
+      while (auto r = vsl->poll()) give_vsl(*r, now);
     now = clock.now_ns();
     fw.step(now, out);
     handle(now);
@@ -108,7 +128,8 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
   for (const auto& [name, value] : fw.counters().items()) log << " " << name << "=" << value;
   const GpsReaderStats& g = gps.stats();
   log << " gps_bytes=" << g.bytes << " gps_overlong=" << g.overlong_lines << " gps_read_errors=" << g.read_errors
-      << " send_errors=" << send_errors << " telemetry_udp_errors=" << sink.udp_errors() << "\n";
+      << " send_errors=" << send_errors << " telemetry_udp_errors=" << sink.udp_errors()
+      << " vsl_log_errors=" << vsl_log_errors << "\n";
   return 0;
 }
 

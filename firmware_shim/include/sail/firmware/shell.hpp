@@ -133,6 +133,7 @@ struct ShellOptions {
   std::string vsl_url;           // "" or "none": no VSL (the mux falls back)
   std::string telemetry_log;     // "" = off
   std::string telemetry_udp;     // HOST:PORT, "" = off
+  std::string vsl_log;           // append every VSL response the core gets (vsl.jsonl), "" = off
   double duration_s = 0.0;       // stop after this long (0 = until stopped)
 };
 
