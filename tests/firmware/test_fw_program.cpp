@@ -36,6 +36,20 @@ namespace {
 using sail::test::bin;
 using sail::test::run;
 
+// Starts a program with its stderr into a file; its pid, or -1.
+pid_t spawn(std::vector<std::string> args, const std::string& stderr_path) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
 TEST(FwIntegrationProgram, LinksNeitherSqliteNorCeresNorThePlant) {
   const auto r = run("ldd " + bin("sail-firmware"));
   ASSERT_EQ(r.status, 0) << r.err;
@@ -86,17 +100,10 @@ TEST(FwIntegrationProgram, RunsOnUdpAndStopsCleanlyOnSigterm) {
   const std::string peer = car_uri.substr(6);
   sail::test::TempDir d;
   const std::string bus = "udp://127.0.0.1:0?peer=" + peer;
-  std::vector<std::string> args = {bin("sail-firmware"), "--bus", bus, "--gps", "none", "--vsl-url", server.url(),
-                                   "--telemetry-log", d / "telemetry.log"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, (d / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = spawn({bin("sail-firmware"), "--bus", bus, "--gps", "none", "--vsl-url", server.url(),
+                           "--telemetry-log", d / "telemetry.log"},
+                          d / "stderr");
+  ASSERT_GT(pid, 0);
 
   std::vector<can::Frame> acc;
   std::size_t telemetry_frames = 0;
@@ -185,18 +192,11 @@ TEST(FwIntegrationProgram, VslLogRecordsEveryResponseTheFirmwareGets) {
     std::this_thread::sleep_for(std::chrono::seconds(1));
     ::close(c);
   });
-  std::vector<std::string> args = {bin("sail-firmware"), "--bus", "udp://127.0.0.1:0?peer=" + peer, "--gps",
-                                   gps_uri, "--vsl-url", server.url(), "--vsl-log", d / "vsl.jsonl"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, (d / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
   const std::int64_t t_start = car->clock().now_ns();
-  ASSERT_EQ(posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = spawn({bin("sail-firmware"), "--bus", "udp://127.0.0.1:0?peer=" + peer, "--gps", gps_uri,
+                           "--vsl-url", server.url(), "--vsl-log", d / "vsl.jsonl"},
+                          d / "stderr");
+  ASSERT_GT(pid, 0);
   // Until the firmware has asked (as the fixes cross the threshold), then half a second more.
   const auto start = std::chrono::steady_clock::now();
   while (server.requests() == 0 && std::chrono::steady_clock::now() - start < std::chrono::seconds(10))
