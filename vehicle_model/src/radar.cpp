@@ -19,7 +19,6 @@ double uniform(NoiseRng& rng, double lo, double hi) { return lo + (hi - lo) * un
 
 double quantise(double x, double res, double lo, double hi) { return std::clamp(round_half_away(x / res), lo / res, hi / res) * res; }
 
-
 void need(bool ok, const std::string& key, const std::string& expected, double got) {
   if (!ok) throw std::invalid_argument(key + ": expected " + expected + ", got " + error_number(got));
 }

@@ -32,7 +32,6 @@ double normal01(std::mt19937_64& rng) {  // Box-Muller, one value per two unifor
 }
 double exponential(std::mt19937_64& rng, double mean) { return -std::log(1.0 - uniform01(rng)) * mean; }
 
-
 [[noreturn]] void bad(const std::string& key, const std::string& expected, double got) {
   throw std::invalid_argument(key + ": expected " + expected + ", got " + error_number(got));
 }

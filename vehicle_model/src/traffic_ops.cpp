@@ -16,7 +16,6 @@ namespace {
 
 constexpr double kMphToMps = 0.44704;  // exact: 1609.344 m / 3600 s
 
-
 [[noreturn]] void bad(const std::string& key, const std::string& expected, const std::string& got) {
   throw std::invalid_argument(key + ": expected " + expected + ", got " + got);
 }
