@@ -80,7 +80,8 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     if (!(*o.duration_s > 0)) throw std::invalid_argument("duration must be > 0 s");
     scenario.duration_s = *o.duration_s;
   }
-  const vm::VehicleParams params = vm::params_for(scenario, o.params_path);
+  vm::VehicleParams params = vm::params_for(scenario, o.params_path);
+  for (const auto& [key, value] : o.set_params) vm::set_param(params, key, value, "set_params");
   std::string result_config_json;
   fw::Firmware firmware(firmware_config(o));
   result_config_json = firmware.config().to_json().dump();
@@ -323,6 +324,11 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
   run["snapshot_period_s"] = o.snapshot_period_s;
   run["vsl_latency_s"] = o.vsl_latency_s;
   run["firmware_config"] = nlohmann::json::parse(r.firmware_config_json);
+  if (!o.set_params.empty()) {
+    nlohmann::json set = nlohmann::json::object();
+    for (const auto& [key, value] : o.set_params) set[key] = value;
+    run["set_params"] = set;
+  }
   std::ofstream rj(dir / "run.json", std::ios::binary);
   rj << run.dump(2) << '\n';
   return r;

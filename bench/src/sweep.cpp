@@ -16,6 +16,7 @@
 #include "heap.hpp"
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/report.hpp"
+#include "sail/vehicle_model/params.hpp"
 
 namespace sail::bench {
 
@@ -122,7 +123,7 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
     for (std::size_t i = 0; i < j["variations"].size(); ++i) {
       const std::string where = src + ": variations[" + std::to_string(i) + "]";
       const auto& v = j["variations"][i];
-      if (!v.is_object()) bad(where, "expected an object {name, firmware?, params?}");
+      if (!v.is_object()) bad(where, "expected an object {name, firmware?, params?, set_params?}");
       SweepVariation var;
       for (const auto& [k, val] : v.items()) {
         if (k == "name") {
@@ -138,8 +139,17 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
           std::filesystem::path p = val.get<std::string>();
           if (p.is_relative()) p = matrix_path.parent_path() / p;
           var.params_path = p.string();
+        } else if (k == "set_params") {
+          if (!val.is_object() || val.empty()) bad(where + ".set_params", "expected an object {coefficient: value, ...}");
+          vm::VehicleParams scratch = vm::default_params();
+          for (const auto& [key, x] : val.items()) {
+            if (!x.is_number()) bad(where + ".set_params." + key, std::string("expected a number, got ") + x.type_name());
+            // Checked here so a bad key stops the sweep before any job runs.
+            vm::set_param(scratch, key, x.get<double>(), where + ".set_params");
+            var.set_params.emplace_back(key, x.get<double>());
+          }
         } else {
-          bad(where, "unknown key \"" + k + "\" (known: name, firmware, params)");
+          bad(where, "unknown key \"" + k + "\" (known: name, firmware, params, set_params)");
         }
       }
       if (!v.contains("name")) bad(where + ".name", "missing");
@@ -243,6 +253,7 @@ std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& s
       o.scenario_path = job.scenario_path;
       o.seed = job.seed;
       o.params_path = job.variation.params_path;
+      o.set_params = job.variation.set_params;
       o.firmware_config_text = job.variation.firmware_config_text;
       const std::string name = std::filesystem::path(job.scenario_path).stem().string();
       try {

@@ -191,6 +191,79 @@ TEST(SailBench, SweepShardsMergeToTheSameRowsAsOneRun) {
   EXPECT_NE(m.out.find("step_up / kp1"), std::string::npos) << m.out;
 }
 
+TEST(SailBench, SetParamChangesThePlantAndSweepsGiveTheSameFigures) {
+  // step_down's three falls with the slowest brake path of the default file's ranges: the
+  // falls take longer, run.json says what was set, and a sweep variation with the same
+  // set_params gives exactly the run's figures.
+  TempDir d;
+  const std::string slow = " --set-param brake_tau_s=1.5 --set-param brake_activation_delay_s=0.5";
+  ASSERT_EQ(run(kBench + " run step_down --quiet --out " + (d / "base")).status, 0);
+  const auto r = run(kBench + " run step_down --quiet --out " + (d / "slow") + slow);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto base = read_json(d / "base/report.json");
+  const auto slowed = read_json(d / "slow/report.json");
+  ASSERT_EQ(base["fall"]["count"], 3) << base["fall"].dump();
+  ASSERT_EQ(slowed["fall"]["count"], 3) << slowed["fall"].dump();
+  EXPECT_GT(slowed["fall"]["mean_s"].get<double>(), base["fall"]["mean_s"].get<double>());
+  EXPECT_GT(slowed["fall"]["min_s"].get<double>(), base["fall"]["min_s"].get<double>());
+  EXPECT_FALSE(read_json(d / "base/run.json").contains("set_params"));
+  EXPECT_EQ(read_json(d / "slow/run.json")["set_params"],
+            (nlohmann::json{{"brake_tau_s", 1.5}, {"brake_activation_delay_s", 0.5}}));
+
+  std::ofstream(d / "m.json") << R"({"scenarios": ["step_down"], "variations": [{"name": "base"},
+    {"name": "slow", "set_params": {"brake_tau_s": 1.5, "brake_activation_delay_s": 0.5}}]})";
+  const auto sw = run(kBench + " sweep --matrix " + (d / "m.json") + " --out " + (d / "sweep"));
+  ASSERT_EQ(sw.status, 0) << sw.out << sw.err;
+  for (const char* v : {"base", "slow"}) {
+    const auto row = read_json((d.path / "sweep/step_down" / v / "seed-1/report.json").string());
+    const auto& ran = std::string(v) == "base" ? base : slowed;
+    EXPECT_EQ(row["fall"], ran["fall"]) << v;
+    EXPECT_EQ(row["rise"], ran["rise"]) << v;
+  }
+}
+
+TEST(SailBench, SetParamRefusesBadKeysValuesAndModes) {
+  TempDir d;
+  const std::string head = kBench + " run step_up --duration 5 --quiet --out " + (d / "o");
+  auto r = run(head + " --set-param powertrain_tau_s=0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-bench: --set-param: powertrain_tau_s: 0 is outside the model's domain 0.001..60 (s)\n");
+  r = run(head + " --set-param powertrain_tau_s");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-bench: --set-param: expected KEY=VALUE (e.g. powertrain_tau_s=1.0), got \"powertrain_tau_s\"\n");
+  r = run(head + " --set-param powertrain_tau_s=1s");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("got \"powertrain_tau_s=1s\""), std::string::npos) << r.err;
+  r = run(head + " --set-param tau=1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("sail-bench: --set-param: unknown coefficient \"tau\" (known: mass_kg, "), std::string::npos)
+      << r.err;
+  r = run(head + " --mode processes --set-param powertrain_tau_s=1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--set-param: lockstep mode only"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "o")) << "nothing runs after a refused --set-param";
+
+  std::ofstream(d / "m.json") << R"({"scenarios": ["step_up"], "variations": [{"name": "a"},
+    {"name": "b", "set_params": {"brake_tau_s": "slow"}}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m.json: variations[1].set_params.brake_tau_s: expected a number, got string"), std::string::npos)
+      << r.err;
+  std::ofstream(d / "m2.json") << R"({"scenarios": ["step_up"], "variations": [{"name": "b", "set_params": {"mass_kg": 1e6}}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m2.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m2.json: variations[0].set_params: mass_kg: 1000000 is outside the model's domain"),
+            std::string::npos)
+      << r.err;
+  std::ofstream(d / "m3.json") << R"({"scenarios": ["step_up"], "variations": [{"name": "b", "set_params": {}}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m3.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m3.json: variations[0].set_params: expected an object {coefficient: value, ...}"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "s")) << "a refused matrix runs no job";
+}
+
 TEST(SailBench, SweepRefusesBadMatricesAndShards) {
   TempDir d;
   std::ofstream(d / "m.json") << R"({"scenarios": ["step_up"], "seeds": [1, -2]})";

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -243,6 +244,45 @@ TEST(VmParams, FileErrors) {
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()), wrong + ": mass_kg: 99999 is outside its plausible range 1000..3000");
   }
+}
+
+TEST(VmParams, SetParamSetsOneCoefficientByKey) {
+  VehicleParams p = default_params();
+  set_param(p, "powertrain_tau_s", 2.5, "--set-param");  // past the default file's 0.1..2 on purpose
+  EXPECT_EQ(p.powertrain_tau_s, 2.5);
+  set_param(p, "coast_threshold_mps2", -1.0, "--set-param");
+  EXPECT_EQ(p.coast_threshold_mps2, -1.0);
+  // Everything else is untouched.
+  VehicleParams expect = default_params();
+  expect.powertrain_tau_s = 2.5;
+  expect.coast_threshold_mps2 = -1.0;
+  for (const auto& spec : param_specs()) EXPECT_EQ(p.*(spec.member), expect.*(spec.member)) << spec.key;
+}
+
+TEST(VmParams, SetParamRefusesUnknownKeysAndValuesOutsideTheDomain) {
+  VehicleParams p = default_params();
+  const VehicleParams before = p;
+  auto message = [&](std::string_view key, double value) {
+    try {
+      set_param(p, key, value, "m.json: variations[0].set_params");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message("powertrain_tau_s", 0.0),
+            "m.json: variations[0].set_params: powertrain_tau_s: 0 is outside the model's domain 0.001..60 (s)");
+  EXPECT_EQ(message("coast_threshold_mps2", 0.5),
+            "m.json: variations[0].set_params: coast_threshold_mps2: 0.5 is outside the model's domain -3.5..0 (m/s^2)");
+  EXPECT_EQ(message("mass_kg", std::nan("")), "m.json: variations[0].set_params: mass_kg: value must be finite");
+  const std::string unknown = message("tau", 1.0);
+  EXPECT_EQ(unknown.rfind("m.json: variations[0].set_params: unknown coefficient \"tau\" (known: mass_kg, "
+                          "actuator_dead_time_s, ", 0),
+            0u)
+      << unknown;
+  EXPECT_NE(unknown.find(", cruise_min_engage_speed_mps)"), std::string::npos) << unknown;
+  // A refused value changes nothing.
+  for (const auto& spec : param_specs()) EXPECT_EQ(p.*(spec.member), before.*(spec.member)) << spec.key;
 }
 
 TEST(VmParams, CastConvertsEveryMember) {

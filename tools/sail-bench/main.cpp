@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -21,6 +22,7 @@
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/replay.hpp"
 #include "sail/bench/sweep.hpp"
+#include "sail/vehicle_model/params.hpp"
 #include "sail/vehicle_model/scenario.hpp"
 
 using namespace sail;
@@ -85,6 +87,7 @@ nlohmann::json read_json(const std::string& path) {
 
 struct RunArgs {
   std::string scenario, out, mode = "lockstep", params, firmware_config;
+  std::vector<std::string> set_params;  // KEY=VALUE
   std::optional<std::uint64_t> seed;
   double duration = 0;
   bool quiet = false;
@@ -97,6 +100,19 @@ bench::LockstepOptions lockstep_options(const RunArgs& a) {
   if (a.duration > 0) o.duration_s = a.duration;
   o.params_path = a.params;
   o.firmware_config_path = a.firmware_config;
+  vm::VehicleParams scratch = vm::default_params();
+  for (const auto& kv : a.set_params) {
+    const std::size_t eq = kv.find('=');
+    double value = 0;
+    const char* end = kv.data() + kv.size();
+    const auto [p, ec] = eq == std::string::npos ? std::from_chars_result{kv.data(), std::errc::invalid_argument}
+                                                 : std::from_chars(kv.data() + eq + 1, end, value);
+    if (eq == 0 || ec != std::errc() || p != end)
+      throw std::invalid_argument("--set-param: expected KEY=VALUE (e.g. powertrain_tau_s=1.0), got \"" + kv + "\"");
+    const std::string key = kv.substr(0, eq);
+    vm::set_param(scratch, key, value, "--set-param");  // a bad key or value fails before the run
+    o.set_params.emplace_back(key, value);
+  }
   return o;
 }
 
@@ -266,6 +282,9 @@ int cmd_report(const ReportArgs& a) {
 }
 
 int cmd_run(const RunArgs& a) {
+  if (a.mode != "lockstep" && !a.set_params.empty())
+    throw std::invalid_argument("--set-param: lockstep mode only (for --mode " + a.mode +
+                                ", write the coefficients into a params file and pass --params)");
   if (a.mode != "lockstep") return cmd_run_real_time(a);
   const bench::LockstepOptions o = lockstep_options(a);
   const std::string name = fs::path(o.scenario_path).stem().string();
@@ -488,6 +507,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "processes", "vm"}));
   run->add_option("--seed", ra.seed, "seed (default: the scenario's)");
   run->add_option("--params", ra.params, "vehicle params file (default: the scenario's)");
+  run->add_option("--set-param", ra.set_params,
+                  "KEY=VALUE: set one vehicle coefficient over the params file (repeatable; lockstep only;\n"
+                  "the model's domain is checked, not the file's plausible range), e.g. powertrain_tau_s=1.0")
+      ->allow_extra_args(false);  // one KEY=VALUE per --set-param: the scenario is never taken for one
   run->add_option("--firmware-config", ra.firmware_config, "firmware config JSON (sail-firmware --print-config shows the keys)");
   run->add_option("--duration", ra.duration, "simulated seconds (default: the scenario's)");
   run->add_flag("--quiet", ra.quiet, "no summary table");
@@ -535,7 +558,8 @@ int main(int argc, char** argv) {
       "sweep", "run a matrix of scenarios x seeds x variations in lockstep on a thread pool (--shard splits it\n"
                "across machines: GNU parallel, Slurm array jobs, Kubernetes indexed jobs); rows in OUT/sweep.csv");
   sweep->add_option("--matrix", sa.matrix, "matrix JSON: {\"scenarios\": [...], \"seeds\": [...] or {\"from\", \"count\"},\n"
-                                           "\"variations\": [{\"name\", \"firmware\": {...}, \"params\": FILE}]}")
+                                           "\"variations\": [{\"name\", \"firmware\": {...}, \"params\": FILE,\n"
+                                           "\"set_params\": {\"powertrain_tau_s\": 1.0, ...}}]}")
       ->required()
       ->check(CLI::ExistingFile);
   sweep->add_option("--jobs", sa.jobs, "threads")->capture_default_str()->check(CLI::Range(1u, 1024u));

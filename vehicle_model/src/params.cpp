@@ -120,6 +120,15 @@ std::string string_field(const nlohmann::json& entry, std::string_view where, st
   return it->get<std::string>();
 }
 
+// Where the equations stop making sense (checked for files and for set_param).
+void check_domain(const ParamSpec& spec, double value, std::string_view where) {
+  if (value < spec.domain_min || value > spec.domain_max) {
+    fail(where, spec.key,
+         num(value) + " is outside the model's domain " + num(spec.domain_min) + ".." +
+             num(spec.domain_max) + " (" + std::string(spec.unit) + ")");
+  }
+}
+
 // The checks shared by loading and saving.
 void check_entry(const ParamSpec& spec, double value, const ParamMeta& meta, std::string_view where) {
   if (!std::isfinite(value)) fail(where, spec.key, "value must be finite");
@@ -130,11 +139,7 @@ void check_entry(const ParamSpec& spec, double value, const ParamMeta& meta, std
     fail(where, spec.key,
          num(value) + " is outside its plausible range " + num(meta.min) + ".." + num(meta.max));
   }
-  if (value < spec.domain_min || value > spec.domain_max) {
-    fail(where, spec.key,
-         num(value) + " is outside the model's domain " + num(spec.domain_min) + ".." +
-             num(spec.domain_max) + " (" + std::string(spec.unit) + ")");
-  }
+  check_domain(spec, value, where);
 }
 
 }  // namespace
@@ -152,6 +157,18 @@ VehicleParams default_params() {
   VehicleParams p;
   for (const auto& s : kSpecs) p.*(s.member) = s.default_value;
   return p;
+}
+
+void set_param(VehicleParams& params, std::string_view key, double value, std::string_view where) {
+  const ParamSpec* spec = find_param_spec(key);
+  if (spec == nullptr) {
+    std::string known;
+    for (const auto& s : kSpecs) known += (known.empty() ? "" : ", ") + std::string(s.key);
+    fail(where, "", "unknown coefficient \"" + std::string(key) + "\" (known: " + known + ")");
+  }
+  if (!std::isfinite(value)) fail(where, key, "value must be finite");
+  check_domain(*spec, value, where);
+  params.*(spec->member) = value;
 }
 
 ParamMeta& ParamsDocument::meta_of(std::string_view key) {

@@ -20,6 +20,7 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sail/bench/analysis.hpp"
@@ -38,6 +39,8 @@ struct LockstepOptions {
   std::optional<std::uint64_t> seed;   // overrides the scenario's
   std::optional<double> duration_s;    // overrides the scenario's
   std::string params_path;             // "" = the scenario's params file
+  // Coefficients set over that file, in order (vm::set_param: model domain checked).
+  std::vector<std::pair<std::string, double>> set_params;
   std::string firmware_config_path;    // "" = the firmware's defaults
   std::string firmware_config_text;    // JSON, applied when no path is given (sweeps)
   double snapshot_period_s = 15.0;     // the feed rebuilds its snapshot this often

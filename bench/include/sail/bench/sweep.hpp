@@ -9,7 +9,8 @@
 //    "variations": [                    (default: one, "default")
 //      {"name": "kp_0.8"},
 //      {"name": "kp_1.0", "firmware": {"nominal": {"k_p_per_s": 1.0}}},
-//      {"name": "heavy", "params": "heavy_rav4.json"}   (relative to the matrix file)
+//      {"name": "heavy", "params": "heavy_rav4.json"},  (relative to the matrix file)
+//      {"name": "slow_pt", "set_params": {"powertrain_tau_s": 2.0}}  (over the params file)
 //    ]}
 // Jobs are numbered in the order scenario, variation, seed; shard i/n runs the jobs whose
 // number modulo n is i.
@@ -20,6 +21,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sail::bench {
@@ -28,6 +30,7 @@ struct SweepVariation {
   std::string name = "default";
   std::string firmware_config_text;  // JSON, "" = defaults
   std::string params_path;           // "" = the scenario's
+  std::vector<std::pair<std::string, double>> set_params;  // over that file (vm::set_param)
 };
 
 struct SweepJob {

@@ -106,6 +106,12 @@ const ParamSpec* find_param_spec(std::string_view key);
 // The documented estimates, without any file (the values of rav4_2020_default.json).
 VehicleParams default_params();
 
+// Sets one coefficient by its key (sweeps' "set_params", `sail-bench run --set-param`).
+// The value must be finite and inside the model's domain; a file's plausible range is not
+// applied, so a sensitivity study can step past it on purpose. Throws
+// std::invalid_argument "<where>: <key>: ..." or "<where>: unknown coefficient ...".
+void set_param(VehicleParams& params, std::string_view key, double value, std::string_view where);
+
 // A params file in memory: the values and, per coefficient (param_specs() order), the
 // plausible range and source written next to it.
 struct ParamMeta {
