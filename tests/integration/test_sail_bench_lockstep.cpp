@@ -222,6 +222,20 @@ TEST(SailBench, SetParamChangesThePlantAndSweepsGiveTheSameFigures) {
   }
 }
 
+TEST(SailBench, ShippedSensitivityMatrixRuns) {
+  // bench/sweeps/plant_lag_sensitivity.json: 48 corners of the lag ranges x 3 seeds; one
+  // shard of 48 runs three of its jobs (variations 0, 16 and 32, seed 2020).
+  TempDir d;
+  const auto r = run(kBench + " sweep --matrix " SAIL_SOURCE_DIR "/bench/sweeps/plant_lag_sensitivity.json --shard 0/48 --out " +
+                     (d / "s"));
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("3 of 144 jobs"), std::string::npos) << r.out;
+  const auto rows = slurp(d / "s/sweep.csv");
+  EXPECT_NE(rows.find("dead0.15_pt0.4_brake0.2_bdelay0.1_coast-0.3,2020"), std::string::npos) << rows;
+  EXPECT_NE(rows.find("dead0.15_pt2_brake0.2_bdelay0.1_coast-0.3,2020"), std::string::npos) << rows;
+  EXPECT_NE(rows.find("dead0.5_pt1_brake0.2_bdelay0.1_coast-0.3,2020"), std::string::npos) << rows;
+}
+
 TEST(SailBench, SetParamRefusesBadKeysValuesAndModes) {
   TempDir d;
   const std::string head = kBench + " run step_up --duration 5 --quiet --out " + (d / "o");
