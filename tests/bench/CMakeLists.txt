@@ -2,6 +2,7 @@
 # trips, report.json determinism, report.html structure, the CI bands and their file.
 file(GLOB SAIL_BENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(sail_bench_tests ${SAIL_BENCH_TEST_SOURCES})
+sail_test_pch(sail_bench_tests)
 target_link_libraries(sail_bench_tests PRIVATE sail_bench nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_include_directories(sail_bench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_definitions(sail_bench_tests PRIVATE

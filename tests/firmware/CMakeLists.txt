@@ -4,6 +4,7 @@
 # to check the firmware reads the plant's NMEA; the firmware itself never links it.
 file(GLOB SAIL_FIRMWARE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(sail_firmware_tests ${SAIL_FIRMWARE_TEST_SOURCES})
+sail_test_pch(sail_firmware_tests)
 set(sail_firmware_test_libs sail_firmware_core sail_vehicle_model nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 if(TARGET sail_firmware)
   list(APPEND sail_firmware_test_libs sail_firmware)
