@@ -117,6 +117,22 @@ void BM_DecodedCsvWrite(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodedCsvWrite);
 
+// Writing a candump -L log (what sail-can record and the bench's bus.log do per frame):
+// timestamps on the bus epoch, so every line carries ten digits of seconds.
+void BM_CandumpWrite(benchmark::State& state) {
+  std::vector<can::Frame> frames = traffic_frames();
+  for (auto& f : frames) f.t_ns += 1'637'062'200LL * 1'000'000'000LL;
+  auto w = can::open_log_writer("/dev/null", can::LogFormat::candump);
+  std::uint64_t n = 0;
+  for (auto _ : state) {
+    for (const can::Frame& f : frames) w->write(f);
+    n += frames.size();
+  }
+  w->close();
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_CandumpWrite);
+
 const can::CompiledMessage& acc_control() {
   const can::CompiledMessage* m = codec().find("ACC_CONTROL");
   if (!m) throw std::runtime_error("ACC_CONTROL is not in " + kProjectDbc);
