@@ -136,6 +136,25 @@ TEST(SailBench, CheckPassesTheGatedScenariosAndNamesFailures) {
   EXPECT_NE(bad.out.find("band >= 50"), std::string::npos) << bad.out;
 }
 
+TEST(SailBench, CheckGatesAControllerOrPlantChange) {
+  // step_down passes its bands with the defaults (above). A controller change that ramps
+  // down at 0.5 m/s^2 instead of 2 fails the 10 mph fall's band; slower brakes over the
+  // same firmware miss the target before the gantry.
+  TempDir d;
+  std::ofstream(d / "fw.json") << R"({"ramp": {"down_rate_mps2": 0.5}})";
+  const auto ramp = run(kBench + " check step_down --firmware-config " + (d / "fw.json"));
+  EXPECT_EQ(ramp.status, 1) << ramp.out << ramp.err;
+  EXPECT_NE(ramp.out.find("step_down            FAIL"), std::string::npos) << ramp.out;
+  EXPECT_NE(ramp.out.find("(29.0576 -> 24.5872 m/s): duration_s = "), std::string::npos) << ramp.out;
+  EXPECT_NE(ramp.out.find(", band [2.2, 8.3]"), std::string::npos) << ramp.out;
+  const auto brakes = run(kBench + " check step_down --set-param brake_tau_s=1.5");
+  EXPECT_EQ(brakes.status, 1) << brakes.out << brakes.err;
+  EXPECT_NE(brakes.out.find("reached_before_gantry = false, band true"), std::string::npos) << brakes.out;
+  const auto missing = run(kBench + " check step_down --params " + (d / "none.json"));
+  EXPECT_EQ(missing.status, 2) << missing.out;
+  EXPECT_NE(missing.err.find("none.json: cannot open"), std::string::npos) << missing.err;
+}
+
 TEST(SailBench, CheckFiguresSelectsBandGroupsAndRefusesAnEmptySelection) {
   TempDir d;
   std::ofstream(d / "bands.json") << R"({"scenarios": {"step_up": {"rise": {"count_min": 50},

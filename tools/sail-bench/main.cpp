@@ -295,8 +295,8 @@ int cmd_run(const RunArgs& a) {
 }
 
 struct CheckArgs {
-  std::string bands = SAIL_BANDS_FILE, out;
-  std::vector<std::string> scenarios, figures;
+  std::string bands = SAIL_BANDS_FILE, out, params, firmware_config;
+  std::vector<std::string> scenarios, figures, set_params;
 };
 
 // The bands of the named figure groups only (rise, fall, variability, safety,
@@ -322,6 +322,9 @@ int cmd_check(const CheckArgs& a) {
   for (const auto& name : names) {
     RunArgs ra;
     ra.scenario = name;
+    ra.params = a.params;
+    ra.set_params = a.set_params;
+    ra.firmware_config = a.firmware_config;
     const bench::LockstepOptions o = lockstep_options(ra);
     bench::LockstepResult r;
     if (a.out.empty()) {
@@ -520,6 +523,11 @@ int main(int argc, char** argv) {
                                             "exit 1 when any figure is out of its band");
   check->add_option("--bands", ca.bands, "bands file")->capture_default_str();
   check->add_option("--out", ca.out, "also write each run's outputs into OUT/<scenario>");
+  check->add_option("--firmware-config", ca.firmware_config,
+                    "firmware config JSON for every run: gate a controller change before it ships");
+  check->add_option("--params", ca.params, "vehicle params file for every run (default: each scenario's), e.g. a fitted one");
+  check->add_option("--set-param", ca.set_params, "KEY=VALUE: one vehicle coefficient over the params file (repeatable)")
+      ->allow_extra_args(false);
   check->add_option("scenarios", ca.scenarios, "scenarios to check (default: every scenario of the bands file)");
   check->add_option("--figures", ca.figures, "check only these band groups (comma-separated): rise, fall, variability,\n"
                                              "safety, target_before_gantry (default: all)")
