@@ -104,16 +104,19 @@ void BM_DecodeSignals(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeSignals);
 
-void BM_DecodedCsvWrite(benchmark::State& state) {
-  const auto& frames = traffic_frames();
-  auto w = can::make_decoded_csv_writer("/dev/null", codec());
+// Writes every frame through w in each iteration and reports frames/s.
+void write_frames(benchmark::State& state, const std::vector<can::Frame>& frames, can::LogWriter& w) {
   std::uint64_t n = 0;
   for (auto _ : state) {
-    for (const can::Frame& f : frames) w->write(f);
+    for (const can::Frame& f : frames) w.write(f);
     n += frames.size();
   }
-  w->close();
+  w.close();
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
+}
+
+void BM_DecodedCsvWrite(benchmark::State& state) {
+  write_frames(state, traffic_frames(), *can::make_decoded_csv_writer("/dev/null", codec()));
 }
 BENCHMARK(BM_DecodedCsvWrite);
 
@@ -122,14 +125,7 @@ BENCHMARK(BM_DecodedCsvWrite);
 void BM_CandumpWrite(benchmark::State& state) {
   std::vector<can::Frame> frames = traffic_frames();
   for (auto& f : frames) f.t_ns += 1'637'062'200LL * 1'000'000'000LL;
-  auto w = can::open_log_writer("/dev/null", can::LogFormat::candump);
-  std::uint64_t n = 0;
-  for (auto _ : state) {
-    for (const can::Frame& f : frames) w->write(f);
-    n += frames.size();
-  }
-  w->close();
-  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsRate);
+  write_frames(state, frames, *can::open_log_writer("/dev/null", can::LogFormat::candump));
 }
 BENCHMARK(BM_CandumpWrite);
 
