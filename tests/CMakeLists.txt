@@ -6,11 +6,12 @@ file(GLOB SAIL_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*
 if(NOT SAIL_UNIT_SOURCES)
   message(FATAL_ERROR "no unit tests found in tests/unit")
 endif()
-# Every test file includes GoogleTest (and many nlohmann/json): each test binary parses them
-# once, as a precompiled header, instead of once per file (about 1.4 s less per file; the
-# unit tests' Release build went from 90 s to 76 s).
+# Every test file includes GoogleTest: each test binary parses it once, as a precompiled
+# header, instead of once per file (about 1.4 s less per file; the unit tests' Release build
+# went from 90 s to 76 s). Not for the integration and VSL test binaries: with it, GCC 12
+# raises its false -Warray-bounds on their string concatenations.
 function(sail_test_pch target)
-  target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <string> <vector> ${ARGN})
+  target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <string> <vector>)
 endfunction()
 
 add_executable(sail_unit_tests ${SAIL_UNIT_SOURCES})

@@ -105,9 +105,12 @@ bench::LockstepOptions lockstep_options(const RunArgs& a) {
     const std::size_t eq = kv.find('=');
     double value = 0;
     const char* end = kv.data() + kv.size();
-    const auto [p, ec] = eq == std::string::npos ? std::from_chars_result{kv.data(), std::errc::invalid_argument}
-                                                 : std::from_chars(kv.data() + eq + 1, end, value);
-    if (eq == 0 || ec != std::errc() || p != end)
+    bool ok = eq != std::string::npos && eq > 0;
+    if (ok) {
+      const auto [p, ec] = std::from_chars(kv.data() + eq + 1, end, value);
+      ok = ec == std::errc() && p == end;
+    }
+    if (!ok)
       throw std::invalid_argument("--set-param: expected KEY=VALUE (e.g. powertrain_tau_s=1.0), got \"" + kv + "\"");
     const std::string key = kv.substr(0, eq);
     vm::set_param(scratch, key, value, "--set-param");  // a bad key or value fails before the run
