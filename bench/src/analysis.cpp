@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
 
 namespace sail::bench {
 
@@ -244,8 +246,20 @@ double compliance(const std::vector<Sample>& samples, double band_mps) {
   return considered > 0 ? static_cast<double>(compliant) / considered : kNaN;
 }
 
+void check_settle_tolerance(double tol, std::string_view what) {
+  if (std::isfinite(tol) && tol > 0) return;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", tol);
+  std::string msg(what);
+  msg += ": must be a speed above 0 m/s, got ";
+  msg += buf;
+  throw std::invalid_argument(msg);
+}
+
 Analysis analyse(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
+  check_settle_tolerance(cfg.tolerance_mps, "analysis: tolerance_mps");
   Analysis a;
+  a.tolerance_mps = cfg.tolerance_mps;
   a.events = find_events(samples, cfg);
   a.rise = duration_stats(a.events, EventKind::rise);
   a.fall = duration_stats(a.events, EventKind::fall);

@@ -1,6 +1,8 @@
 // CI bands: which figures of report.json must stay where, per scenario.
 //
 // Bands file (bench/bands.json):
+//   "settle_tolerance_mps": X   the rise/fall tolerance the durations were written for
+//       (default 0.5 m/s); a report measured to another one fails every scenario
 //   "loosened":  {"modes": ["processes", "vm"], "duration_factor": F}
 //       for reports whose "mode" is listed, duration ranges [lo, hi] become [lo/F, hi*F]
 //       and mean tolerances are multiplied by F: real-time runs add scheduling noise.
@@ -23,6 +25,9 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
+
+#include "sail/bench/analysis.hpp"
 
 namespace sail::bench {
 
@@ -216,6 +221,14 @@ struct Checker {
 
 }  // namespace
 
+double bands_settle_tolerance(const json& bands, const std::string& where) {
+  if (!bands.is_object() || !bands.contains("settle_tolerance_mps")) return kDefaultSettleTolerance;
+  const json& t = bands["settle_tolerance_mps"];
+  if (!t.is_number()) throw std::invalid_argument(where + ": settle_tolerance_mps: must be a speed above 0 m/s, got " + t.dump());
+  check_settle_tolerance(t.get<double>(), where + ": settle_tolerance_mps");
+  return t.get<double>();
+}
+
 std::vector<BandFailure> check_bands(const json& bands, const std::string& scenario, const json& report) {
   Checker c{scenario, report, 1.0, {}};
   if (!bands.is_object() || !bands.contains("scenarios") || !bands["scenarios"].is_object())
@@ -238,6 +251,18 @@ std::vector<BandFailure> check_bands(const json& bands, const std::string& scena
   }
   if (report.is_object() && report.contains("scenario") && report["scenario"] != scenario)
     c.fail("scenario", "report is for scenario " + fmt(report["scenario"]));
+  // Durations to another tolerance are other figures: never compare them with these bands.
+  // (A report without the key predates it and was measured to the fixed 0.5 m/s.)
+  double want = kDefaultSettleTolerance;
+  try {
+    want = bands_settle_tolerance(bands, "bands");
+  } catch (const std::invalid_argument& e) {
+    return {BandFailure{"bands", e.what()}};
+  }
+  const json got = report.is_object() ? report.value("settle_tolerance_mps", json(kDefaultSettleTolerance)) : json();
+  if (got.is_number() && std::fabs(got.get<double>() - want) > 1e-9)
+    c.fail("settle_tolerance_mps", "report measured rise/fall to within " + fmt(got) + " m/s of v_gr, the bands to " +
+                                       fmt(want) + " m/s (rerun with --settle-tolerance " + fmt(want) + ")");
   try {
     for (const char* kind : {"rise", "fall"})
       if (sb.contains(kind)) c.check_kind(kind, sb[kind]);

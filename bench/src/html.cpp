@@ -398,7 +398,9 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
               figure(r.ego_mean_mps), figure(r.ego_std_mps), figure(r.reduction_pct, 1)});
   h += "</table>\n";
 
-  h += "<h2>Rise and fall times</h2>\n<p>From ingesting a new v_gr to the speed first within tolerance of it; "
+  h += "<h2>Rise and fall times</h2>\n<p>From ingesting a new v_gr to the speed first within " +
+       figure(an.tolerance_mps, 2) +
+       " m/s of it; "
        "complete, unconstrained events only. The paper: rise 8 events, 3.97-11.50 s, mean 6.21 s; fall 6 events, "
        "5.21-8.08 s, mean 6.79 s.</p>\n<table>\n" +
        row({"", "count", "min (s)", "max (s)", "mean (s)"}, "th");

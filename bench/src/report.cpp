@@ -79,6 +79,7 @@ json make_report_json(const RunInfo& run, const Analysis& a) {
                       {"min_time_gap_s", rounded(a.safety.min_time_gap_s, kFigure)},
                       {"cbf_active_fraction", rounded(a.safety.cbf_active_fraction, kFraction)}}},
       {"compliance", rounded(a.compliance, kFraction)},
+      {"settle_tolerance_mps", rounded(a.tolerance_mps, kFigure)},
   };
 }
 

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
 #include "sail/bench/bands.hpp"
@@ -173,6 +174,49 @@ TEST(BenchBands, MissingScenarioMalformedBandsAndMissingFieldsAreFailures) {
   EXPECT_EQ(fs[0].message.rfind("i24_morning: report does not have make_report_json's layout: [json.exception.type_error", 0), 0u);
   EXPECT_EQ(messages(check_bands(repo_bands(), "step_up", paper_like_report())).front(),
             "step_up: report is for scenario \"i24_morning\"");
+}
+
+// Durations measured to another tolerance are other figures: the check refuses to compare
+// them, whatever they are, and says how to rerun.
+TEST(BenchBands, AReportMeasuredToAnotherSettleToleranceFails) {
+  const json bands = json::parse(R"({"scenarios": {"i24_morning": {"safety": {"collisions_max": 0}}}})");
+  json report = paper_like_report();
+  EXPECT_TRUE(check_bands(bands, "i24_morning", report).empty());  // no key: measured to 0.5
+  report["settle_tolerance_mps"] = 0.5;
+  EXPECT_TRUE(check_bands(bands, "i24_morning", report).empty());
+  report["settle_tolerance_mps"] = 0.25;
+  const auto fails = check_bands(bands, "i24_morning", report);
+  ASSERT_EQ(fails.size(), 1u);
+  EXPECT_EQ(fails[0].figure, "i24_morning settle_tolerance_mps");
+  EXPECT_EQ(fails[0].message,
+            "i24_morning: report measured rise/fall to within 0.25 m/s of v_gr, the bands to 0.5 m/s "
+            "(rerun with --settle-tolerance 0.5)");
+
+  json tight = bands;
+  tight["settle_tolerance_mps"] = 0.25;  // bands written for 0.25 m/s
+  EXPECT_TRUE(check_bands(tight, "i24_morning", report).empty());
+  EXPECT_EQ(bands_settle_tolerance(tight, "mine.json"), 0.25);
+  EXPECT_EQ(bands_settle_tolerance(bands, "mine.json"), kDefaultSettleTolerance);
+  report.erase("settle_tolerance_mps");
+  ASSERT_EQ(check_bands(tight, "i24_morning", report).size(), 1u);
+}
+
+TEST(BenchBands, ABadSettleToleranceInTheBandsFileIsNamed) {
+  json bands = json::parse(R"({"settle_tolerance_mps": "half", "scenarios": {"i24_morning": {}}})");
+  try {
+    bands_settle_tolerance(bands, "mine.json");
+    ADD_FAILURE() << "a string tolerance was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "mine.json: settle_tolerance_mps: must be a speed above 0 m/s, got \"half\"");
+  }
+  const auto fails = check_bands(bands, "i24_morning", paper_like_report());
+  ASSERT_EQ(fails.size(), 1u);
+  EXPECT_EQ(fails[0].figure, "bands");
+  EXPECT_EQ(fails[0].message, "bands: settle_tolerance_mps: must be a speed above 0 m/s, got \"half\"");
+  bands["settle_tolerance_mps"] = -1;
+  const auto neg = check_bands(bands, "i24_morning", paper_like_report());
+  ASSERT_EQ(neg.size(), 1u);
+  EXPECT_EQ(neg[0].message, "bands: settle_tolerance_mps: must be a speed above 0 m/s, got -1");
 }
 
 TEST(BenchBands, RepoBandsCoverTheStandardScenarios) {

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -46,7 +48,8 @@ TEST(BenchReportJson, HasExactlyTheIssuesKeys) {
   std::vector<std::string> keys;
   for (const auto& [k, v] : j.items()) keys.push_back(k);
   EXPECT_EQ(keys, (std::vector<std::string>{"compliance", "events", "fall", "mode", "rise", "safety", "scenario", "seed",
-                                            "simulated_s", "variability", "wall_s"}));
+                                            "settle_tolerance_mps", "simulated_s", "variability", "wall_s"}));
+  EXPECT_EQ(j["settle_tolerance_mps"], 0.5);
   EXPECT_EQ(j["scenario"], "synthetic");
   EXPECT_EQ(j["seed"], 42);
   EXPECT_EQ(j["mode"], "lockstep");
@@ -74,6 +77,32 @@ TEST(BenchReportJson, HasExactlyTheIssuesKeys) {
   // rise's first 24 samples after the step (until v >= 23.4704), the fall's first 9, the
   // open rise's 100. 40 / 24.4704 is the smallest time gap.
   EXPECT_EQ(j["compliance"], std::round((399.0 - 24 - 9 - 100) / 399.0 * 1e6) / 1e6);
+}
+
+// The tolerance is part of what a duration means: the report says which one it used.
+TEST(BenchReportJson, RecordsTheSettleToleranceItMeasuredTo) {
+  AnalysisConfig tight;
+  tight.tolerance_mps = 0.25;
+  const json j = make_report_json(run_info(0.01), analyse(three_event_series(), tight));
+  EXPECT_EQ(j["settle_tolerance_mps"], 0.25);
+  // The 3 s ramp of 4.4704 m/s comes within 0.25 m/s after 28.3 samples: the 29th, 2.9 s
+  // (0.5 m/s: the 27th, 2.7 s).
+  EXPECT_EQ(j["rise"], json::parse(R"({"count": 1, "min_s": 2.9, "max_s": 2.9, "mean_s": 2.9})"));
+}
+
+TEST(BenchReportJson, ANonPositiveOrNonFiniteToleranceIsRefused) {
+  for (const double bad : {0.0, -0.5, std::nan(""), double(INFINITY)}) {
+    AnalysisConfig cfg;
+    cfg.tolerance_mps = bad;
+    try {
+      analyse(three_event_series(), cfg);
+      ADD_FAILURE() << "tolerance " << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      char expected[128];
+      std::snprintf(expected, sizeof expected, "analysis: tolerance_mps: must be a speed above 0 m/s, got %g", bad);
+      EXPECT_STREQ(e.what(), expected);
+    }
+  }
 }
 
 TEST(BenchReportJson, FiguresAreRoundedAndNaNIsNull) {

@@ -123,6 +123,60 @@ TEST_F(BenchRun, ReplayWithAChangedGainReportsTheDivergence) {
   EXPECT_NE(r.out.find(", ACCEL_CMD: recorded "), std::string::npos) << r.out;
 }
 
+// --settle-tolerance: the same drive measured to a tighter tolerance has every counted fall
+// at least as long; report.json, the summary and report.html say which tolerance, and
+// `report DIR` rebuilds to the run's own tolerance. The shipped bands refuse the report.
+TEST_F(BenchRun, SettleToleranceIsAppliedRecordedAndKeptByReport) {
+  const auto r = run(kBench + " run step_down --duration 170 --settle-tolerance 0.2 --out " + (*dir_ / "tol"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("(to within 0.20 m/s of v_gr; "), std::string::npos) << r.out;
+  const auto loose = read_json(*dir_ / "a/report.json");
+  const auto tight = read_json(*dir_ / "tol/report.json");
+  EXPECT_EQ(loose["settle_tolerance_mps"], 0.5);
+  EXPECT_EQ(tight["settle_tolerance_mps"], 0.2);
+  // The same drive (the bus is the same), other durations.
+  EXPECT_EQ(slurp(*dir_ / "a/bus.log"), slurp(*dir_ / "tol/bus.log"));
+  ASSERT_EQ(loose["events"].size(), tight["events"].size());
+  int longer = 0;
+  for (std::size_t i = 0; i < loose["events"].size(); ++i) {
+    const auto& a = loose["events"][i];
+    const auto& b = tight["events"][i];
+    EXPECT_EQ(a["t_s"], b["t_s"]);
+    if (a["complete"].get<bool>() && b["complete"].get<bool>()) {
+      EXPECT_GE(b["duration_s"].get<double>(), a["duration_s"].get<double>()) << "event " << i;
+      longer += b["duration_s"].get<double>() > a["duration_s"].get<double>();
+    }
+  }
+  EXPECT_GE(longer, 2) << "both falls take longer to come within 0.2 m/s than within 0.5 m/s";
+  EXPECT_NE(slurp(*dir_ / "tol/report.html").find("first within 0.2 m/s of it"), std::string::npos);
+
+  // report DIR keeps the run's tolerance from its report.json; --settle-tolerance overrides.
+  std::filesystem::copy(*dir_ / "tol", *dir_ / "tol2");
+  auto rb = run(kBench + " report " + (*dir_ / "tol2") + " --quiet --plant-log none");
+  ASSERT_EQ(rb.status, 0) << rb.err;
+  const auto rebuilt = read_json(*dir_ / "tol2/report.json");
+  EXPECT_EQ(rebuilt["settle_tolerance_mps"], 0.2);
+  EXPECT_EQ(rebuilt["fall"], tight["fall"]);
+  rb = run(kBench + " report " + (*dir_ / "tol2") + " --quiet --plant-log none --settle-tolerance 0.5");
+  ASSERT_EQ(rb.status, 0) << rb.err;
+  EXPECT_EQ(read_json(*dir_ / "tol2/report.json")["fall"], loose["fall"]);
+
+  // The shipped bands are written for 0.5 m/s: a 0.2 m/s report is not compared with them.
+  const auto chk = run(kBench + " report " + (*dir_ / "tol") + " --quiet --plant-log none --bands " + source("bench/bands.json"));
+  EXPECT_EQ(chk.status, 1) << chk.out << chk.err;
+  EXPECT_NE(chk.out.find("step_down: report measured rise/fall to within 0.2 m/s of v_gr, the bands to 0.5 m/s "
+                         "(rerun with --settle-tolerance 0.5)"),
+            std::string::npos)
+      << chk.out;
+
+  for (const char* bad : {"0", "-1", "inf"}) {
+    const auto e = run(kBench + " run step_down --duration 5 --quiet --out " + (*dir_ / "bad") + " --settle-tolerance " + bad);
+    EXPECT_EQ(e.status, 2) << bad;
+    EXPECT_EQ(e.err, std::string("sail-bench: --settle-tolerance: must be a speed above 0 m/s, got ") + bad + "\n");
+  }
+  EXPECT_FALSE(std::filesystem::exists(*dir_ / "bad")) << "nothing runs after a refused tolerance";
+}
+
 TEST(SailBench, CheckPassesTheGatedScenariosAndNamesFailures) {
   const auto ok = run(kBench + " check step_up step_down");
   EXPECT_EQ(ok.status, 0) << ok.out << ok.err;

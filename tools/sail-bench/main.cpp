@@ -58,8 +58,8 @@ void print_summary(std::FILE* out, const bench::LockstepResult& r, const fs::pat
                fmt(a.fall.min_s).c_str(), fmt(a.fall.max_s).c_str(), fmt(a.fall.mean_s).c_str());
   int constrained = 0, incomplete = 0;
   for (const auto& e : a.events) constrained += e.constrained, incomplete += !e.complete();
-  std::fprintf(out, "(%zu events: %d constrained, %d incomplete, not counted)\n", a.events.size(), constrained,
-               incomplete);
+  std::fprintf(out, "(to within %s m/s of v_gr; %zu events: %d constrained, %d incomplete, not counted)\n",
+               fmt(a.tolerance_mps, 2).c_str(), a.events.size(), constrained, incomplete);
   std::fprintf(out, "\n%-18s %8s %8s %8s %8s %10s\n", "segment", "pilot_m", "pilot_sd", "ego_m", "ego_sd",
                "reduction");
   for (const auto& v : a.variability)
@@ -90,6 +90,7 @@ struct RunArgs {
   std::vector<std::string> set_params;  // KEY=VALUE
   std::optional<std::uint64_t> seed;
   double duration = 0;
+  std::optional<double> settle_tolerance;  // m/s; default the analysis' 0.5
   bool quiet = false;
 };
 
@@ -100,6 +101,7 @@ bench::LockstepOptions lockstep_options(const RunArgs& a) {
   if (a.duration > 0) o.duration_s = a.duration;
   o.params_path = a.params;
   o.firmware_config_path = a.firmware_config;
+  if (a.settle_tolerance) o.analysis.tolerance_mps = *a.settle_tolerance;
   vm::VehicleParams scratch = vm::default_params();
   for (const auto& kv : a.set_params) {
     const std::size_t eq = kv.find('=');
@@ -154,6 +156,7 @@ bench::ProcessesOptions processes_options(const RunArgs& a, const std::string& m
   if (a.duration > 0) o.duration_s = a.duration;
   o.params_path = a.params;
   o.firmware_config_path = a.firmware_config;
+  if (a.settle_tolerance) o.analysis.tolerance_mps = *a.settle_tolerance;
   o.mode = mode;
   o.progress = !a.quiet;
   o.stop_requested = &g_stop_processes;
@@ -200,6 +203,7 @@ int run_vm(const RunArgs& a, const fs::path& dir) {
   if (a.duration > 0) add("--duration", fmt(a.duration, 3));
   if (!a.params.empty()) add("--params", fs::absolute(a.params).string());
   if (!a.firmware_config.empty()) add("--firmware-config", fs::absolute(a.firmware_config).string());
+  if (a.settle_tolerance) add("--settle-tolerance", fmt(*a.settle_tolerance, 6));
   if (a.quiet) args.push_back("--quiet");
   ::setenv("SAIL_VM_OUT_HOST", fs::absolute(dir).c_str(), 1);
   if (!std::getenv("SAIL_VM_TIMEOUT")) {
@@ -226,6 +230,7 @@ int run_vm(const RunArgs& a, const fs::path& dir) {
     o.seed = j.value("seed", std::uint64_t{0});
     o.mode = "vm";
     o.wall_s = j.value("wall_s", 0.0);
+    o.analysis.tolerance_mps = j.value("settle_tolerance_mps", o.analysis.tolerance_mps);
     print_log_summary(stdout, bench::report_from_log_dir(dir, o), dir, "real time in the VM, vcan0, candump -L");
   }
   return rc;
@@ -241,10 +246,12 @@ int cmd_run_real_time(const RunArgs& a) {
 struct ReportArgs {
   std::string dir, plant_log, scenario, mode, bands;
   std::optional<std::uint64_t> seed;
+  std::optional<double> settle_tolerance;
   bool quiet = false;
 };
 
 int cmd_report(const ReportArgs& a) {
+  if (a.settle_tolerance) bench::check_settle_tolerance(*a.settle_tolerance, "--settle-tolerance");
   bench::ReportFromLogOptions o;
   // Rebuilding a run's folder keeps what its report.json said about the run.
   const fs::path old = fs::path(a.dir) / "report.json";
@@ -254,7 +261,10 @@ int cmd_report(const ReportArgs& a) {
     if (j.contains("seed") && j["seed"].is_number_unsigned()) o.seed = j["seed"].get<std::uint64_t>();
     if (j.contains("mode") && j["mode"].is_string()) o.mode = j["mode"].get<std::string>();
     if (j.contains("wall_s") && j["wall_s"].is_number()) o.wall_s = j["wall_s"].get<double>();
+    if (j.contains("settle_tolerance_mps") && j["settle_tolerance_mps"].is_number())
+      o.analysis.tolerance_mps = j["settle_tolerance_mps"].get<double>();
   }
+  if (a.settle_tolerance) o.analysis.tolerance_mps = *a.settle_tolerance;
   if (!a.scenario.empty()) o.scenario = a.scenario;
   if (a.seed) o.seed = *a.seed;
   if (!a.mode.empty()) o.mode = a.mode;
@@ -285,6 +295,7 @@ int cmd_report(const ReportArgs& a) {
 }
 
 int cmd_run(const RunArgs& a) {
+  if (a.settle_tolerance) bench::check_settle_tolerance(*a.settle_tolerance, "--settle-tolerance");
   if (a.mode != "lockstep" && !a.set_params.empty())
     throw std::invalid_argument("--set-param: lockstep mode only (for --mode " + a.mode +
                                 ", write the coefficients into a params file and pass --params)");
@@ -318,6 +329,8 @@ nlohmann::json select_figures(nlohmann::json bands, const std::vector<std::strin
 
 int cmd_check(const CheckArgs& a) {
   const nlohmann::json bands = select_figures(read_json(a.bands), a.figures);
+  // Durations are measured to the tolerance the bands were written for.
+  const double tolerance = bench::bands_settle_tolerance(bands, a.bands);
   std::vector<std::string> names = a.scenarios;
   if (names.empty())
     for (const auto& [name, _] : bands.at("scenarios").items()) names.push_back(name);
@@ -328,6 +341,7 @@ int cmd_check(const CheckArgs& a) {
     ra.params = a.params;
     ra.set_params = a.set_params;
     ra.firmware_config = a.firmware_config;
+    ra.settle_tolerance = tolerance;
     const bench::LockstepOptions o = lockstep_options(ra);
     bench::LockstepResult r;
     if (a.out.empty()) {
@@ -519,6 +533,9 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);  // one KEY=VALUE per --set-param: the scenario is never taken for one
   run->add_option("--firmware-config", ra.firmware_config, "firmware config JSON (sail-firmware --print-config shows the keys)");
   run->add_option("--duration", ra.duration, "simulated seconds (default: the scenario's)");
+  run->add_option("--settle-tolerance", ra.settle_tolerance,
+                  "M/S: a rise or fall ends when the speed first comes within this of the new v_gr\n"
+                  "(default 0.5, the bands' tolerance; report.json records it as settle_tolerance_mps)");
   run->add_flag("--quiet", ra.quiet, "no summary table");
 
   CheckArgs ca;
@@ -560,6 +577,8 @@ int main(int argc, char** argv) {
   report->add_option("--scenario", rpa.scenario, "scenario name in report.json (default: DIR/report.json's, else DIR's name)");
   report->add_option("--seed", rpa.seed, "seed in report.json (default: DIR/report.json's, else 0)");
   report->add_option("--mode", rpa.mode, "mode in report.json (default: DIR/report.json's, else log)");
+  report->add_option("--settle-tolerance", rpa.settle_tolerance,
+                     "M/S: rise/fall tolerance (default: DIR/report.json's settle_tolerance_mps, else 0.5)");
   report->add_option("--bands", rpa.bands, "also check the figures against this bands file (bench/bands.json format);\n"
                                           "exit 1 when one is out of band")->check(CLI::ExistingFile);
   report->add_flag("--quiet", rpa.quiet, "no summary table");

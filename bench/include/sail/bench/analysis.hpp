@@ -22,7 +22,9 @@ struct Segment {
 
 struct AnalysisConfig {
   // An event ends when the speed first comes within this of the new v_gr (the paper's
-  // rise/fall time). Default: the 0.5 m/s.
+  // rise/fall time). Default: the 0.5 m/s. A user's own bands may be defined at
+  // another one (`--settle-tolerance`, a bands file's "settle_tolerance_mps"); report.json
+  // records the one used, so a report says what its durations mean.
   double tolerance_mps = 0.5;
   // A change of the ingested v_gr by at least this starts an event; smaller wobbles (float
   // noise, mph rounding) do not. Postings move in 5 mph = 2.24 m/s steps.
@@ -115,6 +117,7 @@ struct Analysis {
   // active nor driver intervening, whose speed is within compliance_band_mps of v_gr.
   // NaN when there is no such sample.
   double compliance = kNaN;
+  double tolerance_mps = 0.5;  // the AnalysisConfig's: what the durations were measured to
 };
 
 // Event rules (the paper's rise/fall time, made exact):
@@ -141,7 +144,10 @@ std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, cons
 Safety safety(const std::vector<Sample>& samples);
 double compliance(const std::vector<Sample>& samples, double band_mps);
 
-// Everything report.json needs.
+// Throws std::invalid_argument naming `what` unless tol is a finite speed > 0 (m/s).
+void check_settle_tolerance(double tol, std::string_view what);
+
+// Everything report.json needs. Throws std::invalid_argument on a bad tolerance.
 Analysis analyse(const std::vector<Sample>& samples, const AnalysisConfig& cfg = {});
 
 }  // namespace sail::bench

@@ -16,7 +16,8 @@ struct BandFailure {
 
 // Checks report.json (make_report_json's layout) against the scenario's bands. The bands
 // file format is documented in bench/bands.json's "about" and in bands.cpp; in short:
-//   {"loosened": {"modes": [...], "duration_factor": F},
+//   {"settle_tolerance_mps": X (default 0.5),
+//    "loosened": {"modes": [...], "duration_factor": F},
 //    "scenarios": {NAME: {"rise"|"fall": {"count_min", "duration_s": [lo, hi],
 //                                           "mean_s": {"target", "tolerance_pct"},
 //                                           "steps": [{"step_mps", "count_min", "duration_s"}]},
@@ -28,7 +29,14 @@ struct BandFailure {
 // Returns no failure when every figure is in its band. A scenario without bands, or a
 // bands file or report missing a field the band needs, is a failure too (never a silent
 // pass).
+// The report's settle_tolerance_mps (absent: 0.5) must equal the bands file's.
 std::vector<BandFailure> check_bands(const nlohmann::json& bands, const std::string& scenario,
                                      const nlohmann::json& report);
+
+// The rise/fall tolerance a bands file's durations are written for: its top-level
+// "settle_tolerance_mps", else kDefaultSettleTolerance. Throws std::invalid_argument
+// ("WHERE: settle_tolerance_mps: must be a speed above 0 m/s, got ...") on a bad value.
+inline constexpr double kDefaultSettleTolerance = 0.5;
+double bands_settle_tolerance(const nlohmann::json& bands, const std::string& where);
 
 }  // namespace sail::bench
