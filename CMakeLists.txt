@@ -36,6 +36,7 @@ add_subdirectory(can)
 add_subdirectory(dbc)
 add_subdirectory(vehicle_model)
 add_subdirectory(firmware_shim)
+add_subdirectory(calibration)
 # Parts above the libraries (each folder is added when it exists, so parts land one by one):
 # vsl/ the VSL feed's store and snapshot builder; bench/ the closed-loop bench and its
 # analysis and reports.

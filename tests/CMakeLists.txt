@@ -36,7 +36,7 @@ if(SAIL_INTEGRATION_SOURCES)
     SAIL_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   add_dependencies(sail_integration_tests sail-can sail-plant)
   # The programs of the parts above the libraries, when they have landed.
-  foreach(dep sail-bench sail-firmware sail-vsl)
+  foreach(dep sail-bench sail-firmware sail-vsl sail-calibrate)
     if(TARGET ${dep})
       add_dependencies(sail_integration_tests ${dep})
     endif()
@@ -46,7 +46,7 @@ endif()
 
 # Each part above the libraries keeps its tests in its own folder and binary
 # (tests/firmware, tests/vsl, tests/bench), with its own CMakeLists.txt.
-foreach(part firmware vsl bench)
+foreach(part firmware vsl bench calibration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

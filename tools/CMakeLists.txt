@@ -10,7 +10,7 @@ target_link_libraries(sail-plant PRIVATE sail_vehicle_model CLI11::CLI11 CURL::l
 target_compile_definitions(sail-plant PRIVATE SAIL_VERSION="${PROJECT_VERSION}")
 
 # The other programs each bring their own CMakeLists.txt in their folder.
-foreach(tool sail-firmware sail-vsl sail-bench)
+foreach(tool sail-firmware sail-vsl sail-bench sail-calibrate)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
     add_subdirectory(${tool})
   endif()

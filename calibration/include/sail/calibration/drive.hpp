@@ -1,0 +1,69 @@
+// A recorded drive as the plant fit sees it: per engaged stretch, the ACCEL_CMD the car
+// received (ACC_CONTROL) and the speed it reported (SPEED), read from a bus log.
+//
+// Only what the car did under the ACC counts: a stretch runs while PCM_CRUISE says the
+// cruise is active with the gas released and BRAKE_MODULE says the brake is not pressed.
+// Frames of a message with a CHECKSUM signal whose Toyota checksum is wrong are dropped
+// (counted), like the car drops them.
+// Times are the log's, in seconds from its first frame.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sail/can/frame.hpp"
+
+namespace sail::cal {
+
+struct CommandPoint {
+  double t_s = 0;
+  double accel_mps2 = 0;  // ACCEL_CMD as received
+};
+
+struct SpeedPoint {
+  double t_s = 0;
+  double v_mps = 0;  // SPEED, converted from km/h
+};
+
+// One engaged stretch: engaged from engaged_s, speeds fitted over [start_s, end_s].
+// commands starts with the command in force at the engagement (the last ACC_CONTROL
+// before it, stamped at engaged_s), so the stretch is self-contained.
+struct DriveSegment {
+  double engaged_s = 0, start_s = 0, end_s = 0;
+  std::vector<CommandPoint> commands;
+  std::vector<SpeedPoint> speeds;
+};
+
+struct DriveStats {
+  std::uint64_t frames = 0;
+  std::uint64_t acc_frames = 0;
+  std::uint64_t speed_frames = 0;
+  std::uint64_t bad_checksum = 0;  // dropped
+  double engaged_s = 0;            // total length of the kept stretches
+};
+
+struct Drive {
+  std::vector<DriveSegment> segments;
+  DriveStats stats;
+};
+
+struct DriveOptions {
+  // Stretches shorter than this (after trimming) are dropped: too short to say anything.
+  double min_segment_s = 10.0;
+  // Speeds are fitted from this long after the engagement on: the car's status frames
+  // (33 Hz) lag it, and the delayed commands of the first second reach back to before it,
+  // when the driver had the car. Commands are kept from the engagement on.
+  double trim_start_s = 1.0;
+};
+
+// Frames in log order (timestamps must not decrease; a frame that goes back in time is an
+// error: std::invalid_argument naming its index).
+Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& options = {});
+
+// Reads any log format can::open_log_reader detects (candump -L, libpanda CSV, ASC).
+// Throws std::runtime_error naming the file when it cannot be read or holds no SPEED or
+// no ACC_CONTROL frame.
+Drive read_drive(const std::string& path, const DriveOptions& options = {});
+
+}  // namespace sail::cal

@@ -1,0 +1,8 @@
+# The plant fit: drive extraction from frames with known answers, and fits of synthetic
+# drives simulated with known coefficients (recovered over several seeds).
+file(GLOB SAIL_CAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(sail_calibration_tests ${SAIL_CAL_TEST_SOURCES})
+sail_test_pch(sail_calibration_tests)
+target_link_libraries(sail_calibration_tests PRIVATE sail_calibration GTest::gtest GTest::gtest_main)
+include(GoogleTest)
+gtest_discover_tests(sail_calibration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

@@ -1,0 +1,166 @@
+// fit_plant on drives simulated with known coefficients through the same dynamics: it must
+// recover them, over several seeds and coefficient sets, and refuse bad requests clearly.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <stdexcept>
+
+#include "sail/calibration/plant_fit.hpp"
+#include "sail/vehicle_model/dynamics.hpp"
+
+namespace sail::cal {
+namespace {
+
+// A 300 s drive like the bench's: a P controller (0.8 1/s, commands clamped to -3..1.5
+// m/s^2, sent at 30 Hz) follows a setpoint ramped at 1.5 m/s^2 up and 2 m/s^2 down to a
+// new random target (12..32 m/s) every 15-40 s; the speed reported at 50 Hz with noise of
+// sd `noise` m/s. Simulated with `truth` through vm::advance, commands held at their own
+// timestamps.
+Drive simulated_drive(const vm::VehicleParams& truth, unsigned seed, double noise = 0.02) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> target_speed(12.0, 32.0), hold(15.0, 40.0);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  DriveSegment seg;
+  seg.engaged_s = 0.0;
+  seg.start_s = 1.0;
+  seg.end_s = 300.0;
+  vm::DynamicsState<double> st = vm::make_state(truth, 22.0, 0.0);
+  vm::DynamicsInput<double> in;
+  in.command_in_history = true;
+  double target = 22.0, ramp = 22.0, next_change = 5.0, last_tc = 0.0;
+  seg.commands.push_back({0.0, 0.0});
+  for (int k = 1; k <= 15000; ++k) {  // 50 Hz
+    const double t = k * 0.02;
+    // Commands at 30 Hz between the speed samples.
+    const int c0 = static_cast<int>(std::ceil((t - 0.02) * 30.0 + 1e-9)), c1 = static_cast<int>(std::floor(t * 30.0));
+    for (int c = c0; c <= c1; ++c) {
+      const double tc = c / 30.0;
+      if (tc >= next_change) target = target_speed(rng), next_change = tc + hold(rng);
+      const double dt = tc - last_tc;
+      last_tc = tc;
+      ramp = std::clamp(target, ramp - 2.0 * dt, ramp + 1.5 * dt);
+      const double u = std::clamp(0.8 * (ramp - st.v), -3.0, 1.5);
+      st.history.hold(tc, u);
+      seg.commands.push_back({tc, u});
+    }
+    vm::advance(st, in, truth, t - st.t);
+    if (t >= seg.start_s) seg.speeds.push_back({t, st.v + noise * n01(rng)});
+  }
+  Drive d;
+  d.segments.push_back(std::move(seg));
+  d.stats.engaged_s = 299.0;
+  return d;
+}
+
+struct Case {
+  unsigned seed;
+  double dead, pt_tau, br_tau, br_delay, coast, crr, cda;
+};
+
+vm::VehicleParams with(const Case& c) {
+  vm::VehicleParams p = vm::default_params();
+  p.actuator_dead_time_s = c.dead;
+  p.powertrain_tau_s = c.pt_tau;
+  p.brake_tau_s = c.br_tau;
+  p.brake_activation_delay_s = c.br_delay;
+  p.coast_threshold_mps2 = c.coast;
+  p.rolling_resistance = c.crr;
+  p.drag_area_m2 = c.cda;
+  return p;
+}
+
+// Every fittable coefficient recovered from the documented estimates' starting point, to
+// within a few standard deviations and a small absolute margin, the residual at the noise.
+TEST(CalFit, RecoversEveryCoefficientOverSeedsAndCorners) {
+  const Case cases[] = {
+      {1, 0.30, 1.00, 0.60, 0.10, -0.30, 0.010, 0.86},
+      {2, 0.10, 0.25, 0.15, 0.30, -0.60, 0.012, 0.70},
+      {3, 0.45, 1.80, 1.20, 0.05, -0.15, 0.014, 1.00},
+      {4, 0.20, 0.60, 0.30, 0.20, -0.90, 0.007, 1.10},
+  };
+  for (const Case& c : cases) {
+    const vm::VehicleParams truth = with(c);
+    const Drive d = simulated_drive(truth, c.seed);
+    SCOPED_TRACE("case seed " + std::to_string(c.seed));
+    EXPECT_LT(speed_rms(d, truth), 0.021);  // the truth explains the drive to its noise
+    const PlantFitResult r = fit_plant(d, vm::default_params());
+    EXPECT_TRUE(r.converged) << r.report;
+    ASSERT_EQ(r.coefficients.size(), kFittableCoefficients.size());
+    EXPECT_EQ(r.windows, 15u);  // 299 s in 20 s windows, the last one 19 s
+    EXPECT_LT(r.rms_fitted_mps, 0.021);  // the 0.02 m/s sensor noise
+    EXPECT_GT(r.rms_initial_mps, 2 * r.rms_fitted_mps);
+    const double want[] = {c.dead, c.pt_tau, c.br_tau, c.br_delay, c.coast, c.crr, c.cda};
+    for (std::size_t i = 0; i < r.coefficients.size(); ++i) {
+      const FittedCoefficient& f = r.coefficients[i];
+      EXPECT_EQ(f.key, kFittableCoefficients[i]);
+      EXPECT_TRUE(std::isfinite(f.stddev)) << f.key;
+      EXPECT_NEAR(f.fitted, want[i], 4 * f.stddev + 0.002 * std::fabs(want[i]) + 1e-4) << f.key;
+      EXPECT_FALSE(f.at_domain_bound) << f.key;
+    }
+    // The result's params are the start with the fitted values set, nothing else changed.
+    EXPECT_EQ(r.params.mass_kg, vm::default_params().mass_kg);
+    EXPECT_EQ(r.params.powertrain_tau_s, r.coefficients[1].fitted);
+    // speed_rms scores the fitted params as the fit did (its own solve of the windows'
+    // starts may land a hair lower).
+    EXPECT_NEAR(speed_rms(d, r.params), r.rms_fitted_mps, 1e-3 * r.rms_fitted_mps);
+  }
+}
+
+TEST(CalFit, ASubsetIsFittedAndTheRestKeptExactly) {
+  const vm::VehicleParams truth = with({5, 0.15, 0.9, 0.2, 0.1, -0.3, 0.010, 0.86});
+  const Drive d = simulated_drive(truth, 5);
+  PlantFitOptions o;
+  o.fit = {"powertrain_tau_s"};
+  const PlantFitResult r = fit_plant(d, vm::default_params(), o);
+  ASSERT_EQ(r.coefficients.size(), 1u);
+  EXPECT_EQ(r.coefficients[0].key, "powertrain_tau_s");
+  EXPECT_NEAR(r.coefficients[0].fitted, 0.9, 0.01);
+  vm::VehicleParams expect = vm::default_params();
+  expect.powertrain_tau_s = r.coefficients[0].fitted;
+  EXPECT_EQ(std::memcmp(&expect, &r.params, sizeof expect), 0);
+}
+
+TEST(CalFit, BadRequestsAreRefusedWithTheirReason) {
+  const Drive d = simulated_drive(vm::default_params(), 6);
+  auto message = [&](PlantFitOptions o, const Drive& drive) {
+    try {
+      fit_plant(drive, vm::default_params(), o);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  PlantFitOptions o;
+  o.fit = {"mass_kg"};
+  EXPECT_EQ(message(o, d),
+            "fit: cannot fit \"mass_kg\" (fittable: actuator_dead_time_s, powertrain_tau_s, brake_tau_s, "
+            "brake_activation_delay_s, coast_threshold_mps2, rolling_resistance, drag_area_m2)");
+  o.fit = {"brake_tau_s", "brake_tau_s"};
+  EXPECT_EQ(message(o, d), "fit: \"brake_tau_s\" is listed twice");
+  o.fit = {};
+  EXPECT_EQ(message(o, d), "fit: no coefficient to fit");
+  o = {};
+  o.window_s = 0;
+  EXPECT_EQ(message(o, d), "fit: the window must be a positive number of seconds");
+  o = {};
+  o.sample_period_s = -1;
+  EXPECT_EQ(message(o, d), "fit: the sample period must be a positive number of seconds");
+  EXPECT_EQ(message({}, Drive{}),
+            "fit: the drive has no window to fit (no engaged stretch that, after a 10 s warm-up, has 5 speed samples "
+            "0.1 s apart without slowing below 2 m/s)");
+  // A drive that stops in every window has nothing the lags describe.
+  o = {};
+  o.min_speed_mps = 40.0;
+  EXPECT_EQ(message(o, d),
+            "fit: the drive has no window to fit (no engaged stretch that, after a 10 s warm-up, has 5 speed samples "
+            "0.1 s apart without slowing below 40 m/s)");
+  o = {};
+  o.warmup_s = -1;
+  EXPECT_EQ(message(o, d), "fit: the warm-up must be a number of seconds >= 0");
+}
+
+}  // namespace
+}  // namespace sail::cal

@@ -1,0 +1,141 @@
+// sail-calibrate through the program: a bench drive of a car with known coefficients is
+// recorded, fitted from the documented estimates, and the fitted car run again.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "cli_util.hpp"
+
+namespace sail::test {
+namespace {
+
+const std::string kBench = bin("sail-bench");
+const std::string kCal = bin("sail-calibrate");
+
+nlohmann::json read_json(const std::string& path) { return nlohmann::json::parse(slurp(path)); }
+
+// The car of the recording: slower powertrain and brakes, a longer dead time than the
+// documented estimates.
+const char* kTruth =
+    " --set-param actuator_dead_time_s=0.3 --set-param powertrain_tau_s=1.0 --set-param brake_tau_s=0.6";
+
+class CalibrateDrive : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    const auto r = run(kBench + " run i24_morning --duration 600 --quiet --out " + (*dir_ / "drive") + kTruth);
+    ASSERT_EQ(r.status, 0) << r.err;
+    fit_ = new RunResult(run(kCal + " fit " + (*dir_ / "drive") + " --threads 2 --out " + (*dir_ / "fitted.json")));
+  }
+  static void TearDownTestSuite() {
+    delete fit_;
+    delete dir_;
+  }
+  static TempDir* dir_;
+  static RunResult* fit_;
+};
+TempDir* CalibrateDrive::dir_ = nullptr;
+RunResult* CalibrateDrive::fit_ = nullptr;
+
+TEST_F(CalibrateDrive, RecoversTheRecordedCarsCoefficients) {
+  ASSERT_EQ(fit_->status, 0) << fit_->out << fit_->err;
+  EXPECT_NE(fit_->out.find("converged"), std::string::npos) << fit_->out;
+  const auto p = read_json(*dir_ / "fitted.json")["params"];
+  // Within a few standard deviations of the bench's timing (commands applied on its 10 ms
+  // step) and sensor noise, of the car that was recorded.
+  EXPECT_NEAR(p["actuator_dead_time_s"]["value"].get<double>(), 0.3, 0.02);
+  EXPECT_NEAR(p["powertrain_tau_s"]["value"].get<double>(), 1.0, 0.03);
+  EXPECT_NEAR(p["brake_tau_s"]["value"].get<double>(), 0.6, 0.05);
+  EXPECT_NEAR(p["brake_activation_delay_s"]["value"].get<double>(), 0.1, 0.04);
+  EXPECT_NEAR(p["coast_threshold_mps2"]["value"].get<double>(), -0.3, 0.08);
+  EXPECT_NEAR(p["rolling_resistance"]["value"].get<double>(), 0.010, 0.0005);
+  EXPECT_NEAR(p["drag_area_m2"]["value"].get<double>(), 0.86, 0.02);
+  // What was not fitted is the starting file's, source and all.
+  const auto def = read_json(source("calibration/params/rav4_2020_default.json"))["params"];
+  EXPECT_EQ(p["mass_kg"], def["mass_kg"]);
+  EXPECT_EQ(p["powertrain_tau_s"]["source"].get<std::string>().rfind("fitted by sail-calibrate: ", 0), 0u)
+      << p["powertrain_tau_s"];
+}
+
+TEST_F(CalibrateDrive, TheFittedCarExplainsTheDriveAndRunsLikeIt) {
+  ASSERT_EQ(fit_->status, 0) << fit_->err;
+  auto rms = [](const std::string& out) {
+    const std::size_t at = out.find("m/s (windows");
+    const std::size_t from = out.rfind(": ", at);
+    return std::stod(out.substr(from + 2, at - from - 2));
+  };
+  const auto before = run(kCal + " score " + (*dir_ / "drive"));
+  const auto after = run(kCal + " score " + (*dir_ / "drive") + " --params " + (*dir_ / "fitted.json"));
+  ASSERT_EQ(before.status, 0) << before.err;
+  ASSERT_EQ(after.status, 0) << after.err;
+  EXPECT_GT(rms(before.out), 0.1) << before.out;  // the estimates are not this car
+  EXPECT_LT(rms(after.out), 0.03) << after.out;   // the fitted car is, to the sensor noise
+
+  // The bench on the fitted car gives the recorded car's rise and fall times.
+  const auto r = run(kBench + " run i24_morning --duration 600 --quiet --out " + (*dir_ / "refit") + " --params " +
+                     (*dir_ / "fitted.json"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto a = read_json(*dir_ / "drive/report.json");
+  const auto b = read_json(*dir_ / "refit/report.json");
+  // Event by event (the same postings are ingested at the same instants; a closed loop
+  // may classify an odd event differently, constrained or not, so match them by time).
+  int matched = 0, complete = 0;
+  for (const auto& e : a["events"]) {
+    if (!e["complete"].get<bool>()) continue;
+    ++complete;
+    for (const auto& f : b["events"]) {
+      if (f["kind"] != e["kind"] || std::fabs(f["t_s"].get<double>() - e["t_s"].get<double>()) > 0.15 ||
+          !f["complete"].get<bool>())
+        continue;
+      ++matched;
+      EXPECT_NEAR(f["duration_s"].get<double>(), e["duration_s"].get<double>(), 0.2) << e;
+    }
+  }
+  EXPECT_GE(complete, 10);
+  EXPECT_GE(matched, complete * 9 / 10) << "events of the recorded car found again on the fitted one";
+}
+
+TEST(SailCalibrate, ASubsetIsFittedAndBadInputsAreNamed) {
+  TempDir d;
+  auto r = run(kBench + " run step_down --duration 170 --quiet --out " + (d / "drive"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run(kCal + " fit " + (d / "drive") + " --fit powertrain_tau_s --out " + (d / "f.json"));
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  const auto p = read_json(d / "f.json")["params"];
+  const auto def = read_json(source("calibration/params/rav4_2020_default.json"))["params"];
+  for (const auto& [key, entry] : def.items()) {
+    if (key == "powertrain_tau_s") continue;
+    EXPECT_EQ(p[key], entry) << key;
+  }
+  EXPECT_NEAR(p["powertrain_tau_s"]["value"].get<double>(), 0.4, 0.02);  // the bench ran the estimates
+
+  r = run(kCal + " fit " + (d / "drive") + " --fit mass_kg");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-calibrate: fit: cannot fit \"mass_kg\" (fittable: actuator_dead_time_s, powertrain_tau_s, "
+                   "brake_tau_s, brake_activation_delay_s, coast_threshold_mps2, rolling_resistance, drag_area_m2)\n");
+  r = run(kCal + " fit " + (d / "missing.log"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("missing.log"), std::string::npos) << r.err;
+  // A drive that never engages has nothing to fit.
+  std::ofstream(d / "idle.log") << "(0.000000) can0 0B4#00000000000000BC\n(0.010000) can0 0B4#00000000000000BC\n";
+  r = run(kCal + " fit " + (d / "idle.log"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("idle.log: no ACC_CONTROL (0x343) frame with a good checksum"), std::string::npos) << r.err;
+}
+
+// The real RAV4 recording of ../shared has SPEED frames only: nothing says what the car
+// was asked to do, and the tool says so instead of fitting noise.
+TEST(SailCalibrate, TheRealSpeedOnlyRecordingIsRefusedWithTheReason) {
+  const std::string log = shared("data/drives/rav4_speed_libpanda.csv");
+  if (!std::filesystem::exists(log)) GTEST_SKIP() << "no " << log << " (../shared absent)";
+  const auto r = run(kCal + " fit " + log);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("rav4_speed_libpanda.csv: no ACC_CONTROL (0x343) frame with a good checksum"), std::string::npos)
+      << r.err;
+}
+
+}  // namespace
+}  // namespace sail::test
