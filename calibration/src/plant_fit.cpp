@@ -43,6 +43,7 @@ struct Window {
   std::vector<SpeedPoint> samples;     // the residuals' times and reported speeds
   double u_sim = 0;                    // the command in force at t_sim
   double v_guess = 0;                  // the reported speed nearest t_sim
+  double max_step_s = 0.1;             // the simulation's longest step (the sample period)
 };
 
 // The command in force at t (the last at or before it), or `otherwise`.
@@ -80,6 +81,7 @@ std::vector<Window> make_windows(const Drive& drive, const PlantFitOptions& o) {
       });
       if (slow) continue;
       win.t_sim = std::max(win.samples.front().t_s - o.warmup_s, seg.engaged_s);
+      win.max_step_s = o.sample_period_s;
       const double from = win.t_sim - kLookbackS;
       const double to = win.samples.back().t_s;
       win.u_before = command_at(seg.commands, from, seg.commands.front().accel_mps2);
@@ -96,11 +98,10 @@ std::vector<Window> make_windows(const Drive& drive, const PlantFitOptions& o) {
 }
 
 // Simulates a window from its speed v_sim and writes simulated minus reported speed per
-// sample. Steps of at most 0.1 s: one dynamics call is exact for the lags at any length,
-// but its speed carries an error of order dt^3 where the forcing varies.
+// sample. Steps of at most one sample period: one dynamics call is exact for the lags at
+// any length, but its speed carries an error of order dt^3 where the forcing varies.
 template <typename T>
 void window_residuals(const Window& w, const vm::VehicleParamsT<T>& p, const T& v_sim, T* residuals) {
-  constexpr double kMaxStepS = 0.1;
   vm::DynamicsState<T> st;
   st.t = w.t_sim;
   st.v = vm::tmax(v_sim, T(0.0));
@@ -114,7 +115,7 @@ void window_residuals(const Window& w, const vm::VehicleParamsT<T>& p, const T& 
   in.command_in_history = true;
   for (std::size_t k = 0; k < w.samples.size(); ++k) {
     const double target = w.samples[k].t_s;
-    while (target - st.t > 1e-12) vm::advance(st, in, p, std::min(kMaxStepS, target - st.t));
+    while (target - st.t > 1e-12) vm::advance(st, in, p, std::min(w.max_step_s, target - st.t));
     residuals[k] = st.v - T(w.samples[k].v_mps);
   }
 }
@@ -265,13 +266,19 @@ PlantFitResult fit_plant(const Drive& drive, const vm::VehicleParams& initial, c
     const vm::ParamSpec* dead_spec = vm::find_param_spec(kFittableCoefficients[0]);
     const double lo = initial_document ? initial_document->meta_of(dead_spec->key).min : dead_spec->default_min;
     const double hi = initial_document ? initial_document->meta_of(dead_spec->key).max : dead_spec->default_max;
+    // The profile only has to find the right valley: every third residual and a few
+    // iterations per point will do.
+    PlantFitOptions profile = options;
+    profile.sample_period_s = 3 * options.sample_period_s;
+    profile.max_iterations = std::min(options.max_iterations, 8);
+    const std::vector<Window> sparse = make_windows(drive, profile);
+    const std::vector<Window>& pw = sparse.empty() ? windows : sparse;
     double best_cost = std::numeric_limits<double>::infinity();
     std::array<double, kCoef> best = coef;
     for (int k = 0; k < options.dead_time_grid; ++k) {
       std::array<double, kCoef> start = coefficients_of(initial);
       start[0] = lo + (hi - lo) * k / (options.dead_time_grid - 1);
-      const double cost = smooth.empty() ? solve(windows, initial, start, {}, options, false).summary.final_cost
-                                         : solve(windows, initial, start, smooth, options, false).summary.final_cost;
+      const double cost = solve(pw, initial, start, smooth, profile, false).summary.final_cost;
       if (cost < best_cost) best_cost = cost, best = start;
     }
     coef = best;

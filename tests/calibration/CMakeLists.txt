@@ -5,4 +5,7 @@ add_executable(sail_calibration_tests ${SAIL_CAL_TEST_SOURCES})
 sail_test_pch(sail_calibration_tests)
 target_link_libraries(sail_calibration_tests PRIVATE sail_calibration GTest::gtest GTest::gtest_main)
 include(GoogleTest)
-gtest_discover_tests(sail_calibration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+# COST: ctest -j starts these first. The recovery test is the longest of the suite (it
+# profiles the dead time of four drives; a minute and more under the sanitizers), and
+# started last it would be the whole run's tail.
+gtest_discover_tests(sail_calibration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit COST 1000)

@@ -46,7 +46,7 @@ struct PlantFitOptions {
   // (held at each while the lags and road load are fitted), the best point the fit's start:
   // a delay and a slower lag can stand in for each other, so the cost has more than one
   // valley in it. 0 or 1: start from the initial value.
-  int dead_time_grid = 11;
+  int dead_time_grid = 6;
   int threads = 1;
 };
 
