@@ -60,94 +60,95 @@ const Plan& plan() {
 
 }  // namespace
 
-Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& options) {
+DriveBuilder::DriveBuilder(DriveOptions options) : options_(options) {}
+
+void DriveBuilder::close(double t_end) {
+  if (!open_) return;
+  DriveSegment seg = std::move(*open_);
+  open_.reset();
+  seg.end_s = t_end;
+  if (seg.end_s - seg.start_s < options_.min_segment_s) return;
+  std::erase_if(seg.speeds, [&](const SpeedPoint& s) { return s.t_s < seg.start_s || s.t_s > seg.end_s; });
+  if (seg.speeds.size() < 2) return;
+  drive_.stats.engaged_s += seg.end_s - seg.start_s;
+  drive_.segments.push_back(std::move(seg));
+}
+
+void DriveBuilder::add(const can::Frame& f) {
   const Plan& p = plan();
-  Drive drive;
-  if (frames.empty()) return drive;
-  const std::int64_t t0_ns = frames.front().t_ns;
-  std::array<double, 256> values_buf{};
-  double* values = values_buf.data();
-
-  bool active = false, gas_released = false, brake_pressed = false;
-  std::optional<double> last_cmd;  // the car holds the last valid ACCEL_CMD
-  std::optional<DriveSegment> open;
-  double last_t = 0;
-
-  auto close = [&](double t_end) {
-    if (!open) return;
-    DriveSegment seg = std::move(*open);
-    open.reset();
-    seg.end_s = t_end;
-    if (seg.end_s - seg.start_s < options.min_segment_s) return;
-    std::erase_if(seg.speeds, [&](const SpeedPoint& s) { return s.t_s < seg.start_s || s.t_s > seg.end_s; });
-    if (seg.speeds.size() < 2) return;
-    drive.stats.engaged_s += seg.end_s - seg.start_s;
-    drive.segments.push_back(std::move(seg));
-  };
-
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const can::Frame& f = frames[i];
-    if (f.t_ns < frames[i == 0 ? 0 : i - 1].t_ns)
-      throw std::invalid_argument("frame " + std::to_string(i) + " goes back in time");
-    ++drive.stats.frames;
-    if (f.extended || f.error || f.rtr) continue;
-    const can::CompiledMessage* m = nullptr;
-    if (f.id == kSpeedId) m = p.speed;
-    else if (f.id == kPcmCruiseId) m = p.pcm;
-    else if (f.id == kBrakeModuleId) m = p.brake;
-    else if (f.id == kAccControlId) m = p.acc;
-    if (!m || m->plans.size() > values_buf.size()) continue;
-    const bool has_checksum = m == p.speed ? p.speed_sum : m == p.pcm ? p.pcm_sum : m == p.brake ? p.brake_sum : p.acc_sum;
-    if (has_checksum && (f.len == 0 || f.data[f.len - 1] != can::toyota_checksum(f))) {
-      ++drive.stats.bad_checksum;
-      continue;
-    }
-    if (p.codec->decode(*m, f, values) != can::DecodeStatus::ok) continue;
-    const double t = static_cast<double>(f.t_ns - t0_ns) * 1e-9;
-    last_t = t;
-
-    if (m == p.speed) {
-      ++drive.stats.speed_frames;
-      if (open) open->speeds.push_back({t, values[p.speed_v] * kKmhToMps});
-      continue;
-    }
-    if (m == p.acc) {
-      ++drive.stats.acc_frames;
-      last_cmd = values[p.accel_cmd];
-      if (open) open->commands.push_back({t, *last_cmd});
-      continue;
-    }
-    if (m == p.pcm) {
-      active = values[p.active] != 0;
-      gas_released = values[p.gas_released] != 0;
-    } else {
-      brake_pressed = values[p.brake_pressed] != 0;
-    }
-    const bool engaged = active && gas_released && !brake_pressed;
-    if (engaged && !open) {
-      DriveSegment seg;
-      seg.engaged_s = t;
-      seg.start_s = t + options.trim_start_s;
-      seg.commands.push_back({t, last_cmd.value_or(0.0)});
-      open = std::move(seg);
-    } else if (!engaged && open) {
-      close(t);
-    }
+  if (drive_.stats.frames == 0) t0_ns_ = f.t_ns;
+  else if (f.t_ns < last_ns_)
+    throw std::invalid_argument("frame " + std::to_string(drive_.stats.frames) + " goes back in time");
+  last_ns_ = f.t_ns;
+  ++drive_.stats.frames;
+  if (f.extended || f.error || f.rtr) return;
+  const can::CompiledMessage* m = nullptr;
+  bool has_checksum = false;
+  if (f.id == kSpeedId) m = p.speed, has_checksum = p.speed_sum;
+  else if (f.id == kPcmCruiseId) m = p.pcm, has_checksum = p.pcm_sum;
+  else if (f.id == kBrakeModuleId) m = p.brake, has_checksum = p.brake_sum;
+  else if (f.id == kAccControlId) m = p.acc, has_checksum = p.acc_sum;
+  if (!m || m->plans.size() > values_.size()) return;
+  if (has_checksum && (f.len == 0 || f.data[f.len - 1] != can::toyota_checksum(f))) {
+    ++drive_.stats.bad_checksum;
+    return;
   }
-  close(last_t);
-  return drive;
+  double* values = values_.data();
+  if (p.codec->decode(*m, f, values) != can::DecodeStatus::ok) return;
+  const double t = static_cast<double>(f.t_ns - t0_ns_) * 1e-9;
+  last_t_ = t;
+
+  if (m == p.speed) {
+    ++drive_.stats.speed_frames;
+    if (open_) open_->speeds.push_back({t, values[p.speed_v] * kKmhToMps});
+    return;
+  }
+  if (m == p.acc) {
+    ++drive_.stats.acc_frames;
+    last_cmd_ = values[p.accel_cmd];
+    if (open_) open_->commands.push_back({t, *last_cmd_});
+    return;
+  }
+  if (m == p.pcm) {
+    active_ = values[p.active] != 0;
+    gas_released_ = values[p.gas_released] != 0;
+  } else {
+    brake_pressed_ = values[p.brake_pressed] != 0;
+  }
+  const bool engaged = active_ && gas_released_ && !brake_pressed_;
+  if (engaged && !open_) {
+    DriveSegment seg;
+    seg.engaged_s = t;
+    seg.start_s = t + options_.trim_start_s;
+    seg.commands.push_back({t, last_cmd_.value_or(0.0)});
+    open_ = std::move(seg);
+  } else if (!engaged && open_) {
+    close(t);
+  }
+}
+
+Drive DriveBuilder::finish() {
+  close(last_t_);
+  Drive out = std::move(drive_);
+  drive_ = Drive{};
+  return out;
+}
+
+Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& options) {
+  DriveBuilder b(options);
+  for (const can::Frame& f : frames) b.add(f);
+  return b.finish();
 }
 
 Drive read_drive(const std::string& path, const DriveOptions& options) {
   auto reader = can::open_log_reader(path);
-  std::vector<can::Frame> frames;
-  while (auto f = reader->next()) frames.push_back(*f);
-  Drive d;
+  DriveBuilder b(options);  // streamed: a long log is never held whole
   try {
-    d = extract_drive(frames, options);
+    while (auto f = reader->next()) b.add(*f);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
+  Drive d = b.finish();
   if (d.stats.speed_frames == 0) throw std::runtime_error(path + ": no SPEED (0xB4) frame with a good checksum");
   if (d.stats.acc_frames == 0) throw std::runtime_error(path + ": no ACC_CONTROL (0x343) frame with a good checksum");
   return d;

@@ -8,7 +8,9 @@
 // Times are the log's, in seconds from its first frame.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,8 +59,30 @@ struct DriveOptions {
   double trim_start_s = 1.0;
 };
 
-// Frames in log order (timestamps must not decrease; a frame that goes back in time is an
-// error: std::invalid_argument naming its index).
+// Builds a Drive frame by frame, so a log of any length is read without holding its
+// frames. Frames in log order: one earlier than the frame before it is an error
+// (std::invalid_argument "frame N goes back in time", N from 0).
+class DriveBuilder {
+ public:
+  explicit DriveBuilder(DriveOptions options = {});
+  void add(const can::Frame& f);
+  // Closes a stretch still engaged at the last frame's time; the builder starts afresh.
+  Drive finish();
+
+ private:
+  void close(double t_end);
+
+  DriveOptions options_;
+  Drive drive_;
+  std::array<double, 256> values_{};  // decoded signals of one frame
+  bool active_ = false, gas_released_ = false, brake_pressed_ = false;
+  std::optional<double> last_cmd_;  // the car holds the last valid ACCEL_CMD
+  std::optional<DriveSegment> open_;
+  std::int64_t t0_ns_ = 0, last_ns_ = 0;
+  double last_t_ = 0;
+};
+
+// The same over frames in memory.
 Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& options = {});
 
 // Reads any log format can::open_log_reader detects (candump -L, libpanda CSV, ASC).
