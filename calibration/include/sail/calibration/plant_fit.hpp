@@ -81,7 +81,8 @@ PlantFitResult fit_plant(const Drive& drive, const vm::VehicleParams& initial, c
 
 // The speed residual RMS of params over the drive's windows, the coefficients held and
 // only each window's own starting speed fitted: how well a params file explains a drive.
-// The same figure as a fit's rms_initial_mps / rms_fitted_mps.
+// A fit's rms_initial_mps is this figure for its initial params; speed_rms of the fitted
+// params may come out a hair below rms_fitted_mps (its own solve of the windows' starts).
 double speed_rms(const Drive& drive, const vm::VehicleParams& params, const PlantFitOptions& options = {});
 
 }  // namespace sail::cal
