@@ -73,7 +73,7 @@ TEST(ProjectDbc, DecodesIdenticallyToOpendbc) {
       for (const auto& [v, label] : s.choices) EXPECT_EQ(o.choices.at(v), label) << s.name;
     }
   }
-  EXPECT_EQ(compared, 2000u * 148u);
+  EXPECT_EQ(compared, 2000u * 149u);
 }
 
 TEST(ProjectDbc, EncodedFramesCarryValidToyotaChecksums) {

@@ -100,7 +100,7 @@ TEST(VmCarCan, DecodesTheSameThroughOpendbc) {
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 193600u);  // every signal of every frame of the minute
+  EXPECT_EQ(compared, 195600u);  // every signal of every frame of the minute
 }
 
 TEST(VmCarCan, AccControlReaderChecksEveryFrame) {

@@ -73,7 +73,7 @@ namespace {
 using dual::Dual;
 
 VehicleParams no_road_load() {
-  VehicleParams p = default_params();
+  VehicleParams p = documented_estimates();
   p.rolling_resistance = 0.0;
   p.drag_area_m2 = 0.0;
   p.drivetrain_power_w = 1.0e6;
@@ -262,7 +262,7 @@ TEST(VmDynamics, CoastDownMatchesAnalyticSolution) {
   // m dv/dt = -(c_rr m g + rho CdA v^2 / 2): v(t) = sqrt(A/B) tan(atan(v0 sqrt(B/A)) - sqrt(AB) t).
   // The step solves this Riccati equation exactly, so the tolerance is rounding: 1e-9 m/s
   // and 1e-6 m over the whole coast-down (about 190 s to a stop from 30 m/s).
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   const double a = p.rolling_resistance * p.gravity_mps2;
   const double b = 0.5 * p.air_density_kgpm3 * p.drag_area_m2 / p.mass_kg;
   const double v0 = 30.0;
@@ -292,7 +292,7 @@ TEST(VmDynamics, CoastDownMatchesAnalyticSolution) {
 }
 
 TEST(VmDynamics, StandstillHoldsAndNeverReverses) {
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   // Braked at rest on the flat, uphill and downhill (5%): stays put.
   for (double grade : {0.0, 0.05, -0.05}) {
     for (double cmd : {-1.0, -3.5}) {
@@ -359,7 +359,7 @@ TEST(VmDynamics, PowerLimitAtHighSpeed) {
   run(st, p, 0.01, 3.0, [](double) { return 2.0; }, 0.0, [](const DynamicsState<double>&) {});
   EXPECT_NEAR(st.v, 5.0, 1e-9);
   // With the defaults the RAV4 is power-limited above P / (m a_max) = 36.9 m/s at 2 m/s^2.
-  const VehicleParams d = default_params();
+  const VehicleParams d = documented_estimates();
   EXPECT_EQ(max_accel(d, 36.0), d.traction_limit_mps2 < d.drivetrain_power_w / (d.mass_kg * 36.0)
                                     ? d.traction_limit_mps2
                                     : d.drivetrain_power_w / (d.mass_kg * 36.0));
@@ -382,7 +382,7 @@ double profile(double t) {
 TEST(VmDynamics, StepSizeIndependence) {
   // The stated tolerance of the integration: dt = 1, 10 and 50 ms agree within 1e-6 m/s
   // and 1e-5 m over this 60 s profile (grade 1%).
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   const double grade = 0.01;
   std::vector<std::vector<std::array<double, 2>>> runs;
   for (double dt : {0.001, 0.01, 0.05}) {
@@ -420,7 +420,7 @@ TEST(VmDynamics, StepSizeIndependenceRandomProfiles) {
   // 20 seeds: piecewise-constant commands on a 50 ms grid (0.5-5 s segments in
   // -3.5..2.0 m/s^2, a fifth of them in the coast band), a random grade in +-3% and a
   // random start speed. Same tolerance: 1e-6 m/s and 1e-5 m.
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   double worst_v = 0.0, worst_s = 0.0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     std::mt19937_64 rng(seed);
@@ -469,7 +469,7 @@ TEST(VmDynamics, ExactWithoutAeroForAnyCommandShape) {
   // With B = 0 every part of the step is exact (lags, thresholds, rolling resistance,
   // grade): ramps crossing the coast threshold and the brake limit give the same state
   // for any dt to rounding.
-  VehicleParams p = default_params();
+  VehicleParams p = documented_estimates();
   p.drag_area_m2 = 0.0;
   p.drivetrain_power_w = 1.0e6;
   p.max_brake_decel_mps2 = 2.5;
@@ -496,7 +496,7 @@ TEST(VmDynamics, ExactWithoutAeroForAnyCommandShape) {
 }
 
 TEST(VmDynamics, PureStepEqualsAdvance) {
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   auto a = make_state(p, 12.0);
   auto b = a;
   for (int k = 0; k < 500; ++k) {
@@ -528,7 +528,7 @@ T final_speed(const VehicleParamsT<T>& p, double dt) {
 }
 
 TEST(VmDynamics, CompilesForJetLikeTypesAndDifferentiates) {
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   // Dead time 0.153 so its breakpoints fall inside the 10 ms steps.
   VehicleParams base = p;
   base.actuator_dead_time_s = 0.153;

@@ -74,7 +74,7 @@ TEST(VmParams, SpecsCoverEveryMemberOnce) {
 }
 
 TEST(VmParams, DefaultsAreThePublishedFacts) {
-  const VehicleParams p = default_params();
+  const VehicleParams p = documented_estimates();
   EXPECT_EQ(p.mass_kg, 1626.0);
   EXPECT_EQ(p.actuator_dead_time_s, 0.15);
   EXPECT_EQ(p.accel_cmd_min_mps2, -3.5);
@@ -280,7 +280,7 @@ TEST(VmParams, SetParamRefusesUnknownKeysAndValuesOutsideTheDomain) {
                           "actuator_dead_time_s, ", 0),
             0u)
       << unknown;
-  EXPECT_NE(unknown.find(", cruise_min_engage_speed_mps)"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find(", low_speed_gain, low_speed_gain_fade_mps)"), std::string::npos) << unknown;
   // A refused value changes nothing.
   for (const auto& spec : param_specs()) EXPECT_EQ(p.*(spec.member), before.*(spec.member)) << spec.key;
 }

@@ -38,7 +38,7 @@ class StandInController {
 TEST(VmPlant, EngagesThenFaultsWhenAccControlStopsForOneSecond) {
   Scenario sc = shipped("fault_acc_timeout");
   Plant plant(sc, params_for(sc), default_route());
-  StandInController ctl(0.3);
+  StandInController ctl(0.0);  // hold the speed: the PCM compensates the road load
   double engaged_at = -1, faulted_at = -1;
   while (plant.end() == PlantEnd::running) {
     ctl.maybe_send(plant);

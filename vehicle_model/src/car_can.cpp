@@ -36,7 +36,7 @@ std::shared_ptr<const can::Codec> project_codec() {
 struct CarCanEmitter::Index {
   const can::Codec* codec;
   std::uint32_t speed, wheels, pcm, pcm2, brake, gas, dsu;
-  int enc, spd, w[4], gas_rel, cr_act, acc_net, cr_state, brk, main_on, set_spd, acc_flt, brk_mod, gas_rel2, gas_pedal,
+  int enc, spd, w[4], gas_rel, cr_act, acc_net, acc_brk, cr_state, brk, main_on, set_spd, acc_flt, brk_mod, gas_rel2, gas_pedal,
       dsu_main, dsu_cancel, dsu_set, dsu_res, dsu_set_spd, lead;
   int t_long, t_lat, t_rel, t_valid, t_new;
 };
@@ -59,6 +59,7 @@ CarCanEmitter::CarCanEmitter(std::shared_ptr<const can::Codec> codec, std::int64
   ix->gas_rel = must_index(pcm, "GAS_RELEASED");
   ix->cr_act = must_index(pcm, "CRUISE_ACTIVE");
   ix->acc_net = must_index(pcm, "ACCEL_NET");
+  ix->acc_brk = must_index(pcm, "ACC_BRAKING");
   ix->cr_state = must_index(pcm, "CRUISE_STATE");
   const auto& pcm2 = msg("PCM_CRUISE_2");
   ix->brk = must_index(pcm2, "BRAKE_PRESSED");
@@ -190,6 +191,7 @@ void CarCanEmitter::visit_signals(const Scheduled& s, const CarBusState& st, Set
       set(ix.gas_rel, b(st.gas_released));
       set(ix.cr_act, b(st.cruise_active));
       set(ix.acc_net, st.accel_net_mps2);
+      set(ix.acc_brk, b(st.acc_braking));
       set(ix.cr_state, st.cruise_state);
       break;
     case Kind::pcm_cruise_2:

@@ -94,7 +94,7 @@ int clamp_crossings(double a0, double a_end, double g0, double r, double len, do
 
 }  // namespace dyn_detail
 
-template DynamicsState<double> make_state<double>(const VehicleParams&, double, double, double, double);
+template DynamicsState<double> make_state<double>(const VehicleParams&, double, double, double, double, bool);
 template double max_accel<double>(const VehicleParams&, const double&);
 template double road_load_accel<double>(const VehicleParams&, const double&, const double&);
 template void advance<double>(DynamicsState<double>&, const DynamicsInput<double>&, const VehicleParams&, double);

@@ -74,6 +74,20 @@ const std::array<ParamSpec, kVehicleParamCount> kSpecs{{
    50.0, 0.0, 0.0, 15.0,
    "openpilot: the RAV4 TSS2 is a stop-and-go car (stop_and_go, minEnableSpeed -1), so SET "
    "engages at any speed"},
+  {"road_load_compensation", "1", &VehicleParams::road_load_compensation, 0.0, 1.0,
+   1.0, 0.0, 1.0,
+   "openpilot: PR 29481 says the Toyota PCM adds the force to overcome rolling and air resistance to "
+   "ACCEL_CMD, which is the net acceleration it aims for; the stock-ACC drive rav4_2020_stock_acc_libpanda.csv "
+   "agrees: fitted as a car that is not compensated, its rolling resistance and drag both went to 0 (project issue 14)"},
+  {"standstill_release_delay_s", "s", &VehicleParams::standstill_release_delay_s, 0.0, 10.0,
+   0.0, 0.0, 3.0,
+   "estimate: no hold beyond the lags"},
+  {"low_speed_gain", "1", &VehicleParams::low_speed_gain, 0.0, 5.0,
+   0.0, 0.0, 1.5,
+   "estimate: none (the car does what it is asked at every speed)"},
+  {"low_speed_gain_fade_mps", "m/s", &VehicleParams::low_speed_gain_fade_mps, 0.1, 50.0,
+   8.0, 2.0, 15.0,
+   "estimate: the torque converter's multiplication ends by about 8 m/s"},
 }};
 // clang-format on
 
@@ -153,11 +167,15 @@ const ParamSpec* find_param_spec(std::string_view key) {
   return nullptr;
 }
 
-VehicleParams default_params() {
+const char* default_params_text();  // calibration/params/rav4_2020_default.json, compiled in
+
+VehicleParams documented_estimates() {
   VehicleParams p;
   for (const auto& s : kSpecs) p.*(s.member) = s.default_value;
   return p;
 }
+
+VehicleParams default_params() { return default_document().values; }
 
 void set_param(VehicleParams& params, std::string_view key, double value, std::string_view where) {
   const ParamSpec* spec = find_param_spec(key);
@@ -182,17 +200,20 @@ const ParamMeta& ParamsDocument::meta_of(std::string_view key) const {
   return const_cast<ParamsDocument*>(this)->meta_of(key);
 }
 
-ParamsDocument default_document() {
+ParamsDocument estimates_document() {
   ParamsDocument d;
   d.vehicle = "Toyota RAV4 2020 (TSS2)";
-  d.description =
-      "Documented estimates of the RAV4's longitudinal model (sources per coefficient); "
-      "replaced by fitted files from sail-calibrate.";
-  d.values = default_params();
+  d.description = "Documented estimates of the RAV4's longitudinal model (sources per coefficient).";
+  d.values = documented_estimates();
   for (std::size_t i = 0; i < kSpecs.size(); ++i) {
     d.meta[i] = ParamMeta{kSpecs[i].default_min, kSpecs[i].default_max, std::string(kSpecs[i].default_source)};
   }
   return d;
+}
+
+ParamsDocument default_document() {
+  static const ParamsDocument doc = params_from_json(nlohmann::json::parse(default_params_text()), "rav4_2020_default.json (compiled in)");
+  return doc;
 }
 
 ParamsDocument params_from_json(const nlohmann::json& j, std::string_view where) {
@@ -306,9 +327,10 @@ void save_params(const ParamsDocument& doc, const std::string& path) {
 
 void save_params(const VehicleParams& params, const std::string& path, std::string_view changed_source) {
   ParamsDocument doc = default_document();
+  const VehicleParams defaults = doc.values;
   doc.values = params;
   for (std::size_t i = 0; i < kSpecs.size(); ++i) {
-    if (params.*(kSpecs[i].member) != kSpecs[i].default_value) doc.meta[i].source = std::string(changed_source);
+    if (params.*(kSpecs[i].member) != defaults.*(kSpecs[i].member)) doc.meta[i].source = std::string(changed_source);
   }
   save_params(doc, path);
 }

@@ -36,6 +36,9 @@ VehicleParams params_for(const Scenario& scenario, const std::string& override_p
 
 namespace {
 
+// The brake path counts as applied (PCM_CRUISE ACC_BRAKING) past this much deceleration.
+constexpr double kAccBrakingMps2 = 0.01;
+
 TrafficConfig traffic_config(const Scenario& sc) {
   TrafficConfig c;
   c.seed = sc.seed * 7919 + 1;
@@ -272,7 +275,10 @@ const PlantStep& Plant::step() {
   } else {
     cmd = *cruise_out_.accel_cmd_mps2;
     driver_.reset(cmd);  // the driver's pedals follow, so a takeover has no jump
+    cmd = standstill_hold_.step(t, dyn_.v, cmd, acc_reader_.status().release_standstill,
+                                params_.standstill_release_delay_s);
   }
+  if (driver_driving) standstill_hold_.reset();
   if (cin.gas_pressed) {
     // A gas override: the driver's own pedal wins when it asks for more.
     for (const auto& e : scenario_.events)
@@ -284,6 +290,9 @@ const PlantStep& Plant::step() {
   DynamicsInput<double> din_dyn;
   din_dyn.accel_cmd = cmd;
   din_dyn.grade_rad = route_.grade(dyn_.s);
+  // The cruise's command is a net acceleration the PCM compensates road load for; a pedal
+  // (the driver's, or one pressed over the cruise) is a propulsion force.
+  din_dyn.net_command = !driver_driving && !cin.gas_pressed && !cin.brake_pressed;
   advance(dyn_, din_dyn, params_, kStepS);
 
   // The other vehicles move at 20 Hz (the radar's rate; human drivers react slower than
@@ -316,7 +325,10 @@ const PlantStep& Plant::step() {
   bus.gas_released = !cin.gas_pressed && !(driver_driving && dout.gas_pressed);
   bus.cruise_active = cruise_out_.cruise_active;
   bus.cruise_state = cruise_out_.cruise_state;
-  bus.accel_net_mps2 = dyn_.a;
+  // ACCEL_NET: what the PCM applies, propulsion plus brake per mass (on the recorded car it
+  // reads the command plus the road load it compensates, e.g. 0.1 m/s^2 at a steady 12 m/s).
+  bus.accel_net_mps2 = std::min(dyn_.a_pt, max_accel(params_, dyn_.v)) + dyn_.a_br;
+  bus.acc_braking = cruise_out_.cruise_active && dyn_.a_br < -kAccBrakingMps2;
   bus.brake_pressed = cin.brake_pressed || (driver_driving && dout.brake_pressed);
   bus.main_on = cruise_out_.main_on;
   bus.set_speed_mps = cruise_out_.set_speed_mps;

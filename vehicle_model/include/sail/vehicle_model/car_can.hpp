@@ -28,6 +28,7 @@ struct CarBusState {
   bool cruise_active = false;
   int cruise_state = 0;            // PCM_CRUISE CRUISE_STATE: 8 = adaptive engaged
   double accel_net_mps2 = 0;
+  bool acc_braking = false;        // PCM_CRUISE ACC_BRAKING: the ACC is using the brakes
   bool brake_pressed = false;
   bool main_on = false;
   double set_speed_mps = 0;        // driver's set speed (PCM_CRUISE_2 SET_SPEED, km/h)

@@ -234,12 +234,28 @@ struct DynamicsInput {
   // When true, accel_cmd is ignored: the caller has already written the command into
   // st.history (hold() at the CAN frames' own timestamps, or push() for ramps).
   bool command_in_history = false;
+  // True when the cruise drives: the command is the net acceleration the PCM aims for, and
+  // it adds road_load_compensation times the flat road load (rolling + aero at the current
+  // speed) to it. False for a driver's pedal command (a propulsion force per mass).
+  bool net_command = false;
 };
 
 // A state at rest in the dynamics' sense: speed v0 with the command cmd0 held for ever
 // (lag states at their targets).
+// net_command: cmd0 is a cruise command (see DynamicsInput::net_command).
 template <typename T>
-DynamicsState<T> make_state(const VehicleParamsT<T>& p, T v0, T cmd0 = T(0.0), T s0 = T(0.0), double t0 = 0.0);
+DynamicsState<T> make_state(const VehicleParamsT<T>& p, T v0, T cmd0 = T(0.0), T s0 = T(0.0), double t0 = 0.0,
+                            bool net_command = false);
+
+// The PCM's road-load compensation at speed v: road_load_compensation times the flat road
+// load (g c_rr + rho CdA v^2 / (2 m)); what it adds to a cruise command.
+template <typename T>
+T pcm_compensation(const VehicleParamsT<T>& p, const T& v);
+
+// The PCM's gain on a cruise command at speed v: 1 + low_speed_gain (1 - v / fade) below
+// the fade speed, 1 above it.
+template <typename T>
+T pcm_gain(const VehicleParamsT<T>& p, const T& v);
 
 // min(traction, P / (m v)).
 template <typename T>
@@ -432,22 +448,50 @@ void run_path_piece(int kind, const T& len, const T& u0, const T& slope, const V
   }
 }
 
-// Runs both paths over [ta, tb] from the given lag states.
+// What the PCM makes of a cruise command over a step: gain * u + m0 + m1 (t - t_ref), the
+// low-speed gain held over the step and the road-load compensation linear in time (gain 1
+// and no offset for a driver's pedal command).
+template <typename T>
+struct CommandMap {
+  T gain = T(1.0);
+  T m0 = T(0.0);
+  T m1 = T(0.0);
+  double t_ref = 0.0;
+  bool identity() const { return value_of(gain) == 1.0 && value_of(m0) == 0.0 && value_of(m1) == 0.0; }
+};
+
+// Runs both paths over [ta, tb] from the given lag states, the delayed command mapped by
+// `map`.
 template <typename T>
 PathsResult<T> propagate(const CommandHistory<T>& h, const VehicleParamsT<T>& p, double ta, double tb,
-                         const T& a_pt0, const T& a_br0, const Limit<T>& lim) {
+                         const T& a_pt0, const T& a_br0, const Limit<T>& lim, const CommandMap<T>& map) {
   PathsResult<T> r{a_pt0, a_br0, {}};
   const T d_pt = p.actuator_dead_time_s;
   const T d_br = p.actuator_dead_time_s + p.brake_activation_delay_s;
+  const bool mapped = !map.identity();
   T offset = T(ta - lim.t_ref);  // of the current piece's start from the limit's reference
+  T c_off = T(ta - map.t_ref);   // and from the map's
   h.pieces(T(ta) - d_pt, T(tb) - d_pt, [&](const T& len, const T& u0, const T& slope) {
-    run_path_piece(0, len, u0, slope, p, T(lim.m0 + lim.m1 * offset), lim.m1, r.a_pt, r.f);
+    if (mapped) {
+      run_path_piece(0, len, T(map.gain * u0 + map.m0 + map.m1 * c_off), T(map.gain * slope + map.m1), p,
+                     T(lim.m0 + lim.m1 * offset), lim.m1, r.a_pt, r.f);
+      c_off = c_off + len;
+    } else {
+      run_path_piece(0, len, u0, slope, p, T(lim.m0 + lim.m1 * offset), lim.m1, r.a_pt, r.f);
+    }
     offset = offset + len;
   });
   Integrals<T> br;
   const T zero = T(0.0);
+  c_off = T(ta - map.t_ref);
   h.pieces(T(ta) - d_br, T(tb) - d_br, [&](const T& len, const T& u0, const T& slope) {
-    run_path_piece(1, len, u0, slope, p, zero, zero, r.a_br, br);
+    if (mapped) {
+      run_path_piece(1, len, T(map.gain * u0 + map.m0 + map.m1 * c_off), T(map.gain * slope + map.m1), p, zero, zero,
+                     r.a_br, br);
+      c_off = c_off + len;
+    } else {
+      run_path_piece(1, len, u0, slope, p, zero, zero, r.a_br, br);
+    }
   });
   r.f.i1 = r.f.i1 + br.i1;
   r.f.i2 = r.f.i2 + br.i2;
@@ -579,7 +623,22 @@ T road_load_accel(const VehicleParamsT<T>& p, const T& v, const T& grade_rad) {
 }
 
 template <typename T>
-DynamicsState<T> make_state(const VehicleParamsT<T>& p, T v0, T cmd0, T s0, double t0) {
+T pcm_compensation(const VehicleParamsT<T>& p, const T& v) {
+  if (value_of(p.road_load_compensation) == 0.0) return T(0.0);
+  return p.road_load_compensation * road_load_accel(p, v, T(0.0));
+}
+
+template <typename T>
+T pcm_gain(const VehicleParamsT<T>& p, const T& v) {
+  if (!(value_of(v) < value_of(p.low_speed_gain_fade_mps))) return T(1.0);
+  if constexpr (std::is_same_v<T, double>) {
+    if (p.low_speed_gain == 0.0) return 1.0;  // (a Jet keeps the gain's derivative at 0)
+  }
+  return 1.0 + p.low_speed_gain * (1.0 - v / p.low_speed_gain_fade_mps);
+}
+
+template <typename T>
+DynamicsState<T> make_state(const VehicleParamsT<T>& p, T v0, T cmd0, T s0, double t0, bool net_command) {
   DynamicsState<T> st;
   st.t = t0;
   st.s = s0;
@@ -587,8 +646,9 @@ DynamicsState<T> make_state(const VehicleParamsT<T>& p, T v0, T cmd0, T s0, doub
   st.history = CommandHistory<T>(cmd0);
   st.history.hold(t0, cmd0);
   const T& c = p.coast_threshold_mps2;
-  st.a_pt = tmax(cmd0, c);
-  st.a_br = tmin(tmax(T(cmd0 - c), T(-p.max_brake_decel_mps2)), T(0.0));
+  const T w0 = net_command ? T(pcm_gain(p, st.v) * cmd0 + pcm_compensation(p, st.v)) : cmd0;
+  st.a_pt = tmax(w0, c);
+  st.a_br = tmin(tmax(T(w0 - c), T(-p.max_brake_decel_mps2)), T(0.0));
   const T f = tmin(st.a_pt, max_accel(p, st.v)) + st.a_br;
   if (value_of(st.v) > 0.0) {
     st.a = f - road_load_accel(p, st.v, T(0.0));
@@ -628,11 +688,24 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
   const T f0 = (clamped ? m_start : st.a_pt) + st.a_br;
   T a_now = moving ? T(f0 - a_coef - b_coef * v0 * v0) : T(f0 - a_coef);
   if (!moving && value_of(a_now) < 0.0) a_now = T(0.0);
+  // The PCM's road-load compensation over the step, linear in time from its value and rate
+  // at t0 (exact to first order; the speed it follows changes by a_now dt over the step).
+  // The low-speed gain is held at its value at t0: it moves by low_speed_gain a dt / fade
+  // over a step, a few parts in 1e4 on the bench's 10 ms.
+  dyn_detail::CommandMap<T> comp;
+  comp.t_ref = t0;
+  if (in.net_command) {
+    comp.gain = pcm_gain(p, v0);
+    if (value_of(p.road_load_compensation) != 0.0) {
+      comp.m0 = pcm_compensation(p, v0);
+      if (moving) comp.m1 = p.road_load_compensation * 2.0 * b_coef * v0 * a_now;
+    }
+  }
   T jerk = T(0.0);
   if (moving) {
     const T& c = p.coast_threshold_mps2;
-    const T u_pt = st.history.at(T(t0) - p.actuator_dead_time_s);
-    const T u_br = st.history.at(T(t0) - p.actuator_dead_time_s - p.brake_activation_delay_s);
+    const T u_pt = comp.gain * st.history.at(T(t0) - p.actuator_dead_time_s) + comp.m0;
+    const T u_br = comp.gain * st.history.at(T(t0) - p.actuator_dead_time_s - p.brake_activation_delay_s) + comp.m0;
     const T tgt_br = tmin(tmax(T(u_br - c), T(-p.max_brake_decel_mps2)), T(0.0));
     const bool power = value_of(v0) * value_of(p.mass_kg) * value_of(p.traction_limit_mps2) >
                        value_of(p.drivetrain_power_w);
@@ -646,7 +719,7 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
   const T m_end = max_accel(p, v_end);
   const dyn_detail::Limit<T> m_lim{T((m_start + 4.0 * m_mid + m_end) / 6.0), T((m_end - m_start) / h), t0 + 0.5 * h};
 
-  const auto full = dyn_detail::propagate(st.history, p, t0, t0 + h, st.a_pt, st.a_br, m_lim);
+  const auto full = dyn_detail::propagate(st.history, p, t0, t0 + h, st.a_pt, st.a_br, m_lim, comp);
 
   T v1 = v0;
   T s1 = st.s;
@@ -663,7 +736,7 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
       corr = T(0.0);
       double ts = ric.t_stop;
       for (int it = 0; it < 12; ++it) {
-        const auto part = dyn_detail::propagate(st.history, p, t0 + tau0, t0 + tau0 + ts, as_pt, as_br, m_lim);
+        const auto part = dyn_detail::propagate(st.history, p, t0 + tau0, t0 + tau0 + ts, as_pt, as_br, m_lim, comp);
         const T fb = part.f.i1 / ts;
         const auto r2 = dyn_detail::riccati(vs, T(fb - a_coef), b_coef, span);
         if (!r2.stopped || !(r2.t_stop > 0.0)) break;
@@ -703,7 +776,7 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
         double lo = 0.0, hi = h;
         for (int i = 0; i < 60 && hi - lo > 1e-12 * h; ++i) {
           const double mid = 0.5 * (lo + hi);
-          const auto pm = dyn_detail::propagate(st.history, p, t0, t0 + mid, st.a_pt, st.a_br, m_lim);
+          const auto pm = dyn_detail::propagate(st.history, p, t0, t0 + mid, st.a_pt, st.a_br, m_lim, comp);
           if (excess(pm.a_pt, pm.a_br, limit_at(t0 + mid)) > 0.0) {
             hi = mid;
           } else {
@@ -714,8 +787,8 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
       }
       if (go < h) {
         if (go > 0.0) {
-          const auto pre = dyn_detail::propagate(st.history, p, t0, t0 + go, st.a_pt, st.a_br, m_lim);
-          const auto post = dyn_detail::propagate(st.history, p, t0 + go, t0 + h, pre.a_pt, pre.a_br, m_lim);
+          const auto pre = dyn_detail::propagate(st.history, p, t0, t0 + go, st.a_pt, st.a_br, m_lim, comp);
+          const auto post = dyn_detail::propagate(st.history, p, t0 + go, t0 + h, pre.a_pt, pre.a_br, m_lim, comp);
           move(go, T(0.0), post.f, pre.a_pt, pre.a_br);
         } else {
           move(0.0, T(0.0), full.f, st.a_pt, st.a_br);
@@ -739,7 +812,7 @@ void advance(DynamicsState<T>& st, const DynamicsInput<T>& in, const VehiclePara
   st.history.forget_before(st.t - value_of(p.actuator_dead_time_s + p.brake_activation_delay_s) - 1.0);
 }
 
-extern template DynamicsState<double> make_state<double>(const VehicleParams&, double, double, double, double);
+extern template DynamicsState<double> make_state<double>(const VehicleParams&, double, double, double, double, bool);
 extern template double max_accel<double>(const VehicleParams&, const double&);
 extern template double road_load_accel<double>(const VehicleParams&, const double&, const double&);
 extern template void advance<double>(DynamicsState<double>&, const DynamicsInput<double>&, const VehicleParams&,

@@ -52,11 +52,23 @@ struct VehicleParamsT {
   T gravity_mps2{};
   T acc_control_timeout_s{};        // ACC_CONTROL absent this long while engaged: fault
   T cruise_min_engage_speed_mps{};  // SET/RESUME need at least this speed
+  // The PCM takes an ACC command as the net acceleration it aims for and adds this
+  // fraction of the flat road load (rolling + aero) to it (1: fully compensated, 0: the
+  // command is a propulsion force per mass like a driver's pedal).
+  T road_load_compensation{};
+  // From standstill under the ACC, a positive command takes effect only once it has been
+  // positive (with RELEASE_STANDSTILL) this long: the PCM's hold before moving off.
+  T standstill_release_delay_s{};
+  // At low speed the car does more than an ACC command asks: the PCM's gain on it is
+  // 1 + low_speed_gain (1 - v / low_speed_gain_fade_mps) below the fade speed (both ways,
+  // moving off and stopping), 1 above.
+  T low_speed_gain{};
+  T low_speed_gain_fade_mps{};
 };
 
 using VehicleParams = VehicleParamsT<double>;
 
-inline constexpr std::size_t kVehicleParamCount = 17;
+inline constexpr std::size_t kVehicleParamCount = 21;
 static_assert(sizeof(VehicleParams) == kVehicleParamCount * sizeof(double),
               "param_specs() must list every member of VehicleParamsT");
 
@@ -81,11 +93,15 @@ VehicleParamsT<U> params_cast(const VehicleParamsT<T>& p) {
   r.gravity_mps2 = U(p.gravity_mps2);
   r.acc_control_timeout_s = U(p.acc_control_timeout_s);
   r.cruise_min_engage_speed_mps = U(p.cruise_min_engage_speed_mps);
+  r.road_load_compensation = U(p.road_load_compensation);
+  r.standstill_release_delay_s = U(p.standstill_release_delay_s);
+  r.low_speed_gain = U(p.low_speed_gain);
+  r.low_speed_gain_fade_mps = U(p.low_speed_gain_fade_mps);
   return r;
 }
 
-// One coefficient: its key in the file, its unit, the model's domain and the defaults
-// (value, plausible range and source) of rav4_2020_default.json.
+// One coefficient: its key in the file, its unit, the model's domain and its documented
+// estimate (value, plausible range and source), before any fit.
 struct ParamSpec {
   std::string_view key;
   std::string_view unit;
@@ -103,8 +119,12 @@ const std::array<ParamSpec, kVehicleParamCount>& param_specs();
 // The spec of `key`, or nullptr.
 const ParamSpec* find_param_spec(std::string_view key);
 
-// The documented estimates, without any file (the values of rav4_2020_default.json).
+// The shipped car: calibration/params/rav4_2020_default.json as compiled in (the RAV4
+// fitted to a recorded drive where the drive pins a coefficient down, the documented
+// estimate where it does not).
 VehicleParams default_params();
+// The documented estimates alone (each ParamSpec's default_*): where a fit starts from.
+VehicleParams documented_estimates();
 
 // Sets one coefficient by its key (sweeps' "set_params", `sail-bench run --set-param`).
 // The value must be finite and inside the model's domain; a file's plausible range is not
@@ -130,8 +150,10 @@ struct ParamsDocument {
   const ParamMeta& meta_of(std::string_view key) const;  // throws std::out_of_range
 };
 
-// The defaults as a document (what rav4_2020_default.json holds).
+// The shipped car as a document (what rav4_2020_default.json holds).
 ParamsDocument default_document();
+// The documented estimates as a document, with their plausible ranges and sources.
+ParamsDocument estimates_document();
 
 // Parses and validates; `where` (the file name) starts every error message. Throws
 // std::invalid_argument on any problem listed at the top of this file.

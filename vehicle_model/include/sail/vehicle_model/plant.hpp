@@ -23,6 +23,7 @@
 #include "sail/vehicle_model/radar.hpp"
 #include "sail/vehicle_model/route.hpp"
 #include "sail/vehicle_model/scenario.hpp"
+#include "sail/vehicle_model/standstill_hold.hpp"
 #include "sail/vehicle_model/traffic.hpp"
 #include "sail/vehicle_model/traffic_ops.hpp"
 
@@ -101,6 +102,7 @@ class Plant {
   std::mt19937_64 fault_rng_;
 
   DynamicsState<double> dyn_;
+  StandstillHold standstill_hold_;
   CruiseControl cruise_;
   HumanDriver driver_;
   std::optional<Traffic> traffic_;
