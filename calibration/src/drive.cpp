@@ -22,7 +22,7 @@ constexpr double kKmhToMps = 1.0 / 3.6;
 struct Plan {
   std::shared_ptr<const can::Codec> codec = vm::project_codec();
   const can::CompiledMessage *speed, *pcm, *brake, *acc;
-  int speed_v, active, gas_released, brake_pressed, accel_cmd;
+  int speed_v, active, gas_released, brake_pressed, accel_cmd, release, accel_net, acc_braking;
   // Which of them carry the Toyota checksum in their last byte (a CHECKSUM signal).
   bool speed_sum, pcm_sum, brake_sum, acc_sum;
 
@@ -46,6 +46,9 @@ struct Plan {
     gas_released = must(pcm, "GAS_RELEASED");
     brake_pressed = must(brake, "BRAKE_PRESSED");
     accel_cmd = must(acc, "ACCEL_CMD");
+    release = must(acc, "RELEASE_STANDSTILL");
+    accel_net = must(pcm, "ACCEL_NET");
+    acc_braking = must(pcm, "ACC_BRAKING");
     speed_sum = speed->index_of("CHECKSUM") >= 0;
     pcm_sum = pcm->index_of("CHECKSUM") >= 0;
     brake_sum = brake->index_of("CHECKSUM") >= 0;
@@ -106,12 +109,14 @@ void DriveBuilder::add(const can::Frame& f) {
   if (m == p.acc) {
     ++drive_.stats.acc_frames;
     last_cmd_ = values[p.accel_cmd];
-    if (open_) open_->commands.push_back({t, *last_cmd_});
+    last_release_ = values[p.release] != 0;
+    if (open_) open_->commands.push_back({t, *last_cmd_, last_release_});
     return;
   }
   if (m == p.pcm) {
     active_ = values[p.active] != 0;
     gas_released_ = values[p.gas_released] != 0;
+    if (open_) open_->pcm.push_back({t, values[p.accel_net], values[p.acc_braking] != 0});
   } else {
     brake_pressed_ = values[p.brake_pressed] != 0;
   }
@@ -120,7 +125,7 @@ void DriveBuilder::add(const can::Frame& f) {
     DriveSegment seg;
     seg.engaged_s = t;
     seg.start_s = t + options_.trim_start_s;
-    seg.commands.push_back({t, last_cmd_.value_or(0.0)});
+    seg.commands.push_back({t, last_cmd_.value_or(0.0), last_release_});
     open_ = std::move(seg);
   } else if (!engaged && open_) {
     close(t);

@@ -18,7 +18,7 @@ namespace {
 // m/s^2, sent at 30 Hz) follows a setpoint ramped at 1.5 m/s^2 up and 2 m/s^2 down to a
 // new random target (12..32 m/s) every 15-40 s; the speed reported at 50 Hz with noise of
 // sd `noise` m/s. Simulated with `truth` through vm::advance, commands held at their own
-// timestamps.
+// timestamps and taken as the cruise's (net accelerations the PCM maps to the paths).
 Drive simulated_drive(const vm::VehicleParams& truth, unsigned seed, double noise = 0.02) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> target_speed(12.0, 32.0), hold(15.0, 40.0);
@@ -27,9 +27,10 @@ Drive simulated_drive(const vm::VehicleParams& truth, unsigned seed, double nois
   seg.engaged_s = 0.0;
   seg.start_s = 1.0;
   seg.end_s = 300.0;
-  vm::DynamicsState<double> st = vm::make_state(truth, 22.0, 0.0);
+  vm::DynamicsState<double> st = vm::make_state(truth, 22.0, 0.0, 0.0, 0.0, true);
   vm::DynamicsInput<double> in;
   in.command_in_history = true;
+  in.net_command = true;
   double target = 22.0, ramp = 22.0, next_change = 5.0, last_tc = 0.0;
   seg.commands.push_back({0.0, 0.0});
   for (int k = 1; k <= 15000; ++k) {  // 50 Hz
@@ -58,10 +59,21 @@ Drive simulated_drive(const vm::VehicleParams& truth, unsigned seed, double nois
 struct Case {
   unsigned seed;
   double dead, pt_tau, br_tau, br_delay, coast, crr, cda;
+  double compensation = 1.0;  // road_load_compensation: 0 lets the drive show the road load
 };
 
+// The windows of the fits below: 20 s after a 10 s warm-up (15 of them in 299 s).
+PlantFitOptions twenty_second_windows(std::vector<std::string> fit) {
+  PlantFitOptions o;
+  o.window_s = 20;
+  o.warmup_s = 10;
+  o.fit = std::move(fit);
+  return o;
+}
+
 vm::VehicleParams with(const Case& c) {
-  vm::VehicleParams p = vm::default_params();
+  vm::VehicleParams p = vm::documented_estimates();
+  p.road_load_compensation = c.compensation;
   p.actuator_dead_time_s = c.dead;
   p.powertrain_tau_s = c.pt_tau;
   p.brake_tau_s = c.br_tau;
@@ -72,62 +84,69 @@ vm::VehicleParams with(const Case& c) {
   return p;
 }
 
-// Every fittable coefficient recovered from the documented estimates' starting point, to
-// within a few standard deviations and a small absolute margin, the residual at the noise.
+// The lags, delays and the coast threshold (and, on a car whose PCM does not compensate
+// road load, rolling resistance and drag too) recovered from the documented estimates'
+// starting point, to within a few standard deviations and a small absolute margin, the
+// residual at the noise. The drives never go below 12 m/s: nothing for the low-speed gain.
 TEST(CalFit, RecoversEveryCoefficientOverSeedsAndCorners) {
   const Case cases[] = {
-      {1, 0.30, 1.00, 0.60, 0.10, -0.30, 0.010, 0.86},
-      {2, 0.10, 0.25, 0.15, 0.30, -0.60, 0.012, 0.70},
-      {3, 0.45, 1.80, 1.20, 0.05, -0.15, 0.014, 1.00},
-      {4, 0.20, 0.60, 0.30, 0.20, -0.90, 0.007, 1.10},
+      {1, 0.30, 1.00, 0.60, 0.10, -0.30, 0.010, 0.86, 1.0},
+      {2, 0.10, 0.25, 0.15, 0.30, -0.60, 0.012, 0.70, 1.0},
+      {3, 0.45, 1.80, 1.20, 0.05, -0.15, 0.014, 1.00, 0.0},
+      {4, 0.20, 0.60, 0.30, 0.20, -0.90, 0.007, 1.10, 0.0},
   };
   for (const Case& c : cases) {
     const vm::VehicleParams truth = with(c);
     const Drive d = simulated_drive(truth, c.seed);
     SCOPED_TRACE("case seed " + std::to_string(c.seed));
-    EXPECT_LT(speed_rms(d, truth), 0.021);  // the truth explains the drive to its noise
-    const PlantFitResult r = fit_plant(d, vm::default_params());
+    std::vector<std::string> keys{"actuator_dead_time_s", "powertrain_tau_s", "brake_tau_s", "brake_activation_delay_s",
+                                  "coast_threshold_mps2"};
+    if (c.compensation == 0.0) keys.insert(keys.end(), {"rolling_resistance", "drag_area_m2"});
+    const PlantFitOptions o = twenty_second_windows(keys);
+    EXPECT_LT(speed_rms(d, truth, o), 0.021);  // the truth explains the drive to its noise
+    vm::VehicleParams start = vm::documented_estimates();
+    start.road_load_compensation = c.compensation;
+    const PlantFitResult r = fit_plant(d, start, o);
     EXPECT_TRUE(r.converged) << r.report;
-    ASSERT_EQ(r.coefficients.size(), kFittableCoefficients.size());
+    ASSERT_EQ(r.coefficients.size(), keys.size());
     EXPECT_EQ(r.windows, 15u);  // 299 s in 20 s windows, the last one 19 s
     EXPECT_LT(r.rms_fitted_mps, 0.021);  // the 0.02 m/s sensor noise
     EXPECT_GT(r.rms_initial_mps, 2 * r.rms_fitted_mps);
     const double want[] = {c.dead, c.pt_tau, c.br_tau, c.br_delay, c.coast, c.crr, c.cda};
     for (std::size_t i = 0; i < r.coefficients.size(); ++i) {
       const FittedCoefficient& f = r.coefficients[i];
-      EXPECT_EQ(f.key, kFittableCoefficients[i]);
+      EXPECT_EQ(f.key, keys[i]);
       EXPECT_TRUE(std::isfinite(f.stddev)) << f.key;
       EXPECT_NEAR(f.fitted, want[i], 4 * f.stddev + 0.002 * std::fabs(want[i]) + 1e-4) << f.key;
       EXPECT_FALSE(f.at_domain_bound) << f.key;
     }
     // The result's params are the start with the fitted values set, nothing else changed.
-    EXPECT_EQ(r.params.mass_kg, vm::default_params().mass_kg);
+    EXPECT_EQ(r.params.mass_kg, start.mass_kg);
     EXPECT_EQ(r.params.powertrain_tau_s, r.coefficients[1].fitted);
     // speed_rms scores the fitted params as the fit did (its own solve of the windows'
     // starts may land a hair lower).
-    EXPECT_NEAR(speed_rms(d, r.params), r.rms_fitted_mps, 1e-3 * r.rms_fitted_mps);
+    EXPECT_NEAR(speed_rms(d, r.params, o), r.rms_fitted_mps, 1e-3 * r.rms_fitted_mps);
   }
 }
 
 TEST(CalFit, ASubsetIsFittedAndTheRestKeptExactly) {
   const vm::VehicleParams truth = with({5, 0.15, 0.9, 0.2, 0.1, -0.3, 0.010, 0.86});
   const Drive d = simulated_drive(truth, 5);
-  PlantFitOptions o;
-  o.fit = {"powertrain_tau_s"};
-  const PlantFitResult r = fit_plant(d, vm::default_params(), o);
+  const PlantFitOptions o = twenty_second_windows({"powertrain_tau_s"});
+  const PlantFitResult r = fit_plant(d, vm::documented_estimates(), o);
   ASSERT_EQ(r.coefficients.size(), 1u);
   EXPECT_EQ(r.coefficients[0].key, "powertrain_tau_s");
   EXPECT_NEAR(r.coefficients[0].fitted, 0.9, 0.01);
-  vm::VehicleParams expect = vm::default_params();
+  vm::VehicleParams expect = vm::documented_estimates();
   expect.powertrain_tau_s = r.coefficients[0].fitted;
   EXPECT_EQ(std::memcmp(&expect, &r.params, sizeof expect), 0);
 }
 
 TEST(CalFit, BadRequestsAreRefusedWithTheirReason) {
-  const Drive d = simulated_drive(vm::default_params(), 6);
+  const Drive d = simulated_drive(vm::documented_estimates(), 6);
   auto message = [&](PlantFitOptions o, const Drive& drive) {
     try {
-      fit_plant(drive, vm::default_params(), o);
+      fit_plant(drive, vm::documented_estimates(), o);
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
@@ -137,7 +156,8 @@ TEST(CalFit, BadRequestsAreRefusedWithTheirReason) {
   o.fit = {"mass_kg"};
   EXPECT_EQ(message(o, d),
             "fit: cannot fit \"mass_kg\" (fittable: actuator_dead_time_s, powertrain_tau_s, brake_tau_s, "
-            "brake_activation_delay_s, coast_threshold_mps2, rolling_resistance, drag_area_m2)");
+            "brake_activation_delay_s, coast_threshold_mps2, rolling_resistance, drag_area_m2, "
+            "standstill_release_delay_s, low_speed_gain, low_speed_gain_fade_mps)");
   o.fit = {"brake_tau_s", "brake_tau_s"};
   EXPECT_EQ(message(o, d), "fit: \"brake_tau_s\" is listed twice");
   o.fit = {};
@@ -149,13 +169,13 @@ TEST(CalFit, BadRequestsAreRefusedWithTheirReason) {
   o.sample_period_s = -1;
   EXPECT_EQ(message(o, d), "fit: the sample period must be a positive number of seconds");
   EXPECT_EQ(message({}, Drive{}),
-            "fit: the drive has no window to fit (no engaged stretch that, after a 10 s warm-up, has 5 speed samples "
-            "0.1 s apart without slowing below 2 m/s)");
+            "fit: the drive has no window to fit (no engaged stretch that, after a 4 s warm-up, has 5 speed samples "
+            "0.1 s apart)");
   // A drive that stops in every window has nothing the lags describe.
   o = {};
   o.min_speed_mps = 40.0;
   EXPECT_EQ(message(o, d),
-            "fit: the drive has no window to fit (no engaged stretch that, after a 10 s warm-up, has 5 speed samples "
+            "fit: the drive has no window to fit (no engaged stretch that, after a 4 s warm-up, has 5 speed samples "
             "0.1 s apart without slowing below 40 m/s)");
   o = {};
   o.warmup_s = -1;

@@ -45,7 +45,7 @@ std::string figures_only(const std::string& csv) {
   return out;
 }
 
-// One short run shared by the tests below (step_down to 170 s: 70 -> 65 mph at 60 s, 65 -> 55 mph at 150 s).
+// One short run shared by the tests below (step_down to 170 s: 70 -> 65 mph at 60 s, 65 -> 55 mph from gantry 68 on).
 class BenchRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -192,8 +192,8 @@ TEST(SailBench, CheckPassesTheGatedScenariosAndNamesFailures) {
 
 TEST(SailBench, CheckGatesAControllerOrPlantChange) {
   // step_down passes its bands with the defaults (above). A controller change that ramps
-  // down at 0.5 m/s^2 instead of 2 fails the 10 mph fall's band; slower brakes over the
-  // same firmware miss the target before the gantry.
+  // down at 0.5 m/s^2 instead of 2 fails the 10 mph fall's band; a much slower car under
+  // the same firmware fails the 20 mph fall's.
   TempDir d;
   std::ofstream(d / "fw.json") << R"({"ramp": {"down_rate_mps2": 0.5}})";
   const auto ramp = run(kBench + " check step_down --firmware-config " + (d / "fw.json"));
@@ -201,9 +201,12 @@ TEST(SailBench, CheckGatesAControllerOrPlantChange) {
   EXPECT_NE(ramp.out.find("step_down            FAIL"), std::string::npos) << ramp.out;
   EXPECT_NE(ramp.out.find("(29.0576 -> 24.5872 m/s): duration_s = "), std::string::npos) << ramp.out;
   EXPECT_NE(ramp.out.find(", band [2.2, 8.3]"), std::string::npos) << ramp.out;
-  const auto brakes = run(kBench + " check step_down --set-param brake_tau_s=1.5");
+  // The fitted car coasts at its road load when the brakes are late, and the P controller
+  // asks for more: only a powertrain and brakes many times slower miss the fall bands.
+  const auto brakes = run(kBench + " check step_down --set-param brake_tau_s=20 --set-param powertrain_tau_s=5");
   EXPECT_EQ(brakes.status, 1) << brakes.out << brakes.err;
-  EXPECT_NE(brakes.out.find("reached_before_gantry = false, band true"), std::string::npos) << brakes.out;
+  EXPECT_NE(brakes.out.find("(24.5872 -> 15.6464 m/s): duration_s = "), std::string::npos) << brakes.out;
+  EXPECT_NE(brakes.out.find(", band [4.4, 10.5]"), std::string::npos) << brakes.out;
   const auto missing = run(kBench + " check step_down --params " + (d / "none.json"));
   EXPECT_EQ(missing.status, 2) << missing.out;
   EXPECT_NE(missing.err.find("none.json: cannot open"), std::string::npos) << missing.err;

@@ -17,10 +17,16 @@ const std::string kCal = bin("sail-calibrate");
 
 nlohmann::json read_json(const std::string& path) { return nlohmann::json::parse(slurp(path)); }
 
-// The car of the recording: slower powertrain and brakes, a longer dead time than the
-// documented estimates.
+// The car of the recording: slower powertrain and brakes, a shorter dead time than the
+// shipped car, and its brake path and coast threshold set (the shipped car's are at the
+// model's limits).
 const char* kTruth =
-    " --set-param actuator_dead_time_s=0.3 --set-param powertrain_tau_s=1.0 --set-param brake_tau_s=0.6";
+    " --set-param actuator_dead_time_s=0.3 --set-param powertrain_tau_s=1.0 --set-param brake_tau_s=0.6"
+    " --set-param brake_activation_delay_s=0.1 --set-param coast_threshold_mps2=-0.3";
+// What a highway drive pins down (it never stops, so not the low-speed gain nor the release
+// delay; the PCM compensates road load, so not rolling resistance nor drag).
+const char* kHighwayFit =
+    " --fit actuator_dead_time_s,powertrain_tau_s,brake_tau_s,brake_activation_delay_s,coast_threshold_mps2";
 
 class CalibrateDrive : public ::testing::Test {
  protected:
@@ -28,7 +34,8 @@ class CalibrateDrive : public ::testing::Test {
     dir_ = new TempDir;
     const auto r = run(kBench + " run i24_morning --duration 600 --quiet --out " + (*dir_ / "drive") + kTruth);
     ASSERT_EQ(r.status, 0) << r.err;
-    fit_ = new RunResult(run(kCal + " fit " + (*dir_ / "drive") + " --threads 2 --out " + (*dir_ / "fitted.json")));
+    fit_ = new RunResult(
+        run(kCal + " fit " + (*dir_ / "drive") + kHighwayFit + " --threads 2 --out " + (*dir_ / "fitted.json")));
   }
   static void TearDownTestSuite() {
     delete fit_;
@@ -51,13 +58,16 @@ TEST_F(CalibrateDrive, RecoversTheRecordedCarsCoefficients) {
   EXPECT_NEAR(p["brake_tau_s"]["value"].get<double>(), 0.6, 0.05);
   EXPECT_NEAR(p["brake_activation_delay_s"]["value"].get<double>(), 0.1, 0.04);
   EXPECT_NEAR(p["coast_threshold_mps2"]["value"].get<double>(), -0.3, 0.08);
-  EXPECT_NEAR(p["rolling_resistance"]["value"].get<double>(), 0.010, 0.0005);
-  EXPECT_NEAR(p["drag_area_m2"]["value"].get<double>(), 0.86, 0.02);
-  // What was not fitted is the starting file's, source and all.
+  // What was not fitted is the starting point's (the documented estimates), source and all.
   const auto def = read_json(source("calibration/params/rav4_2020_default.json"))["params"];
   EXPECT_EQ(p["mass_kg"], def["mass_kg"]);
-  EXPECT_EQ(p["powertrain_tau_s"]["source"].get<std::string>().rfind("fitted by sail-calibrate: ", 0), 0u)
+  EXPECT_EQ(p["low_speed_gain"]["value"], 0.0);
+  EXPECT_EQ(p["powertrain_tau_s"]["source"].get<std::string>().rfind("fitted by sail-calibrate to drive: ", 0), 0u)
       << p["powertrain_tau_s"];
+  EXPECT_NE(p["drag_area_m2"]["source"].get<std::string>().find(
+                "not fitted to drive: the PCM compensates road load under the ACC, so an ACC drive cannot pin it down"),
+            std::string::npos)
+      << p["drag_area_m2"];
 }
 
 TEST_F(CalibrateDrive, TheFittedCarExplainsTheDriveAndRunsLikeIt) {
@@ -102,20 +112,23 @@ TEST(SailCalibrate, ASubsetIsFittedAndBadInputsAreNamed) {
   TempDir d;
   auto r = run(kBench + " run step_down --duration 170 --quiet --out " + (d / "drive"));
   ASSERT_EQ(r.status, 0) << r.err;
-  r = run(kCal + " fit " + (d / "drive") + " --fit powertrain_tau_s --out " + (d / "f.json"));
+  const std::string shipped = source("calibration/params/rav4_2020_default.json");
+  r = run(kCal + " fit " + (d / "drive") + " --params " + shipped + " --fit powertrain_tau_s --out " + (d / "f.json"));
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   const auto p = read_json(d / "f.json")["params"];
-  const auto def = read_json(source("calibration/params/rav4_2020_default.json"))["params"];
+  const auto def = read_json(shipped)["params"];
   for (const auto& [key, entry] : def.items()) {
     if (key == "powertrain_tau_s") continue;
     EXPECT_EQ(p[key], entry) << key;
   }
-  EXPECT_NEAR(p["powertrain_tau_s"]["value"].get<double>(), 0.4, 0.02);  // the bench ran the estimates
+  // The bench ran the shipped car.
+  EXPECT_NEAR(p["powertrain_tau_s"]["value"].get<double>(), def["powertrain_tau_s"]["value"].get<double>(), 0.02);
 
   r = run(kCal + " fit " + (d / "drive") + " --fit mass_kg");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "sail-calibrate: fit: cannot fit \"mass_kg\" (fittable: actuator_dead_time_s, powertrain_tau_s, "
-                   "brake_tau_s, brake_activation_delay_s, coast_threshold_mps2, rolling_resistance, drag_area_m2)\n");
+                   "brake_tau_s, brake_activation_delay_s, coast_threshold_mps2, rolling_resistance, drag_area_m2, "
+                   "standstill_release_delay_s, low_speed_gain, low_speed_gain_fade_mps)\n");
   r = run(kCal + " fit " + (d / "missing.log"));
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("missing.log"), std::string::npos) << r.err;
@@ -135,6 +148,57 @@ TEST(SailCalibrate, TheRealSpeedOnlyRecordingIsRefusedWithTheReason) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("rav4_speed_libpanda.csv: no ACC_CONTROL (0x343) frame with a good checksum"), std::string::npos)
       << r.err;
+}
+
+}  // namespace
+}  // namespace sail::test
+
+namespace sail::test {
+namespace {
+
+// The real RAV4 answering its stock ACC (../shared): the whole engaged drive is fitted,
+// stop-and-go included; held-out windows are explained nearly as well as the fitted ones;
+// the shipped car is this fit's result.
+TEST(SailCalibrate, TheRealStockAccDriveIsFittedWholeAndTheShippedCarIsItsResult) {
+  const std::string log = shared("data/drives/rav4_2020_stock_acc_libpanda.csv");
+  if (!std::filesystem::exists(log)) GTEST_SKIP() << "no " << log << " (../shared absent)";
+  TempDir d;
+  const auto r = run(kCal + " fit " + log + " --out " + (d / "fitted.json") + " --report " + (d / "fit.html"));
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  // 105.9 s engaged; residuals from the 4 s warm-up after the trim on, in 10 s windows.
+  EXPECT_NE(r.out.find("1 engaged stretches, 105.9 s engaged"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("fit: 10 windows of 10 s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("SPEED reads 0 below 0.375 m/s"), std::string::npos) << r.out;
+  const std::size_t cv = r.out.find("cross-validation, 5 folds by window: in-sample ");
+  ASSERT_NE(cv, std::string::npos) << r.out;
+  const double in_sample = std::stod(r.out.substr(cv + 47));
+  const std::size_t ho = r.out.find("held-out ", cv);
+  const double held_out = std::stod(r.out.substr(ho + 9));
+  EXPECT_LE(held_out, 0.15) << r.out;
+  EXPECT_LE(held_out, 1.5 * in_sample) << r.out;
+  EXPECT_GT(held_out, in_sample) << r.out;
+  // The car answers what it is asked with the brakes where the recording says it did.
+  const std::size_t brk = r.out.find("ACC_BRAKING agrees on ");
+  ASSERT_NE(brk, std::string::npos) << r.out;
+  EXPECT_GT(std::stod(r.out.substr(brk + 22)), 85.0) << r.out;
+
+  const auto fitted = read_json(d / "fitted.json")["params"];
+  const auto shipped = read_json(source("calibration/params/rav4_2020_default.json"))["params"];
+  for (const char* key : {"actuator_dead_time_s", "powertrain_tau_s", "brake_tau_s", "brake_activation_delay_s",
+                          "coast_threshold_mps2", "standstill_release_delay_s", "low_speed_gain",
+                          "low_speed_gain_fade_mps"}) {
+    const double a = fitted[key]["value"].get<double>(), b = shipped[key]["value"].get<double>();
+    EXPECT_NEAR(a, b, 1e-3 * std::max(1.0, std::fabs(b))) << key;
+    EXPECT_EQ(shipped[key]["source"].get<std::string>().rfind(
+                  "fitted by sail-calibrate to rav4_2020_stock_acc_libpanda.csv: ", 0),
+              0u)
+        << key;
+  }
+  EXPECT_EQ(fitted["drag_area_m2"], shipped["drag_area_m2"]);  // an ACC drive cannot pin it down
+  const std::string html = slurp(d / "fit.html");
+  EXPECT_NE(html.find("<h3>Window 10: "), std::string::npos);
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org/2000/svg"));  // nothing fetched
 }
 
 }  // namespace

@@ -1,3 +1,3 @@
-add_executable(sail-calibrate main.cpp)
+add_executable(sail-calibrate main.cpp report_html.cpp)
 target_link_libraries(sail-calibrate PRIVATE sail_calibration CLI11::CLI11)
 target_compile_definitions(sail-calibrate PRIVATE SAIL_VERSION="${PROJECT_VERSION}")

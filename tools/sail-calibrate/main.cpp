@@ -2,6 +2,9 @@
 // car that was recorded (ARCHITECTURE.md, user 2). The fit itself is sail::cal::fit_plant.
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +15,7 @@
 #include "sail/calibration/drive.hpp"
 #include "sail/calibration/plant_fit.hpp"
 #include "sail/vehicle_model/params.hpp"
+#include "report_html.hpp"
 
 namespace fs = std::filesystem;
 using namespace sail;
@@ -27,6 +31,7 @@ std::string num(double x, const char* f = "%.4g") {
 
 struct Common {
   std::string log, params;
+  bool from_estimates = false;  // no --params: the documented estimates, not the shipped car
   cal::PlantFitOptions fit;
   cal::DriveOptions drive;
 };
@@ -34,8 +39,9 @@ struct Common {
 void add_common(CLI::App* c, Common& a) {
   c->add_option("log", a.log, "bus log of the drive: candump -L, libpanda CSV or ASC (a sail-bench run folder:\n"
                               "its bus.log)")->required();
-  c->add_option("--params", a.params, "params file to start from (default: the documented estimates,\n"
-                                      "calibration/params/rav4_2020_default.json)");
+  c->add_option("--params", a.params, "params file: where a fit starts (default: the documented estimates), what a\n"
+                                      "score or report shows (default: the shipped car, calibration/params/\n"
+                                      "rav4_2020_default.json)");
   c->add_option("--window", a.fit.window_s, "multiple-shooting window, s: each window restarts from its own speed")
       ->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--warmup", a.fit.warmup_s, "simulated before each window's first residual, s (the lags forget\n"
@@ -43,8 +49,8 @@ void add_common(CLI::App* c, Common& a) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   c->add_option("--sample-period", a.fit.sample_period_s, "one speed residual per this many seconds")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  c->add_option("--min-speed", a.fit.min_speed_mps, "windows that slow below this (m/s) are left out: standstill,\n"
-                                                  "creep and moving off are not what the lags describe")
+  c->add_option("--min-speed", a.fit.min_speed_mps, "windows that slow below this (m/s) are left out (0: the whole\n"
+                                                  "drive, standstill, creep and moving off included)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   c->add_option("--min-segment", a.drive.min_segment_s, "engaged stretches shorter than this (s) are not used")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -60,7 +66,9 @@ Loaded load(const Common& a) {
   fs::path log = a.log;
   if (fs::is_directory(log)) log /= "bus.log";
   l.drive = cal::read_drive(log.string(), a.drive);
-  l.doc = a.params.empty() ? vm::load_params_document(vm::default_params_path()) : vm::load_params_document(a.params);
+  l.doc = !a.params.empty() ? vm::load_params_document(a.params)
+          : a.from_estimates ? vm::estimates_document()
+                             : vm::load_params_document(vm::default_params_path());
   std::printf("drive %s: %zu engaged stretches, %.1f s engaged (%llu frames: %llu SPEED, %llu ACC_CONTROL, %llu bad "
               "checksum)\n",
               log.c_str(), l.drive.segments.size(), l.drive.stats.engaged_s,
@@ -72,17 +80,79 @@ Loaded load(const Common& a) {
 }
 
 struct FitArgs : Common {
-  std::string out;
+  std::string out, report;
+  int folds = 5;
   bool quiet = false;
 };
+
+// SPEED is 0.01 km/h a bit: rounding alone leaves an RMS of a bit / sqrt(12).
+constexpr double kSpeedBitMps = 0.01 / 3.6;
+
+void progress(int fold, int folds) {
+  if (!isatty(fileno(stderr))) return;
+  if (fold == 0) std::fprintf(stderr, "\rsail-calibrate: fitting every window...        ");
+  else std::fprintf(stderr, "\rsail-calibrate: cross-validation fold %d of %d...", fold, folds);
+  if (fold == folds) std::fprintf(stderr, "\r%60s\r", "");
+  std::fflush(stderr);
+}
+
+// What the model still does not explain, window by window, and how its PCM_CRUISE compares.
+void print_windows(const std::vector<cal::WindowTrace>& traces) {
+  std::printf("\n%-16s %12s %10s %26s\n", "window", "speed", "RMS", "largest residual");
+  double net_ss = 0;
+  std::size_t net_n = 0, brk_same = 0;
+  for (const auto& w : traces) {
+    double vmin = 1e9, vmax = -1e9, worst = 0, worst_t = 0;
+    for (const auto& s : w.samples) {
+      vmin = std::min(vmin, s.v_meas_mps), vmax = std::max(vmax, s.v_meas_mps);
+      const double r = s.v_sim_mps - s.v_meas_mps;
+      if (std::fabs(r) > std::fabs(worst)) worst = r, worst_t = s.t_s;
+      if (s.has_pcm) {
+        net_ss += (s.accel_net_sim_mps2 - s.accel_net_rec_mps2) * (s.accel_net_sim_mps2 - s.accel_net_rec_mps2);
+        ++net_n;
+        brk_same += s.braking_sim == s.braking_rec;
+      }
+    }
+    std::printf("%6.1f-%6.1f s %5.2f-%5.2f m/s %8s m/s %+9.3f m/s at %6.1f s\n", w.t_first_s, w.t_last_s, vmin, vmax,
+                num(w.rms_mps, "%.4f").c_str(), worst, worst_t);
+  }
+  if (net_n > 0) {
+    std::printf("PCM_CRUISE at the %zu samples: ACCEL_NET simulated vs recorded RMS %s m/s^2; ACC_BRAKING agrees on %.1f%%\n",
+                net_n, num(std::sqrt(net_ss / static_cast<double>(net_n)), "%.3f").c_str(),
+                100.0 * static_cast<double>(brk_same) / static_cast<double>(net_n));
+  }
+}
 
 int cmd_fit(const FitArgs& a) {
   Loaded l = load(a);
   const cal::PlantFitResult r = cal::fit_plant(l.drive, l.doc.values, a.fit, &l.doc);
   std::printf("fit: %zu windows of %.3g s, %zu speed residuals; %d iterations, %s\n", r.windows, a.fit.window_s,
               r.residuals, r.iterations, r.converged ? "converged" : "NOT converged");
-  std::printf("speed residual RMS: %s m/s with the initial coefficients, %s m/s fitted\n\n",
-              num(r.rms_initial_mps, "%.4f").c_str(), num(r.rms_fitted_mps, "%.4f").c_str());
+  if (r.speed_floor_mps > 0)
+    std::printf("SPEED reads 0 below %.3f m/s on this drive: the simulated speed is compared as the sensor reports it\n",
+                r.speed_floor_mps);
+  std::printf("speed residual RMS: %s m/s with the initial coefficients, %s m/s fitted (SPEED's 0.01 km/h quantisation "
+              "alone: %.4f m/s)\n",
+              num(r.rms_initial_mps, "%.4f").c_str(), num(r.rms_fitted_mps, "%.4f").c_str(), kSpeedBitMps / std::sqrt(12.0));
+  double held_out = 0;
+  if (a.folds >= 2) {
+    if (r.windows < static_cast<std::size_t>(a.folds)) {
+      std::printf("cross-validation: skipped, %zu windows are fewer than %d folds (shorten --window)\n", r.windows, a.folds);
+    } else {
+      const cal::CrossValidation cv = cal::cross_validate(l.drive, l.doc.values, a.folds, a.fit, &l.doc, progress);
+      held_out = cv.rms_held_out_mps;
+      std::printf("cross-validation, %d folds by window: in-sample %s m/s, held-out %s m/s (%.2fx)\n", a.folds,
+                  num(cv.rms_in_sample_mps, "%.4f").c_str(), num(cv.rms_held_out_mps, "%.4f").c_str(),
+                  cv.rms_held_out_mps / cv.rms_in_sample_mps);
+      for (std::size_t f = 0; f < cv.folds.size(); ++f) {
+        std::string ids;
+        for (auto i : cv.folds[f].held_out) ids += (ids.empty() ? "" : ",") + std::to_string(i + 1);
+        std::printf("  fold %zu: held out window %s: train %s m/s, held-out %s m/s\n", f + 1, ids.c_str(),
+                    num(cv.folds[f].rms_train_mps, "%.4f").c_str(), num(cv.folds[f].rms_held_out_mps, "%.4f").c_str());
+      }
+    }
+  }
+  std::printf("\n");
   std::printf("%-26s %10s %10s %10s %17s  %s\n", "coefficient", "initial", "fitted", "+-1 sd", "plausible", "unit");
   int outside = 0;
   for (const auto& c : r.coefficients) {
@@ -96,13 +166,21 @@ int cmd_fit(const FitArgs& a) {
   if (!a.out.empty()) {
     vm::ParamsDocument doc = l.doc;
     doc.values = r.params;
-    doc.description = "Fitted by sail-calibrate to " + a.log + " (" + std::to_string(r.windows) +
-                      " windows, speed RMS " + num(r.rms_fitted_mps, "%.4f") + " m/s) from " +
-                      (a.params.empty() ? std::string("the documented estimates") : a.params) + ".";
+    const std::string drive = fs::path(a.log).filename().string();
+    doc.description = "Fitted by sail-calibrate to " + drive + " (" + std::to_string(r.windows) + " windows of " +
+                      num(a.fit.window_s, "%g") + " s, speed RMS " + num(r.rms_fitted_mps, "%.4f") + " m/s" +
+                      (held_out > 0 ? ", held-out " + num(held_out, "%.4f") + " m/s over " + std::to_string(a.folds) +
+                                          " folds by window"
+                                    : std::string()) +
+                      ") from " + (a.params.empty() ? std::string("the documented estimates") : a.params) +
+                      "; the coefficients it did not fit keep their sources.";
     for (const auto& c : r.coefficients) {
       vm::ParamMeta& m = doc.meta_of(c.key);
-      std::string src = "fitted by sail-calibrate: " + num(c.fitted, "%.6g") + " +- " + num(c.stddev, "%.2g") +
-                        " (from " + num(c.initial, "%.6g") + ")";
+      std::string src = "fitted by sail-calibrate to " + drive + ": " + num(c.fitted, "%.6g") + " +- " +
+                        num(c.stddev, "%.2g") + " (1 sd; started from " + num(c.initial, "%.6g") + ")";
+      if (c.at_domain_bound)
+        src += "; at the model's limit: the drive asks for more than the model allows, and pins it down only to the "
+               "interval";
       if (c.fitted < m.min || c.fitted > m.max) {
         src += "; outside the estimate's plausible range " + num(m.min) + ".." + num(m.max) + ", widened to hold it";
         m.min = std::min(m.min, c.fitted);
@@ -110,17 +188,66 @@ int cmd_fit(const FitArgs& a) {
       }
       m.source = src;
     }
+    // Rolling resistance and drag left out of an ACC drive's fit: say why it cannot set them.
+    for (auto key : cal::kFittableCoefficients) {
+      if (std::any_of(r.coefficients.begin(), r.coefficients.end(), [&](const auto& c) { return c.key == key; })) continue;
+      vm::ParamMeta& m = doc.meta_of(key);
+      if (m.source.find("not fitted to ") != std::string::npos) continue;
+      const bool road_load = key == "rolling_resistance" || key == "drag_area_m2";
+      if (road_load && r.params.road_load_compensation == 1.0)
+        m.source += "; not fitted to " + drive + ": the PCM compensates road load under the ACC, so an ACC drive "
+                                                 "cannot pin it down";
+    }
     vm::save_params(doc, a.out);
     std::printf("\nwrote %s (sail-bench run SCENARIO --params %s runs the fitted car)\n", a.out.c_str(), a.out.c_str());
+  }
+  const std::vector<cal::WindowTrace> traces = cal::trace_windows(l.drive, r.params, a.fit);
+  print_windows(traces);
+  if (!a.report.empty()) {
+    vm::ParamsDocument shown = l.doc;
+    shown.values = r.params;
+    write_calibration_report(a.report, a.log, shown, &r, traces);
+    std::printf("wrote %s\n", a.report.c_str());
   }
   if (outside) std::printf("(%d coefficient(s) outside the plausible range: check the drive before trusting them)\n", outside);
   return r.converged ? 0 : 1;
 }
 
+struct ReportArgs : Common {
+  std::string out, csv;
+};
+
+// Every window's samples as CSV, for pandas or a spreadsheet.
+void write_trace_csv(const std::string& path, const std::vector<cal::WindowTrace>& traces) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  std::fprintf(f, "window,t_s,v_meas_mps,v_sim_mps,a_sim_mps2,accel_cmd_mps2,accel_net_sim_mps2,accel_net_rec_mps2,"
+                  "acc_braking_sim,acc_braking_rec\n");
+  for (std::size_t k = 0; k < traces.size(); ++k)
+    for (const auto& s : traces[k].samples)
+      std::fprintf(f, "%zu,%.3f,%.4f,%.4f,%.4f,%.3f,%.4f,%s,%d,%s\n", k + 1, s.t_s, s.v_meas_mps, s.v_sim_mps,
+                   s.a_sim_mps2, s.cmd_mps2, s.accel_net_sim_mps2, s.has_pcm ? num(s.accel_net_rec_mps2, "%.4f").c_str() : "",
+                   s.braking_sim ? 1 : 0, s.has_pcm ? (s.braking_rec ? "1" : "0") : "");
+  if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
+}
+
+int cmd_report(const ReportArgs& a) {
+  Loaded l = load(a);
+  const std::vector<cal::WindowTrace> traces = cal::trace_windows(l.drive, l.doc.values, a.fit);
+  print_windows(traces);
+  write_calibration_report(a.out, a.log, l.doc, nullptr, traces);
+  std::printf("wrote %s\n", a.out.c_str());
+  if (!a.csv.empty()) {
+    write_trace_csv(a.csv, traces);
+    std::printf("wrote %s\n", a.csv.c_str());
+  }
+  return 0;
+}
+
 int cmd_score(const Common& a) {
   Loaded l = load(a);
   std::printf("speed residual RMS of %s: %s m/s (windows of %.3g s, each from its own fitted starting speed)\n",
-              a.params.empty() ? "the documented estimates" : a.params.c_str(),
+              a.params.empty() ? "the shipped car" : a.params.c_str(),
               num(cal::speed_rms(l.drive, l.doc.values, a.fit), "%.4f").c_str(), a.fit.window_s);
   return 0;
 }
@@ -136,17 +263,23 @@ int main(int argc, char** argv) {
       "  sail-calibrate fit drive.log --out fitted.json       fit every fittable coefficient\n"
       "  sail-calibrate fit drive.log --fit powertrain_tau_s,brake_tau_s --params mine.json\n"
       "  sail-calibrate score drive.log --params fitted.json  how well a params file explains a drive\n"
+      "  sail-calibrate report drive.log --params fitted.json --out fit.html   the same, window by window, in HTML\n"
       "  sail-bench check --params fitted.json                the CI bands on the fitted car\n\n"
       "Exit status: 0 ok, 1 the fit did not converge, 2 bad input.\n"};
   app.set_version_flag("--version", std::string("sail-calibrate ") + SAIL_VERSION);
   app.require_subcommand(1);
 
   FitArgs fa;
+  fa.from_estimates = true;
   auto* fit = app.add_subcommand("fit", "fit coefficients to the drive; print them with their standard deviations");
   add_common(fit, fa);
   std::string known;
   for (auto k : cal::kFittableCoefficients) known += (known.empty() ? "" : ", ") + std::string(k);
-  fit->add_option("--fit", fa.fit.fit, "coefficients to fit, comma-separated (default: all of " + known + ")")
+  std::string defaults;
+  for (auto k : cal::kDefaultFit) defaults += (defaults.empty() ? "" : ",") + std::string(k);
+  fit->add_option("--fit", fa.fit.fit, "coefficients to fit, comma-separated, of " + known + "\n(default: " + defaults +
+                                           "; rolling resistance and drag\ncancel out of a drive the PCM compensates "
+                                           "road load in)")
       ->delimiter(',');
   fit->add_option("--dead-time-grid", fa.fit.dead_time_grid, "points of the dead time's plausible range profiled\n"
                                                            "for the start (0: start from the params file's)")
@@ -154,12 +287,23 @@ int main(int argc, char** argv) {
   fit->add_option("--max-iterations", fa.fit.max_iterations, "Levenberg-Marquardt iterations at most, per solve")
       ->capture_default_str()->check(CLI::PositiveNumber);
   fit->add_option("--threads", fa.fit.threads, "threads for the fit")->capture_default_str()->check(CLI::Range(1, 256));
+  fit->add_option("--folds", fa.folds, "k-fold cross-validation by window: each window scored with the coefficients\n"
+                                       "fitted to the others' folds (0: none)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  fit->add_option("--report", fa.report, "write a self-contained HTML report here: measured and simulated speed and\n"
+                                         "acceleration per window, residuals, the coefficients with their intervals");
   fit->add_option("--out", fa.out, "write the fitted params file here (the starting file with the fitted values and\n"
                                    "their sources)");
 
   Common sa;
   auto* score = app.add_subcommand("score", "the speed residual RMS of a params file over the drive, without fitting");
   add_common(score, sa);
+
+  ReportArgs ra;
+  auto* report = app.add_subcommand("report", "an HTML report of how a params file explains the drive, window by window");
+  add_common(report, ra);
+  report->add_option("--out", ra.out, "the HTML file to write")->required();
+  report->add_option("--csv", ra.csv, "also write every window's samples (measured and simulated) as CSV here");
 
   try {
     app.parse(argc, argv);
@@ -169,6 +313,7 @@ int main(int argc, char** argv) {
   try {
     if (*fit) return cmd_fit(fa);
     if (*score) return cmd_score(sa);
+    if (*report) return cmd_report(ra);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sail-calibrate: %s\n", e.what());
     return 2;

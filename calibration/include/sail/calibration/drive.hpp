@@ -20,7 +20,15 @@ namespace sail::cal {
 
 struct CommandPoint {
   double t_s = 0;
-  double accel_mps2 = 0;  // ACCEL_CMD as received
+  double accel_mps2 = 0;            // ACCEL_CMD as received
+  bool release_standstill = true;   // ACC_CONTROL RELEASE_STANDSTILL
+};
+
+// What the PCM said it applied (PCM_CRUISE), for comparing the fitted plant's own.
+struct PcmPoint {
+  double t_s = 0;
+  double accel_net_mps2 = 0;  // ACCEL_NET
+  bool acc_braking = false;   // ACC_BRAKING
 };
 
 struct SpeedPoint {
@@ -35,6 +43,7 @@ struct DriveSegment {
   double engaged_s = 0, start_s = 0, end_s = 0;
   std::vector<CommandPoint> commands;
   std::vector<SpeedPoint> speeds;
+  std::vector<PcmPoint> pcm;
 };
 
 struct DriveStats {
@@ -77,6 +86,7 @@ class DriveBuilder {
   std::array<double, 256> values_{};  // decoded signals of one frame
   bool active_ = false, gas_released_ = false, brake_pressed_ = false;
   std::optional<double> last_cmd_;  // the car holds the last valid ACCEL_CMD
+  bool last_release_ = true;
   std::optional<DriveSegment> open_;
   std::int64_t t0_ns_ = 0, last_ns_ = 0;
   double last_t_ = 0;
