@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "sail/calibration/controller_fit.hpp"
 #include "sail/calibration/drive.hpp"
 #include "sail/calibration/plant_fit.hpp"
 #include "sail/vehicle_model/params.hpp"
@@ -125,6 +127,97 @@ int cmd_score(const Common& a) {
   return 0;
 }
 
+struct ControllerArgs {
+  std::string log, model = "auto", out, source;
+  cal::FirmwareFitOptions firmware;
+  cal::AccFitOptions acc;
+};
+
+void print_gains(const std::vector<cal::FittedGain>& gains) {
+  std::printf("%-22s %11s %10s %8s  %s\n", "gain", "fitted", "+-1 sd", "samples", "unit");
+  for (const auto& g : gains) {
+    if (g.identified)
+      std::printf("%-22s %11s %10s %8zu  %s\n", g.key.c_str(), num(g.value, "%.5g").c_str(), num(g.stddev, "%.2g").c_str(),
+                  g.samples, g.unit.c_str());
+    else
+      std::printf("%-22s %11s %10s %8zu  %s  not identified: %s\n", g.key.c_str(), "-", "-", g.samples, g.unit.c_str(),
+                  g.why_not.c_str());
+  }
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  if (!(f << text) || !f.flush()) throw std::runtime_error(path + ": cannot write");
+}
+
+int cmd_fit_controller(const ControllerArgs& a) {
+  fs::path log = a.log;
+  if (fs::is_directory(log)) log /= "bus.log";
+  const cal::ControllerLog l = cal::read_controller_log(log.string());
+  std::printf("log %s: %llu frames (%llu telemetry, %llu ACC_CONTROL, %llu SPEED, %llu DSU_CRUISE, %llu radar track, "
+              "%llu bad checksum)\n",
+              log.c_str(), static_cast<unsigned long long>(l.frames), static_cast<unsigned long long>(l.telemetry_frames),
+              static_cast<unsigned long long>(l.acc_frames), static_cast<unsigned long long>(l.speed_frames),
+              static_cast<unsigned long long>(l.dsu_frames), static_cast<unsigned long long>(l.track_frames),
+              static_cast<unsigned long long>(l.bad_checksum));
+  cal::ControllerModel model;
+  if (a.model == "firmware") model = cal::ControllerModel::firmware;
+  else if (a.model == "stock-acc") model = cal::ControllerModel::stock_acc;
+  else model = cal::detect_model(l);
+  const bool forced = a.model != "auto";
+
+  if (model == cal::ControllerModel::firmware) {
+    std::printf("model: the SAIL firmware (%s): u_cmd = min(k_p (ramp - v), (k/t_min)(s - (t_min v + s_min)) + "
+                "(v_l - v)/t_min), ramp and limits\n",
+                forced ? "--model firmware" : "telemetry frames in the log");
+    const cal::FirmwareFitResult r = cal::fit_firmware(l.firmware, a.firmware);
+    std::printf("samples: %zu telemetry, %zu engaged, %zu the limits left alone (the command fit's)\n", r.samples,
+                r.engaged, r.command_samples);
+    std::printf("command fit (%s): nominal branch %zu samples, RMS %s m/s^2; CBF branch %zu samples, RMS %s m/s^2; "
+                "%zu disagree with CBF_ACTIVE\n",
+                r.converged ? "converged" : "NOT converged", r.nominal_samples, num(r.rms_nominal_mps2, "%.2g").c_str(),
+                r.cbf_samples, num(r.rms_cbf_mps2, "%.2g").c_str(), r.branch_disagreements);
+    std::printf("ramp fit: RAMP residual RMS %s m/s (RAMP resolution 0.01 m/s)\n\n", num(r.rms_ramp_mps, "%.2g").c_str());
+    print_gains(r.gains);
+    if (!a.out.empty()) {
+      write_file(a.out, cal::firmware_config_json(r));
+      std::printf("\nwrote %s (the identified gains as a firmware config: sail-bench run SCENARIO --firmware-config "
+                  "%s)\n", a.out.c_str(), a.out.c_str());
+    }
+    return r.converged ? 0 : 1;
+  }
+
+  std::printf("model: a stock ACC (%s): the traffic's ACC drivers, a = k1 (s - min_gap - tau v) + k2 (v_l - v)\n",
+              forced ? "--model stock-acc" : "no telemetry; ACC_CONTROL and DSU_CRUISE in the log");
+  const cal::AccSkips& k = l.acc_skips;
+  std::printf("samples at ACC_CONTROL times: %zu used of %llu; skipped %zu not engaged (cruise inactive, gas or brake), "
+              "%zu no SPEED within 0.5 s, %zu no lead (DSU_CRUISE LEAD_DISTANCE 252, or none within 1 s), %zu no radar "
+              "track within 1 m of the lead distance (|lat| <= 0.5 m)\n",
+              l.acc.size(), static_cast<unsigned long long>(l.acc_frames), k.not_engaged, k.no_speed, k.no_lead,
+              k.no_track);
+  if (l.acc_frames == 0) throw std::invalid_argument("no ACC_CONTROL (0x343) frame with a good checksum in the log");
+  if (l.dsu_frames == 0) throw std::invalid_argument("no DSU_CRUISE (0x365) frame with a good checksum: no lead gap");
+  const cal::AccFitResult r = cal::fit_stock_acc(l.acc, a.acc);
+  std::printf("fit: acceleration residual RMS %s m/s^2 (the commands' sd %s), R^2 %s, %zu samples\n\n",
+              num(r.rms_mps2, "%.3f").c_str(), num(r.accel_sd_mps2, "%.3f").c_str(), num(r.r2, "%.3f").c_str(),
+              r.samples);
+  print_gains(r.gains);
+  if (!a.out.empty()) {
+    char fig[256];
+    std::snprintf(fig, sizeof fig, "%zu of %llu ACC_CONTROL samples, acceleration residual RMS %.3f m/s^2, R^2 %.3f",
+                  r.samples, static_cast<unsigned long long>(l.acc_frames), r.rms_mps2, r.r2);
+    std::string src = (a.source.empty() ? std::string() : a.source + ". ") + "Fitted by sail-calibrate fit-controller " +
+                      "--model stock-acc to " + fs::path(a.log).filename().string() +
+                      ": ACCEL_CMD (ACC_CONTROL) against the linear CTH-RV model of Gunter et al. 2020 the traffic "
+                      "uses for ACC drivers, by least squares, inputs held at ACC_CONTROL times (SPEED, DSU_CRUISE "
+                      "LEAD_DISTANCE, the radar track within 1 m of it and |lat| <= 0.5 m); " + fig + ".";
+    write_file(a.out, cal::acc_gains_json(r, src, k));
+    std::printf("\nwrote %s (a scenario's \"traffic\": {\"model\": \"gunter\", \"acc_gains_file\": \"%s\"} runs "
+                "its ACC drivers with these gains)\n", a.out.c_str(), a.out.c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,7 +229,8 @@ int main(int argc, char** argv) {
       "  sail-calibrate fit drive.log --out fitted.json       fit every fittable coefficient\n"
       "  sail-calibrate fit drive.log --fit powertrain_tau_s,brake_tau_s --params mine.json\n"
       "  sail-calibrate score drive.log --params fitted.json  how well a params file explains a drive\n"
-      "  sail-bench check --params fitted.json                the CI bands on the fitted car\n\n"
+      "  sail-bench check --params fitted.json                the CI bands on the fitted car\n"
+      "  sail-calibrate fit-controller drive.log              the gains of the controller behind ACC_CONTROL\n\n"
       "Exit status: 0 ok, 1 the fit did not converge, 2 bad input.\n"};
   app.set_version_flag("--version", std::string("sail-calibrate ") + SAIL_VERSION);
   app.require_subcommand(1);
@@ -161,6 +255,35 @@ int main(int argc, char** argv) {
   auto* score = app.add_subcommand("score", "the speed residual RMS of a params file over the drive, without fitting");
   add_common(score, sa);
 
+  ControllerArgs ca;
+  auto* fc = app.add_subcommand(
+      "fit-controller",
+      "fit the gains of the controller that produced the log's ACC_CONTROL, each with its standard deviation:\n"
+      "  the SAIL firmware (its telemetry frames SAIL_FW_STATE/SPEED/ACCEL in the log, e.g. a sail-bench run):\n"
+      "    k_p of u_nom = k_p (ramp - v); the CBF's k, t_min, s_min of\n"
+      "    u_safe = (k/t_min)(s - (t_min v + s_min)) + (v_l - v)/t_min, fitted to U_CMD = min(u_nom, u_safe)\n"
+      "    with the branch chosen per sample; the ramp rates from RAMP rate-limited towards V_GR; the accel\n"
+      "    limits from U_CMD held while min(U_NOM, U_SAFE) lies beyond it. --out writes them as a firmware\n"
+      "    config (sail-bench run --firmware-config).\n"
+      "  a stock ACC (no telemetry; ACC_CONTROL, SPEED, DSU_CRUISE and the radar tracks): the traffic's linear\n"
+      "    ACC model a = k1 (s - min_gap - tau v) + k2 (v_l - v), inputs held at ACC_CONTROL times, samples\n"
+      "    without a lead (LEAD_DISTANCE 252) or its radar track skipped and counted. --out writes a gains file\n"
+      "    a scenario loads with \"traffic\": {\"model\": \"gunter\", \"acc_gains_file\": FILE}.\n"
+      "A gain the log cannot pin down (no lead, no setpoint step, no saturation) is reported as not identified\n"
+      "with what is missing.\n\n"
+      "  sail-calibrate fit-controller run/ --out fw.json\n"
+      "  sail-calibrate fit-controller drive.csv --model stock-acc --out gains.json");
+  fc->add_option("log", ca.log, "bus log: candump -L, libpanda CSV or ASC (a sail-bench run folder: its bus.log)")
+      ->required();
+  fc->add_option("--model", ca.model, "which controller: firmware, stock-acc, or auto (telemetry frames present:\n"
+                                      "firmware; else ACC_CONTROL and DSU_CRUISE: stock-acc)")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "firmware", "stock-acc"}));
+  fc->add_option("--out", ca.out, "write the fitted gains: a firmware config, or a traffic ACC gains file");
+  fc->add_option("--source", ca.source, "what the drive is, written first into a gains file's \"source\"");
+  fc->add_option("--min-samples", ca.firmware.min_samples,
+                 "firmware: samples a branch, a ramp direction or a limit needs to be identified")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -169,7 +292,9 @@ int main(int argc, char** argv) {
   try {
     if (*fit) return cmd_fit(fa);
     if (*score) return cmd_score(sa);
+    if (*fc) return cmd_fit_controller(ca);
   } catch (const std::exception& e) {
+    std::fflush(stdout);
     std::fprintf(stderr, "sail-calibrate: %s\n", e.what());
     return 2;
   }

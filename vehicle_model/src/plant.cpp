@@ -34,6 +34,27 @@ VehicleParams params_for(const Scenario& scenario, const std::string& override_p
                       fs::path(default_params_path()).parent_path().string() + ")");
 }
 
+AccGains acc_gains_for(const Scenario& scenario) {
+  namespace fs = std::filesystem;
+  const fs::path p(scenario.traffic.acc_gains_file);
+  // calibration/params/<file> -> the repository root is two folders up.
+  const fs::path params_dir = fs::path(default_params_path()).parent_path();
+  std::vector<fs::path> tried;
+  if (p.is_absolute()) tried = {p};
+  else tried = {fs::path(scenario.source).parent_path() / p, params_dir.parent_path().parent_path() / p, params_dir / p};
+  for (const fs::path& f : tried) {
+    if (!fs::exists(f)) continue;
+    try {
+      return load_acc_gains(f.string());
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(scenario.source + ": traffic.acc_gains_file: " + e.what());
+    }
+  }
+  std::string where;
+  for (const fs::path& f : tried) where += (where.empty() ? "" : ", ") + f.string();
+  throw ScenarioError(scenario.source + ": traffic.acc_gains_file: no file " + p.string() + " (looked at " + where + ")");
+}
+
 namespace {
 
 TrafficConfig traffic_config(const Scenario& sc) {
@@ -43,6 +64,7 @@ TrafficConfig traffic_config(const Scenario& sc) {
   c.vehicles_behind = c.vehicles_ahead > 0 ? 3 : 0;
   c.driver_variation = sc.traffic.driver_variation;
   c.driver.model = sc.traffic.model == "gunter" ? FollowerModel::gunter_linear : FollowerModel::idm;
+  if (!sc.traffic.acc_gains_file.empty()) apply(acc_gains_for(sc), c.driver.linear);
   c.cut_in.rate_per_min = sc.traffic.cut_in_rate_per_min;
   if (c.cut_in.rate_per_min > 0) c.cut_in.min_interval_s = std::max(5.0, 60.0 / c.cut_in.rate_per_min);
   const HeadProfile& h = sc.traffic.head;

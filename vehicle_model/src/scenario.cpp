@@ -192,7 +192,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   }
   if (f.has("traffic")) {
     Fields t = f.object("traffic");
-    t.allow({"head", "vehicles", "model", "driver_variation", "cut_in_rate_per_min", "pilot", "initial_gap_s"});
+    t.allow({"head", "vehicles", "model", "driver_variation", "cut_in_rate_per_min", "pilot", "initial_gap_s", "acc_gains_file"});
     if (t.has("head")) s.traffic.head = read_head(t.object("head"));
     s.traffic.vehicles = static_cast<int>(t.integer("vehicles", 10, 0, 500));
     s.traffic.model = t.choice("model", "idm", {"idm", "gunter"});
@@ -200,6 +200,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     s.traffic.cut_in_rate_per_min = t.number("cut_in_rate_per_min", 0, 0, 10);
     s.traffic.pilot = t.boolean("pilot", true);
     s.traffic.initial_gap_s = t.number("initial_gap_s", 2, 0.5, 10);
+    s.traffic.acc_gains_file = t.string("acc_gains_file", "");
+    if (!s.traffic.acc_gains_file.empty() && s.traffic.model != "gunter")
+      t.fail("acc_gains_file", "needs \"model\": \"gunter\" (the gains are the linear ACC model's), got \"" +
+                                   s.traffic.model + "\"");
     t.done();
   }
   if (f.has("vsl")) {

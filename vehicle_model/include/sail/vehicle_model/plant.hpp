@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sail/can/frame.hpp"
+#include "sail/vehicle_model/acc_gains.hpp"
 #include "sail/vehicle_model/car_can.hpp"
 #include "sail/vehicle_model/cruise.hpp"
 #include "sail/vehicle_model/driver.hpp"
@@ -129,5 +130,9 @@ class Plant {
 // The plant's defaults for a scenario: its params file (relative to calibration/params
 // or the scenario's folder, or absolute), or the built-in defaults when it names none.
 VehicleParams params_for(const Scenario& scenario, const std::string& override_path = "");
+
+// The ACC drivers' gains of a scenario's traffic.acc_gains_file (see TrafficSpec): throws
+// ScenarioError naming the scenario and the key when the file is missing or bad.
+AccGains acc_gains_for(const Scenario& scenario);
 
 }  // namespace sail::vm

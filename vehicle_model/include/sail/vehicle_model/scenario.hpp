@@ -37,6 +37,10 @@ struct TrafficSpec {
   double cut_in_rate_per_min = 0.0;  // upper bound on cut-ins ahead of the ego
   bool pilot = true;                 // a human-driven pilot car directly ahead of the ego
   double initial_gap_s = 2.0;        // time gap vehicles start with
+  // A gains file (vm::load_acc_gains, e.g. fitted by sail-calibrate fit-controller) for the
+  // ACC drivers of model "gunter": beside the scenario, else from the repository root,
+  // else in calibration/params/. "" = LinearParams' defaults.
+  std::string acc_gains_file;
 };
 
 struct Posting {
