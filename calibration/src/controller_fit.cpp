@@ -437,12 +437,21 @@ FirmwareFitResult fit_firmware(const std::vector<FirmwareSample>& samples, const
           held.size()));
       continue;
     }
+    // A jerk-limited command that turns can also read flat for one sample: the plateau is
+    // the values within 0.01 m/s^2 of the median.
+    std::vector<double> sorted = held;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    std::vector<double> plateau;
+    for (double x : held)
+      if (std::fabs(x - median) <= 0.01) plateau.push_back(x);
     double m = 0;
-    for (double x : held) m += x;
-    m /= static_cast<double>(held.size());
+    for (double x : plateau) m += x;
+    m /= static_cast<double>(plateau.size());
     // The signal's resolution (0.001 m/s^2) bounds what a flat command can say.
-    const double s = std::max(stddev_of(held), 0.001 / std::sqrt(12.0)) / std::sqrt(static_cast<double>(held.size()));
-    out.gains.push_back(identified(key, "m/s^2", m, s, held.size()));
+    const double s =
+        std::max(stddev_of(plateau), 0.001 / std::sqrt(12.0)) / std::sqrt(static_cast<double>(plateau.size()));
+    out.gains.push_back(identified(key, "m/s^2", m, s, plateau.size()));
   }
   return out;
 }

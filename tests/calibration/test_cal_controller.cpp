@@ -170,7 +170,7 @@ std::vector<AccSample> following(double k1, double k2, double tau, double min_ga
   double v = 10, s = 25, vl = 10;
   for (int i = 0; i < 1200; ++i) {
     const double t = 0.11 * i;
-    vl = std::max(0.0, 10 + 4 * std::sin(0.08 * t) + 1.5 * std::sin(0.31 * t));
+    vl = std::max(0.0, 12 + 8 * std::sin(0.05 * t) + 2 * std::sin(0.31 * t));
     const double a = k1 * (s - min_gap - tau * v) + k2 * (vl - v);
     AccSample x;
     x.t_s = t;
