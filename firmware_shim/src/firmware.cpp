@@ -484,7 +484,7 @@ struct Firmware::Impl {
     v[a_type] = cfg.acc_type;
     v[a_mini] = cfg.mini_car ? 1 : 0;
     v[a_malf] = 0;
-    v[a_alt] = 0;
+    v[a_alt] = cfg.accel_cmd_alt == FirmwareConfig::AccelCmdAlt::accel_cmd ? v[a_cmd] : 0;
     can::Frame f;
     codec.encode(*acc, v, f);
     f.id = kAccControlId;

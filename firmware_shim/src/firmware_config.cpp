@@ -58,6 +58,17 @@ class Section {
       fail(path(key), std::string("expected ") + expected + ", got " + shown(*v));
     out = x;
   }
+  // A number, or null for `none` (an unbounded limit: +-infinity, which JSON cannot hold).
+  void bound(const char* key, double& out, double none) {
+    const json* v = find(key);
+    if (!v) return;
+    if (v->is_null()) {
+      out = none;
+      return;
+    }
+    if (!v->is_number() || !std::isfinite(v->get<double>())) fail(path(key), "expected a number or null, got " + shown(*v));
+    out = v->get<double>();
+  }
   void integer(const char* key, int& out, int min, int max) {
     const json* v = find(key);
     if (!v) return;
@@ -99,8 +110,20 @@ const std::set<std::string> kSections = {"gps2vsl", "posted_speed", "mux", "ramp
 
 FirmwareConfig FirmwareConfig::from_json(const json& j) {
   if (!j.is_object()) fail("(top level)", "expected an object, got " + shown(j));
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (!kSections.count(it.key())) fail(it.key(), "unknown key (sections: gps2vsl, posted_speed, mux, ramp, nominal, cbf, limits, engagement, lead, timing, acc_control, telemetry, shell)");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    // Documentation a shipped config carries (firmware_shim/configs/): read, not used.
+    if (it.key() == "description") {
+      if (!it->is_string()) fail(it.key(), "expected a string, got " + shown(*it));
+      continue;
+    }
+    if (it.key() == "sources") {
+      if (!it->is_object()) fail(it.key(), "expected an object of strings (\"section.key\": \"where the value comes from\"), got " + shown(*it));
+      for (auto s = it->begin(); s != it->end(); ++s)
+        if (!s->is_string()) fail("sources." + s.key(), "expected a string, got " + shown(*s));
+      continue;
+    }
+    if (!kSections.count(it.key())) fail(it.key(), "unknown key (sections: gps2vsl, posted_speed, mux, ramp, nominal, cbf, limits, engagement, lead, timing, acc_control, telemetry, shell; and description, sources)");
+  }
   FirmwareConfig c;
   {
     Section s(j, "gps2vsl");
@@ -116,6 +139,7 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     }
     s.number("heading_min_move_m", c.gps2vsl.heading_min_move_m, Check::positive);
     s.number("gps_timeout_s", c.gps2vsl.gps_timeout_s, Check::positive);
+    s.number("detection_period_s", c.gps2vsl.detection_period_s, Check::non_negative);
   }
   {
     Section s(j, "posted_speed");
@@ -123,6 +147,11 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     s.number("stale_after_s", c.posted_speed.stale_after_s, Check::positive);
     s.integer("failed_fetch_streak", c.posted_speed.failed_fetch_streak, 1, 1000);
     s.number("fetch_timeout_s", c.posted_speed.fetch_timeout_s, Check::positive);
+    if (const json* m = s.find("fetch_mode")) {
+      if (*m == "on_gantry_change") c.posted_speed.fetch_mode = FetchMode::on_gantry_change;
+      else if (*m == "poll") c.posted_speed.fetch_mode = FetchMode::poll;
+      else fail(s.path("fetch_mode"), "expected \"on_gantry_change\" or \"poll\", got " + shown(*m));
+    }
     s.number("min_mph", c.vsl_limits.min_mph, Check::positive);
     s.number("max_mph", c.vsl_limits.max_mph, Check::positive);
     if (c.vsl_limits.min_mph > c.vsl_limits.max_mph) fail(s.path("min_mph"), "expected min_mph <= max_mph");
@@ -135,10 +164,15 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     Section s(j, "ramp");
     s.number("up_rate_mps2", c.chain.ramp.up_rate_mps2, Check::positive);
     s.number("down_rate_mps2", c.chain.ramp.down_rate_mps2, Check::positive);
+    s.number("output_period_s", c.chain.ramp.output_period_s, Check::non_negative);
   }
   {
     Section s(j, "nominal");
     s.number("k_p_per_s", c.chain.nominal.k_p_per_s, Check::non_negative);
+    s.bound("u_min_mps2", c.chain.nominal.u_min_mps2, -INFINITY);
+    s.bound("u_max_mps2", c.chain.nominal.u_max_mps2, INFINITY);
+    if (!(c.chain.nominal.u_min_mps2 <= 0.0 && 0.0 <= c.chain.nominal.u_max_mps2))
+      fail(s.path("u_min_mps2"), "expected u_min_mps2 <= 0 <= u_max_mps2");
   }
   {
     Section s(j, "cbf");
@@ -187,6 +221,11 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     s.boolean("release_standstill", c.release_standstill);
     s.integer("acc_type", c.acc_type, 0, 3);
     s.boolean("mini_car", c.mini_car);
+    if (const json* m = s.find("accel_cmd_alt")) {
+      if (*m == "zero") c.accel_cmd_alt = FirmwareConfig::AccelCmdAlt::zero;
+      else if (*m == "accel_cmd") c.accel_cmd_alt = FirmwareConfig::AccelCmdAlt::accel_cmd;
+      else fail(s.path("accel_cmd_alt"), "expected \"zero\" or \"accel_cmd\", got " + shown(*m));
+    }
   }
   {
     Section s(j, "telemetry");
@@ -214,6 +253,10 @@ FirmwareConfig FirmwareConfig::from_text(std::string_view json_text) {
   return from_json(j);
 }
 
+namespace {
+json bound_json(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+}  // namespace
+
 json FirmwareConfig::to_json() const {
   json dirs = json::array();
   if (gps2vsl.westbound) dirs.push_back("w");
@@ -224,17 +267,25 @@ json FirmwareConfig::to_json() const {
        {{"threshold_mi", gps2vsl.threshold_mi},
         {"directions", dirs},
         {"heading_min_move_m", gps2vsl.heading_min_move_m},
-        {"gps_timeout_s", gps2vsl.gps_timeout_s}}},
+        {"gps_timeout_s", gps2vsl.gps_timeout_s},
+        {"detection_period_s", gps2vsl.detection_period_s}}},
       {"posted_speed",
        {{"lookup_period_s", posted_speed.lookup_period_s},
         {"stale_after_s", posted_speed.stale_after_s},
         {"failed_fetch_streak", posted_speed.failed_fetch_streak},
         {"fetch_timeout_s", posted_speed.fetch_timeout_s},
+        {"fetch_mode", std::string(to_string(posted_speed.fetch_mode))},
         {"min_mph", vsl_limits.min_mph},
         {"max_mph", vsl_limits.max_mph}}},
       {"mux", {{"cap_vsl_at_set_speed", ch.mux.cap_vsl_at_set_speed}}},
-      {"ramp", {{"up_rate_mps2", ch.ramp.up_rate_mps2}, {"down_rate_mps2", ch.ramp.down_rate_mps2}}},
-      {"nominal", {{"k_p_per_s", ch.nominal.k_p_per_s}}},
+      {"ramp",
+       {{"up_rate_mps2", ch.ramp.up_rate_mps2},
+        {"down_rate_mps2", ch.ramp.down_rate_mps2},
+        {"output_period_s", ch.ramp.output_period_s}}},
+      {"nominal",
+       {{"k_p_per_s", ch.nominal.k_p_per_s},
+        {"u_min_mps2", bound_json(ch.nominal.u_min_mps2)},
+        {"u_max_mps2", bound_json(ch.nominal.u_max_mps2)}}},
       {"cbf",
        {{"k_cbf", ch.cbf.k_cbf},
         {"t_min_s", ch.cbf.t_min_s},
@@ -261,7 +312,11 @@ json FirmwareConfig::to_json() const {
       {"timing",
        {{"control_period_s", control_period_s}, {"acc_period_s", acc_period_s}, {"telemetry_period_s", telemetry_period_s}}},
       {"acc_control",
-       {{"permit_braking", permit_braking}, {"release_standstill", release_standstill}, {"acc_type", acc_type}, {"mini_car", mini_car}}},
+       {{"permit_braking", permit_braking},
+        {"release_standstill", release_standstill},
+        {"acc_type", acc_type},
+        {"mini_car", mini_car},
+        {"accel_cmd_alt", accel_cmd_alt == AccelCmdAlt::accel_cmd ? "accel_cmd" : "zero"}}},
       {"telemetry", {{"can", telemetry_can}}},
       {"shell",
        {{"corridor_file", corridor_file},

@@ -37,6 +37,7 @@ Gps2Vsl::Gps2Vsl(Gps2VslConfig cfg, const Corridor& corridor) : cfg_(cfg), corri
   detail::require_positive(cfg_.threshold_mi, "gps2vsl.threshold_mi");
   detail::require_positive(cfg_.heading_min_move_m, "gps2vsl.heading_min_move_m");
   detail::require_positive(cfg_.gps_timeout_s, "gps2vsl.gps_timeout_s");
+  detail::require_non_negative(cfg_.detection_period_s, "gps2vsl.detection_period_s");
   if (corridor.centre_line().size() < 2) throw std::invalid_argument("gps2vsl: the corridor has no centre line");
 }
 
@@ -61,7 +62,19 @@ const Gantry* Gps2Vsl::next_gantry(Direction d, double mm) const noexcept {
 }
 
 Gps2VslOutputs Gps2Vsl::step(const Gps2VslInputs& in, double dt_s) {
-  if (detail::usable_dt(dt_s)) fix_age_s_ += dt_s;
+  if (detail::usable_dt(dt_s)) {
+    fix_age_s_ += dt_s;
+    t_s_ += dt_s;
+  }
+  // On the detection grid (every step when the period is 0); 1 us of slack for the sum of dt.
+  bool detect = true;
+  if (cfg_.detection_period_s > 0.0) {
+    detect = t_s_ >= next_detect_s_ - 1e-6;
+    if (detect) {
+      next_detect_s_ += cfg_.detection_period_s;
+      if (next_detect_s_ <= t_s_) next_detect_s_ = t_s_ + cfg_.detection_period_s;
+    }
+  }
   out_.gantry_changed = false;
   bool reversed = false;
   if (in.fix && std::isfinite(in.fix->lat_deg) && std::isfinite(in.fix->lon_deg)) {
@@ -123,7 +136,7 @@ Gps2VslOutputs Gps2Vsl::step(const Gps2VslInputs& in, double dt_s) {
     else out_.why = Gps2VslReason::direction_not_followed;
     return out_;
   }
-  const Gantry* next = next_gantry(out_.direction, out_.mile_marker);
+  const Gantry* next = detect ? next_gantry(out_.direction, out_.mile_marker) : nullptr;
   if (next && std::abs(next->mile_marker - out_.mile_marker) <= cfg_.threshold_mi && next->id != out_.gantry_id) {
     out_.gantry_changed = true;
     out_.state = GantryState::active;

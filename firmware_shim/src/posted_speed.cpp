@@ -21,6 +21,14 @@ std::string_view to_string(VslStatus s) noexcept {
   return "unknown";
 }
 
+std::string_view to_string(FetchMode m) noexcept {
+  switch (m) {
+    case FetchMode::on_gantry_change: return "on_gantry_change";
+    case FetchMode::poll: return "poll";
+  }
+  return "unknown";
+}
+
 namespace {
 constexpr double kMpsPerMph = 1609.344 / 3600.0;
 
@@ -79,11 +87,24 @@ PostedSpeedOutputs PostedSpeed::step(const PostedSpeedInputs& in, double dt_s) {
   const bool changed = in.gantry_id != gantry_;
   gantry_ = in.gantry_id;
   if (changed && !looked) {
-    // The cached snapshot answers at once (when it is recent); a fetch follows.
+    // The cached snapshot answers at once (when it is recent); in on_gantry_change mode a
+    // fetch follows.
     look_up();
     if (!(t_s_ - snapshot_s_ <= cfg_.stale_after_s)) value_mph_.reset();
   }
-  if (gantry_ != 0 && !in_flight_ && (changed || t_s_ - last_request_s_ >= cfg_.lookup_period_s)) {
+  bool ask = false;
+  if (cfg_.fetch_mode == FetchMode::poll) {
+    // On a fixed grid from the first step (1 us of slack for the sum of dt); one request at
+    // a time, so a slot that finds one in flight waits for it.
+    ask = !in_flight_ && t_s_ >= next_poll_s_ - 1e-6;
+    if (ask) {
+      next_poll_s_ += cfg_.lookup_period_s;
+      if (next_poll_s_ <= t_s_) next_poll_s_ = t_s_ + cfg_.lookup_period_s;
+    }
+  } else {
+    ask = gantry_ != 0 && !in_flight_ && (changed || t_s_ - last_request_s_ >= cfg_.lookup_period_s);
+  }
+  if (ask) {
     out_.request_fetch = true;
     in_flight_ = true;
     in_flight_since_s_ = t_s_;

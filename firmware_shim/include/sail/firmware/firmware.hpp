@@ -48,19 +48,22 @@ namespace sail::fw {
 
 // Every parameter, its unit in its key's suffix (_s, _m, _mi, _mph, _mps2, _mps3, _per_s).
 // JSON layout (to_json() prints the defaults; from_json() takes any subset):
-//   gps2vsl       threshold_mi, directions ["w","e"], heading_min_move_m, gps_timeout_s
+//   gps2vsl       threshold_mi, directions ["w","e"], heading_min_move_m, gps_timeout_s,
+//                 detection_period_s (0 = every step)
 //   posted_speed  lookup_period_s, stale_after_s, failed_fetch_streak, fetch_timeout_s,
+//                 fetch_mode ("on_gantry_change" | "poll"),
 //                 min_mph, max_mph (plausible speeds; others are rejected rows)
 //   mux           cap_vsl_at_set_speed
-//   ramp          up_rate_mps2, down_rate_mps2
-//   nominal       k_p_per_s
+//   ramp          up_rate_mps2, down_rate_mps2, output_period_s (0 = every step)
+//   nominal       k_p_per_s, u_min_mps2, u_max_mps2 (null = unbounded)
 //   cbf           k_cbf, t_min_s, s_min_m, second_barrier, k1_per_s, k2_per_s, d_min_m
 //   limits        u_min_mps2, u_max_mps2, jerk_max_mps3
 //   engagement    cruise_state_engaged, engage_hold_s, cancel_hold_s, stale_cycles,
 //                 speed_cycle_s, lead_cycle_s, cruise_cycle_s
 //   lead          no_lead_distance_m, match_tolerance_m, max_lateral_m, track_stale_s
 //   timing        control_period_s, acc_period_s, telemetry_period_s
-//   acc_control   permit_braking, release_standstill, acc_type, mini_car (fixed fields)
+//   acc_control   permit_braking, release_standstill, acc_type, mini_car (fixed fields),
+//                 accel_cmd_alt ("zero" as libpanda | "accel_cmd": a copy of ACCEL_CMD)
 //   telemetry     can (put SAIL_FW_* telemetry frames on the car's bus)
 //   shell         corridor_file ("" = compiled-in table), vsl_connect_timeout_s,
 //                 vsl_total_timeout_s, gps_baud, shutdown_cancel_s, realtime_priority
@@ -81,6 +84,9 @@ struct FirmwareConfig {
   bool release_standstill = true;
   int acc_type = 1;
   bool mini_car = true;
+  // ACCEL_CMD_ALT: libpanda sends 0; openpilot sends the command there too.
+  enum class AccelCmdAlt { zero, accel_cmd };
+  AccelCmdAlt accel_cmd_alt = AccelCmdAlt::zero;
 
   // Telemetry frames SAIL_FW_STATE/SPEED/ACCEL (dbc/sail_firmware.dbc, ids 0x6F0-0x6F2) at
   // 10 Hz. On by default so a bus log alone carries the controller's state; note that it

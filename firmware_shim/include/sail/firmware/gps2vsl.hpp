@@ -21,6 +21,11 @@ struct Gps2VslConfig {
   bool eastbound = true;
   double heading_min_move_m = 10.0; // fixes closer than this to the last reference give no heading
   double gps_timeout_s = 2.0;       // no fix for this long: GPS lost (leave VSL mode)
+  // How often the gantry is picked from the latest fix: 0 = at every step (each GPS fix is
+  // used at once); > 0 = only on this grid from the first step (the deployed head2vsl.py
+  // runs at 1 Hz), so g_r changes up to this long after the threshold crossing. Leaving
+  // the corridor is never delayed.
+  double detection_period_s = 0.0;
 };
 
 struct Gps2VslInputs {
@@ -74,6 +79,8 @@ class Gps2Vsl {
   const Corridor* corridor_;
   Gps2VslOutputs out_;
   double fix_age_s_ = INFINITY;
+  double t_s_ = 0.0;            // sum of the usable dt
+  double next_detect_s_ = 0.0;  // detection grid (detection_period_s > 0)
   std::optional<std::size_t> hint_;
   // next_gantry's last answer: the step runs at 100 Hz, the position changes at the GPS's
   // 10 Hz, and the search walks every gantry.

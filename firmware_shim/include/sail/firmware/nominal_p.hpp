@@ -1,10 +1,16 @@
 #pragma once
 
+#include <cmath>
+
 namespace sail::fw {
 
-// The nominal controller (PAPER_FACTS "Controllers"): u_nom = k_p (v_ref - v).
+// The nominal controller (PAPER_FACTS "Controllers"): u_nom = k_p (v_ref - v), clamped to
+// [u_min_mps2, u_max_mps2] (unbounded by default; the deployed velocity_controller
+// saturates its output to [-3, 1.5] m/s^2).
 struct NominalPConfig {
   double k_p_per_s = 0.8;  // proportional gain, (m/s^2) per (m/s)
+  double u_min_mps2 = -INFINITY;
+  double u_max_mps2 = INFINITY;
 };
 
 struct NominalPInputs {

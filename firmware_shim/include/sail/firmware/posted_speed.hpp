@@ -17,11 +17,23 @@ namespace sail::fw {
 // (and in the cached one at once when the gantry changes), converts mph -> m/s once, and
 // marks the value stale when it is older than stale_after_s or after failed_fetch_streak
 // failed fetches in a row, saying why.
+//
+// FetchMode::poll is the deployed vsl2setSpeed.py's timing instead: a fetch every
+// lookup_period_s from the first step, whether or not a gantry is relevant, into the cache;
+// a gantry change only reads the cache (no fetch), so the value it finds can be up to
+// lookup_period_s old (plus the server's snapshot age).
+enum class FetchMode {
+  on_gantry_change,  // fetch when g_r changes and every lookup_period_s while one is relevant
+  poll,              // fetch every lookup_period_s; a gantry change reads the cached snapshot
+};
+std::string_view to_string(FetchMode m) noexcept;
+
 struct PostedSpeedConfig {
   double lookup_period_s = 5.0;   // fetch period while a gantry is relevant
   double stale_after_s = 30.0;    // a value older than this is stale
   int failed_fetch_streak = 3;    // this many failed fetches in a row make the value stale
   double fetch_timeout_s = 3.0;   // a request unanswered this long counts as failed
+  FetchMode fetch_mode = FetchMode::on_gantry_change;
 };
 
 enum class VslStatus {
@@ -80,6 +92,7 @@ class PostedSpeed {
   PostedSpeedOutputs out_;
   double t_s_ = 0.0;
   double last_request_s_ = -INFINITY;
+  double next_poll_s_ = 0.0;  // FetchMode::poll's grid
   bool in_flight_ = false;
   double in_flight_since_s_ = 0.0;
   int fail_streak_ = 0;

@@ -8,6 +8,11 @@ namespace sail::fw {
 struct RampConfig {
   double up_rate_mps2 = 1.5;    // largest rise of the setpoint, m/s per s
   double down_rate_mps2 = 2.0;  // largest fall of the setpoint, m/s per s (a magnitude)
+  // 0: the output moves at every step. > 0: sample and hold, like the deployed can_to_ros
+  // ramp node (published at 10 Hz, and at once on each new input): the output is advanced
+  // (by the time since its last move) only on this grid from the first step and when the
+  // target changes, and held in between.
+  double output_period_s = 0.0;
 };
 
 struct RampInputs {
@@ -43,8 +48,16 @@ class Ramp {
 
  private:
   RampConfig cfg_;
+  RampOutputs advance(double target_mps, double dt_s);
+
   double value_ = 0.0;
   bool initialized_ = false;
+  // output_period_s > 0: the time since the last move, the grid, the last target and state.
+  double t_s_ = 0.0;
+  double moved_s_ = 0.0;
+  double next_tick_s_ = 0.0;
+  double last_target_ = 0.0;
+  RampState held_state_ = RampState::tracking;
 };
 
 }  // namespace sail::fw
