@@ -72,6 +72,15 @@ std::string_view to_string(EventEnd e) noexcept {
   return "run_ended";
 }
 
+std::string_view to_string(EventTrigger t) noexcept {
+  switch (t) {
+    case EventTrigger::none: return "none";
+    case EventTrigger::gantry: return "gantry";
+    case EventTrigger::feed: return "feed";
+  }
+  return "none";
+}
+
 std::vector<Event> find_events(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
   std::vector<Event> events;
   const double dir = travel_direction(samples);
@@ -161,6 +170,92 @@ DurationStats duration_stats(const std::vector<Event>& events, EventKind kind) {
   }
   if (st.count > 0) st.mean_s = sum / st.count;
   return st;
+}
+
+namespace {
+
+// Min, max and mean of a list (count 0: NaN).
+DurationStats stats_of(const std::vector<double>& xs) {
+  DurationStats st;
+  double sum = 0;
+  for (double x : xs) {
+    st.min_s = st.count == 0 ? x : std::min(st.min_s, x);
+    st.max_s = st.count == 0 ? x : std::max(st.max_s, x);
+    sum += x;
+    ++st.count;
+  }
+  if (st.count > 0) st.mean_s = sum / st.count;
+  return st;
+}
+
+// When the ego's mile marker first passes `mm` in the travel direction, interpolated
+// between the two samples around it; NaN when it never does or was past it at the start.
+double crossing_time(const std::vector<Sample>& samples, double mm, double dir) {
+  const Sample* prev = nullptr;
+  for (const Sample& s : samples) {
+    if (!std::isfinite(s.mile_marker)) continue;
+    if ((s.mile_marker - mm) * dir >= 0) {
+      if (!prev) return kNaN;
+      const double span = s.mile_marker - prev->mile_marker;
+      const double f = span != 0 ? (mm - prev->mile_marker) / span : 1.0;
+      return prev->t_s + std::clamp(f, 0.0, 1.0) * (s.t_s - prev->t_s);
+    }
+    prev = &s;
+  }
+  return kNaN;
+}
+
+constexpr double kMpsPerMph = 1609.344 / 3600.0;
+
+}  // namespace
+
+void find_event_starts(std::vector<Event>& events, const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
+  const double dir = travel_direction(samples);
+  std::map<int, double> crossings;  // gantry -> time, computed once each
+  for (Event& e : events) {
+    e.t_gantry_s = e.t_feed_s = e.duration_from_gantry_s = e.duration_from_feed_s = kNaN;
+    e.trigger = EventTrigger::none;
+    if (e.gantry == kNoGantry) continue;
+    const auto g = cfg.gantry_mile_markers.find(e.gantry);
+    if (g != cfg.gantry_mile_markers.end()) {
+      auto c = crossings.find(e.gantry);
+      if (c == crossings.end())
+        c = crossings.emplace(e.gantry, crossing_time(samples, g->second - dir * cfg.gantry_threshold_mi, dir)).first;
+      e.t_gantry_s = c->second;
+    }
+    // The gantry's postings up to the ingestion; the last one of the new speed, then back
+    // over the ones before it that posted the same speed (a repeat changes nothing).
+    std::vector<const FeedPosting*> mine;
+    for (const FeedPosting& p : cfg.postings)
+      if (p.gantry == e.gantry && p.t_s <= e.t_s + 1e-9) mine.push_back(&p);
+    bool matched = false;
+    for (std::size_t k = mine.size(); k-- > 0;) {
+      if (std::fabs(mine[k]->mph * kMpsPerMph - e.to_mps) > 0.01) continue;
+      std::size_t first = k;
+      while (first > 0 && mine[first - 1]->mph == mine[k]->mph) --first;
+      e.t_feed_s = mine[first]->t_s;
+      matched = true;
+      break;
+    }
+    // The default limit (no posting yet) was in the feed before the run: the crossing
+    // decides. A posting of another speed: the new v_gr is not the feed's (driver fallback).
+    if (matched && (!std::isfinite(e.t_gantry_s) || e.t_feed_s > e.t_gantry_s)) e.trigger = EventTrigger::feed;
+    else if (std::isfinite(e.t_gantry_s) && (matched || mine.empty())) e.trigger = EventTrigger::gantry;
+    if (!e.complete()) continue;
+    if (e.trigger == EventTrigger::gantry) e.duration_from_gantry_s = e.t_end_s - e.t_gantry_s;
+    if (e.trigger == EventTrigger::feed) e.duration_from_feed_s = e.t_end_s - e.t_feed_s;
+  }
+}
+
+StartStats start_stats(const std::vector<Event>& events, EventKind kind, EventTrigger trigger) {
+  std::vector<double> durations, lags;
+  for (const Event& e : events) {
+    if (e.kind != kind || !e.counted() || e.trigger != trigger) continue;
+    const double start = trigger == EventTrigger::gantry ? e.t_gantry_s : e.t_feed_s;
+    durations.push_back(e.t_end_s - start);
+    lags.push_back(e.t_s - start);
+  }
+  return StartStats{stats_of(durations), stats_of(lags)};
 }
 
 std::vector<Segment> default_segments(const std::vector<Sample>& samples) {
@@ -263,6 +358,11 @@ Analysis analyse(const std::vector<Sample>& samples, const AnalysisConfig& cfg) 
   a.events = find_events(samples, cfg);
   a.rise = duration_stats(a.events, EventKind::rise);
   a.fall = duration_stats(a.events, EventKind::fall);
+  find_event_starts(a.events, samples, cfg);
+  a.rise_from_gantry = start_stats(a.events, EventKind::rise, EventTrigger::gantry);
+  a.fall_from_gantry = start_stats(a.events, EventKind::fall, EventTrigger::gantry);
+  a.rise_from_feed = start_stats(a.events, EventKind::rise, EventTrigger::feed);
+  a.fall_from_feed = start_stats(a.events, EventKind::fall, EventTrigger::feed);
   a.variability = variability(samples, cfg.segments.empty() ? default_segments(samples) : cfg.segments);
   a.safety = safety(samples);
   a.compliance = compliance(samples, cfg.compliance_band_mps);

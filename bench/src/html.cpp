@@ -406,13 +406,35 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
        row({"", "count", "min (s)", "max (s)", "mean (s)"}, "th");
   for (const auto& [name, st] : {std::pair{"rise", an.rise}, std::pair{"fall", an.fall}})
     h += row({name, std::to_string(st.count), figure(st.min_s), figure(st.max_s), figure(st.mean_s)});
+  h += "</table>\n";
+
+  h += "<h3>From three starts: how much of a duration is pipeline</h3>\n<p>Each event measured from the "
+       "firmware's ingestion of the new v_gr (above), and from what made the new limit apply: the ego crossing "
+       "the " + figure(opt.gantry_threshold_mi) + "-mile threshold of the gantry g<sub>r</sub> (when its posting was "
+       "already in the feed), or the feed's new posting at a gantry already reached. Lag: from that start to the "
+       "ingestion (gantry detection, fetch period, snapshot age).</p>\n<table>\n" +
+       row({"", "start", "count", "min (s)", "max (s)", "mean (s)", "lag min (s)", "lag max (s)", "lag mean (s)"}, "th");
+  const auto start_rows = [&](const char* kind, const DurationStats& ingest, const StartStats& gantry,
+                              const StartStats& feed) {
+    h += row({kind, "ingestion of v_gr", std::to_string(ingest.count), figure(ingest.min_s), figure(ingest.max_s),
+              figure(ingest.mean_s), "0", "0", "0"});
+    for (const auto& [start, st] : {std::pair{"gantry threshold crossing", gantry}, std::pair{"feed change", feed}})
+      h += row({kind, start, std::to_string(st.duration.count), figure(st.duration.min_s), figure(st.duration.max_s),
+                figure(st.duration.mean_s), figure(st.lag.min_s), figure(st.lag.max_s), figure(st.lag.mean_s)});
+  };
+  start_rows("rise", an.rise, an.rise_from_gantry, an.rise_from_feed);
+  start_rows("fall", an.fall, an.fall_from_gantry, an.fall_from_feed);
   h += "</table>\n<table>\n" +
-       row({"t (s)", "kind", "from (m/s)", "to (m/s)", "duration (s)", "end", "constrained", "gantry", "before gantry"}, "th");
+       row({"t (s)", "kind", "from (m/s)", "to (m/s)", "duration (s)", "end", "constrained", "gantry", "before gantry",
+            "crossing t (s)", "feed t (s)", "trigger", "from trigger (s)"},
+           "th");
   for (const Event& e : an.events)
     h += row({figure(e.t_s, 1), std::string(to_string(e.kind)), figure(e.from_mps), figure(e.to_mps), figure(e.duration_s),
               std::string(to_string(e.end)), e.constrained ? "yes" : "no",
               e.gantry == kNoGantry ? "&#8211;" : std::to_string(e.gantry),
-              e.reached_before_gantry ? (*e.reached_before_gantry ? "yes" : "no") : "&#8211;"});
+              e.reached_before_gantry ? (*e.reached_before_gantry ? "yes" : "no") : "&#8211;", figure(e.t_gantry_s, 1),
+              figure(e.t_feed_s, 1), e.trigger == EventTrigger::none ? "&#8211;" : std::string(to_string(e.trigger)),
+              figure(e.trigger == EventTrigger::gantry ? e.duration_from_gantry_s : e.duration_from_feed_s)});
   h += "</table>\n";
 
   h += "<h2>Safety and compliance</h2>\n<table>\n" + row({"collisions", std::to_string(an.safety.collisions)}) +

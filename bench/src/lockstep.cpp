@@ -98,6 +98,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   std::vector<PendingFetch> fetches;
 
   LockstepResult result;
+  std::vector<FeedPosting> accepted;  // for the events' feed-change start
   // A schedule's postings at t = 0 are on the gantries when the run starts (the plant's
   // traffic operations hand them out at their first 10 Hz step, after the feed's first
   // build); the plant's copy of them later changes nothing.
@@ -106,6 +107,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
       if (p.t_s <= 0) {
         try {
           feed.append(vsl::PostingRequest{p.gantry, p.mph, "bench", "schedule"}, o.epoch_ns);
+          accepted.push_back({p.gantry, static_cast<double>(p.mph), 0.0});
         } catch (const std::invalid_argument&) {
           ++result.rejected_postings;
         }
@@ -159,6 +161,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
       const std::int64_t at = o.epoch_ns + static_cast<std::int64_t>(std::llround(p.t * 1e9));
       try {
         feed.append(vsl::PostingRequest{p.gantry_id, p.mph, "bench", "traffic-ops"}, at);
+        accepted.push_back({p.gantry_id, static_cast<double>(p.mph), static_cast<double>(at - o.epoch_ns) * 1e-9});
         ++result.postings;
       } catch (const std::invalid_argument&) {
         ++result.rejected_postings;  // the feed refuses what a real one would (unknown gantry, bad mph)
@@ -277,6 +280,8 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   result.run.simulated_s = plant.time_s();
   AnalysisConfig cfg = o.analysis;
   if (cfg.gantry_mile_markers.empty()) cfg.gantry_mile_markers = gantry_mile_markers(result.gantries);
+  cfg.gantry_threshold_mi = firmware.config().gps2vsl.threshold_mi;
+  if (cfg.postings.empty()) cfg.postings = std::move(accepted);
   result.analysis = analyse(result.samples, cfg);
   return result;
 }
@@ -290,6 +295,8 @@ void write_reports(const LockstepResult& r, const std::filesystem::path& dir) {
   }
   HtmlOptions h;
   h.gantries = r.gantries;
+  if (!r.firmware_config_json.empty())
+    h.gantry_threshold_mi = nlohmann::json::parse(r.firmware_config_json).at("gps2vsl").at("threshold_mi").get<double>();
   std::ofstream html(dir / "report.html", std::ios::binary);
   if (!html) throw std::runtime_error("cannot write " + (dir / "report.html").string());
   html << make_report_html(r.run, r.analysis, r.samples, h);

@@ -28,6 +28,15 @@ json stats_json(const DurationStats& st) {
               {"mean_s", rounded(st.mean_s, kFigure)}};
 }
 
+// A start's figures: the durations from it and its lag to the ingestion.
+json start_json(const StartStats& st) {
+  json j = stats_json(st.duration);
+  j["lag_min_s"] = rounded(st.lag.min_s, kFigure);
+  j["lag_max_s"] = rounded(st.lag.max_s, kFigure);
+  j["lag_mean_s"] = rounded(st.lag.mean_s, kFigure);
+  return j;
+}
+
 }  // namespace
 
 std::map<int, double> gantry_mile_markers(const std::vector<Gantry>& gantries) {
@@ -50,6 +59,11 @@ json make_report_json(const RunInfo& run, const Analysis& a) {
         {"end", std::string(to_string(e.end))},
         {"gantry", e.gantry == kNoGantry ? json(nullptr) : json(e.gantry)},
         {"reached_before_gantry", e.reached_before_gantry ? json(*e.reached_before_gantry) : json(nullptr)},
+        {"t_gantry_s", rounded(e.t_gantry_s, kFigure)},
+        {"t_feed_s", rounded(e.t_feed_s, kFigure)},
+        {"trigger", e.trigger == EventTrigger::none ? json(nullptr) : json(std::string(to_string(e.trigger)))},
+        {"duration_from_gantry_s", rounded(e.duration_from_gantry_s, kFigure)},
+        {"duration_from_feed_s", rounded(e.duration_from_feed_s, kFigure)},
     });
   }
   json variability = json::array();
@@ -73,6 +87,10 @@ json make_report_json(const RunInfo& run, const Analysis& a) {
       {"events", events},
       {"rise", stats_json(a.rise)},
       {"fall", stats_json(a.fall)},
+      {"rise_from_gantry", start_json(a.rise_from_gantry)},
+      {"fall_from_gantry", start_json(a.fall_from_gantry)},
+      {"rise_from_feed", start_json(a.rise_from_feed)},
+      {"fall_from_feed", start_json(a.fall_from_feed)},
       {"variability", variability},
       {"safety", json{{"collisions", a.safety.collisions},
                       {"min_gap_m", rounded(a.safety.min_gap_m, kFigure)},

@@ -60,6 +60,19 @@ void print_summary(std::FILE* out, const bench::LockstepResult& r, const fs::pat
   for (const auto& e : a.events) constrained += e.constrained, incomplete += !e.complete();
   std::fprintf(out, "(to within %s m/s of v_gr; %zu events: %d constrained, %d incomplete, not counted)\n",
                fmt(a.tolerance_mps, 2).c_str(), a.events.size(), constrained, incomplete);
+  std::fprintf(out, "\n%-6s %-9s %6s %8s %8s %8s %9s %9s\n", "", "from", "count", "min_s", "max_s", "mean_s", "lag_mean",
+               "lag_max");
+  const auto start_line = [&](const char* kind, const char* from, const bench::StartStats& st) {
+    std::fprintf(out, "%-6s %-9s %6d %8s %8s %8s %9s %9s\n", kind, from, st.duration.count, fmt(st.duration.min_s).c_str(),
+                 fmt(st.duration.max_s).c_str(), fmt(st.duration.mean_s).c_str(), fmt(st.lag.mean_s).c_str(),
+                 fmt(st.lag.max_s).c_str());
+  };
+  start_line("rise", "crossing", a.rise_from_gantry);
+  start_line("rise", "feed", a.rise_from_feed);
+  start_line("fall", "crossing", a.fall_from_gantry);
+  start_line("fall", "feed", a.fall_from_feed);
+  std::fprintf(out, "(the counted events again, from what made the new limit apply: the ego crossing the gantry's\n"
+                    " threshold, or the feed posting it at a gantry already reached; lag: from there to the ingestion)\n");
   std::fprintf(out, "\n%-18s %8s %8s %8s %8s %10s\n", "segment", "pilot_m", "pilot_sd", "ego_m", "ego_sd",
                "reduction");
   for (const auto& v : a.variability)

@@ -20,6 +20,13 @@ struct Segment {
   double to_mm = 0;
 };
 
+// A posting the VSL feed accepted: from t_s (run time) on, the gantry's limit is mph.
+struct FeedPosting {
+  int gantry = 0;
+  double mph = 0;
+  double t_s = 0;
+};
+
 struct AnalysisConfig {
   // An event ends when the speed first comes within this of the new v_gr (the paper's
   // rise/fall time). Default: the 0.5 m/s. A user's own bands may be defined at
@@ -34,8 +41,13 @@ struct AnalysisConfig {
   // The variability segments. Empty: three equal thirds of the run's mile-marker span, in
   // the direction of travel, named "mm A-B" (two decimals).
   std::vector<Segment> segments;
-  // Optional gantry table, id -> mile marker, for "target reached before the gantry".
+  // Optional gantry table, id -> mile marker, for "target reached before the gantry" and
+  // for the gantry-crossing start of each event.
   std::map<int, double> gantry_mile_markers;
+  // gps2vsl's threshold: a gantry becomes g_r this far before it (the crossing start).
+  double gantry_threshold_mi = 0.15;
+  // The feed's postings in time order (the feed-change start); empty: unknown.
+  std::vector<FeedPosting> postings;
 };
 
 enum class EventKind { rise, fall };
@@ -52,6 +64,12 @@ enum class EventEnd {
   already_within,
 };
 std::string_view to_string(EventEnd e) noexcept;
+
+// What made an event's new limit apply to the ego, the later of: the ego crossing the
+// threshold of the gantry g_r (its posting was already in the feed), or the feed changing
+// that gantry's posting (the gantry was already reached). none: neither is known.
+enum class EventTrigger { none, gantry, feed };
+std::string_view to_string(EventTrigger t) noexcept;
 
 // One rise or fall, as the paper measures it.
 struct Event {
@@ -70,6 +88,21 @@ struct Event {
   // event did not complete). Empty otherwise (same-gantry update after passing it, or no
   // gantry table).
   std::optional<bool> reached_before_gantry;
+  // The event's two earlier starts (NaN when unknown), next to t_s, the ingestion:
+  // t_gantry_s: the ego (its true position) crossed the threshold gantry_threshold_mi
+  //   before the gantry g_r, interpolated between samples; NaN without a gantry table, or
+  //   when the run started past it. It can follow t_s by a sample when GPS noise made the
+  //   firmware see the crossing early.
+  // t_feed_s: the posting that carries to_mps (the first of the gantry's run of postings
+  //   of that speed up to t_s) appeared in the feed; NaN when the gantry had no posting up
+  //   to t_s (its default limit, in the feed before the run) or none of that speed.
+  double t_gantry_s = kNaN;
+  double t_feed_s = kNaN;
+  EventTrigger trigger = EventTrigger::none;
+  // Complete events measured from the start that triggered them (NaN otherwise):
+  // t_end_s - t_gantry_s when trigger is gantry, t_end_s - t_feed_s when it is feed.
+  double duration_from_gantry_s = kNaN;
+  double duration_from_feed_s = kNaN;
 
   [[nodiscard]] bool complete() const noexcept { return end == EventEnd::reached; }
   // Counted in the rise/fall statistics.
@@ -83,6 +116,14 @@ struct DurationStats {
   double min_s = kNaN;
   double max_s = kNaN;
   double mean_s = kNaN;
+};
+
+// The counted events of one kind whose trigger is one start, measured from that start:
+// `duration` to the speed within tolerance, `lag` to the ingestion (t_s - start: the part
+// of the duration the pipeline took: detection, fetch, snapshot age).
+struct StartStats {
+  DurationStats duration;
+  DurationStats lag;
 };
 
 // One row of the pilot-versus-ego variability table. Means and population standard
@@ -110,7 +151,9 @@ struct Safety {
 
 struct Analysis {
   std::vector<Event> events;
-  DurationStats rise, fall;
+  DurationStats rise, fall;              // from the ingestion (the paper's measure)
+  StartStats rise_from_gantry, fall_from_gantry;
+  StartStats rise_from_feed, fall_from_feed;
   std::vector<VariabilityRow> variability;
   Safety safety;
   // Fraction of the samples that are engaged, in the corridor, with a v_gr, and neither CBF
@@ -136,6 +179,9 @@ struct Analysis {
 //   sample that ended it, both included.
 std::vector<Event> find_events(const std::vector<Sample>& samples, const AnalysisConfig& cfg);
 DurationStats duration_stats(const std::vector<Event>& events, EventKind kind);
+// Fills each event's t_gantry_s, t_feed_s, trigger and durations from those starts.
+void find_event_starts(std::vector<Event>& events, const std::vector<Sample>& samples, const AnalysisConfig& cfg);
+StartStats start_stats(const std::vector<Event>& events, EventKind kind, EventTrigger trigger);
 
 // The default segments for a series: thirds of its mile-marker span in travel direction
 // (travel direction from the first to the last finite mile marker; westbound when equal).

@@ -28,11 +28,15 @@ struct Gantry {
 std::map<int, double> gantry_mile_markers(const std::vector<Gantry>& gantries);
 
 // report.json, keys exactly: scenario, seed, mode, simulated_s, wall_s, events, rise,
-// fall, variability, safety, compliance. Figures are rounded (times, speeds, gaps to
+// fall, rise_from_gantry, fall_from_gantry, rise_from_feed, fall_from_feed, variability,
+// safety, compliance, settle_tolerance_mps. Figures are rounded (times, speeds, gaps to
 // 1e-4; percentages to 1e-2; fractions to 1e-6) so the file reads well; NaN becomes null.
-// Each event: kind, t_s, from_mps, to_mps, duration_s (null unless complete),
-// constrained, plus complete, end, gantry (null when none), reached_before_gantry
-// (null when not applicable).
+// Each event: kind, t_s (the ingestion), from_mps, to_mps, duration_s (null unless
+// complete), constrained, plus complete, end, gantry (null when none),
+// reached_before_gantry (null when not applicable), t_gantry_s, t_feed_s, trigger
+// ("gantry", "feed" or null) and duration_from_gantry_s / duration_from_feed_s (the
+// duration from the start that triggered it). The *_from_* objects: count, min_s, max_s,
+// mean_s of those durations and lag_min_s, lag_max_s, lag_mean_s of start -> ingestion.
 nlohmann::json make_report_json(const RunInfo& run, const Analysis& analysis);
 // The text written to report.json: keys sorted, two-space indent, a final newline; the
 // same JSON gives the same bytes.
