@@ -210,6 +210,81 @@ TEST(BenchEvents, ReachedBeforeTheGantryAheadOnly) {
   EXPECT_EQ(find_events(cut, cfg)[0].reached_before_gantry, std::optional<bool>(false));
 }
 
+// A 50 -> 55 mph step ingested at t = 6.0 (sample 60), the speed reaching it linearly over
+// 4 s; the ego moves west 0.001 mi per sample from mm 70, so gantry 60 at mm 69.7955 has its
+// 0.15 mi threshold (mm 69.9455) half way between samples 54 and 55: crossed at t = 5.45.
+constexpr double kMphMps = 1609.344 / 3600.0;
+Analysis starts_case(std::vector<FeedPosting> postings, double gantry_mm = 69.7955) {
+  const auto samples = test::linear_step(50 * kMphMps, 55 * kMphMps, 60, 4.0, 200);
+  AnalysisConfig cfg;
+  cfg.gantry_mile_markers = {{60, gantry_mm}};
+  cfg.postings = std::move(postings);
+  return analyse(samples, cfg);
+}
+
+TEST(BenchEventStarts, TheCrossingTriggersWhenThePostingWasAlreadyInTheFeed) {
+  const Analysis a = starts_case({{60, 50, 0.0}, {61, 55, 1.0}, {60, 55, 2.0}});
+  ASSERT_EQ(a.events.size(), 1u);
+  const Event& e = a.events[0];
+  ASSERT_TRUE(e.complete());
+  EXPECT_DOUBLE_EQ(e.t_s, 6.0);
+  EXPECT_NEAR(e.duration_s, 3.2, 1e-9);  // (to - v) <= 0.5 from 3.105 s: sample 3.2 s
+  EXPECT_NEAR(e.t_gantry_s, 5.45, 1e-9);
+  EXPECT_DOUBLE_EQ(e.t_feed_s, 2.0);
+  EXPECT_EQ(e.trigger, EventTrigger::gantry);
+  EXPECT_NEAR(e.duration_from_gantry_s, 3.75, 1e-9);
+  EXPECT_TRUE(std::isnan(e.duration_from_feed_s));
+  EXPECT_EQ(a.rise_from_gantry.duration.count, 1);
+  EXPECT_NEAR(a.rise_from_gantry.duration.mean_s, 3.75, 1e-9);
+  EXPECT_NEAR(a.rise_from_gantry.lag.mean_s, 0.55, 1e-9);
+  EXPECT_EQ(a.rise_from_feed.duration.count, 0);
+  EXPECT_TRUE(std::isnan(a.rise_from_feed.duration.mean_s));
+  EXPECT_EQ(a.fall_from_gantry.duration.count, 0);
+}
+
+TEST(BenchEventStarts, TheFeedTriggersWhenItChangedAGantryAlreadyReached) {
+  // 55 mph posted at 5.8 s, after the crossing; a repeat at 5.9 s changes nothing.
+  const Analysis a = starts_case({{60, 50, 0.0}, {60, 55, 5.8}, {60, 55, 5.9}});
+  const Event& e = a.events.at(0);
+  EXPECT_DOUBLE_EQ(e.t_feed_s, 5.8);
+  EXPECT_EQ(e.trigger, EventTrigger::feed);
+  EXPECT_NEAR(e.duration_from_feed_s, e.t_end_s - 5.8, 1e-12);
+  EXPECT_TRUE(std::isnan(e.duration_from_gantry_s));
+  EXPECT_EQ(a.rise_from_feed.duration.count, 1);
+  EXPECT_NEAR(a.rise_from_feed.lag.max_s, 0.2, 1e-9);
+  EXPECT_EQ(a.rise_from_gantry.duration.count, 0);
+  // Back to 55 after another speed: the feed changed at the last 55's run, not the first.
+  EXPECT_DOUBLE_EQ(starts_case({{60, 55, 0.5}, {60, 50, 1.0}, {60, 55, 4.0}, {60, 55, 4.5}}).events.at(0).t_feed_s, 4.0);
+  // A posting after the ingestion is not what was ingested: the gantry's value then was its
+  // default, in the feed before the run, so the crossing decides.
+  const Event later = starts_case({{60, 55, 6.5}}).events.at(0);
+  EXPECT_TRUE(std::isnan(later.t_feed_s));
+  EXPECT_EQ(later.trigger, EventTrigger::gantry);
+}
+
+TEST(BenchEventStarts, DefaultLimitsUnknownGantriesAndOtherSpeeds) {
+  // No posting at all: the default limit was in the feed before the run; the crossing decides.
+  Event e = starts_case({}).events.at(0);
+  EXPECT_TRUE(std::isnan(e.t_feed_s));
+  EXPECT_EQ(e.trigger, EventTrigger::gantry);
+  // Only a posting of another speed: the new v_gr is not the feed's; neither start applies.
+  e = starts_case({{60, 45, 1.0}}).events.at(0);
+  EXPECT_EQ(e.trigger, EventTrigger::none);
+  EXPECT_NEAR(e.t_gantry_s, 5.45, 1e-9);  // still said
+  // Past the threshold at the first sample: no crossing in the run; the feed alone.
+  e = starts_case({{60, 55, 2.0}}, 69.87).events.at(0);
+  EXPECT_TRUE(std::isnan(e.t_gantry_s));
+  EXPECT_EQ(e.trigger, EventTrigger::feed);
+  // No gantry table: no crossing.
+  const auto samples = test::linear_step(50 * kMphMps, 55 * kMphMps, 60, 4.0, 200);
+  const Analysis none = analyse(samples, AnalysisConfig{});
+  EXPECT_TRUE(std::isnan(none.events.at(0).t_gantry_s));
+  EXPECT_EQ(none.events.at(0).trigger, EventTrigger::none);
+  EXPECT_EQ(to_string(EventTrigger::gantry), "gantry");
+  EXPECT_EQ(to_string(EventTrigger::feed), "feed");
+  EXPECT_EQ(to_string(EventTrigger::none), "none");
+}
+
 // Six samples, two segments by hand:
 // seg A mm 70.0-69.8: ego 20, 22, 24 (mean 22, std sqrt(8/3)), pilot 18, 22, 26 (mean 22,
 //   std sqrt(32/3)): CV ratio 1/2, reduction 50%.

@@ -43,13 +43,32 @@ RunInfo run_info(double wall_s) {
   return r;
 }
 
+TEST(BenchReportJson, EventStartsAndTheirFigures) {
+  // The three-event series' rise (5.0 s -> 7.7 s) with a gantry whose threshold it crossed
+  // at 4.45 s (mm 69.9555, half way between samples 44 and 45); no posting: its default limit.
+  AnalysisConfig cfg;
+  cfg.gantry_mile_markers = {{60, 69.8055}};
+  const json j = make_report_json(run_info(0.01), analyse(three_event_series(), cfg));
+  EXPECT_EQ(j["events"][0]["t_gantry_s"], 4.45);
+  EXPECT_EQ(j["events"][0]["t_feed_s"], nullptr);
+  EXPECT_EQ(j["events"][0]["trigger"], "gantry");
+  EXPECT_EQ(j["events"][0]["duration_from_gantry_s"], 3.25);
+  EXPECT_EQ(j["events"][0]["duration_from_feed_s"], nullptr);
+  EXPECT_EQ(j["rise_from_gantry"], json::parse(R"({"count": 1, "min_s": 3.25, "max_s": 3.25, "mean_s": 3.25,
+      "lag_min_s": 0.55, "lag_max_s": 0.55, "lag_mean_s": 0.55})"));
+}
+
 TEST(BenchReportJson, HasExactlyTheIssuesKeys) {
   const json j = make_report_json(run_info(0.01), analyse(three_event_series()));
   std::vector<std::string> keys;
   for (const auto& [k, v] : j.items()) keys.push_back(k);
-  EXPECT_EQ(keys, (std::vector<std::string>{"compliance", "events", "fall", "mode", "rise", "safety", "scenario", "seed",
+  EXPECT_EQ(keys, (std::vector<std::string>{"compliance", "events", "fall", "fall_from_feed", "fall_from_gantry", "mode",
+                                            "rise", "rise_from_feed", "rise_from_gantry", "safety", "scenario", "seed",
                                             "settle_tolerance_mps", "simulated_s", "variability", "wall_s"}));
   EXPECT_EQ(j["settle_tolerance_mps"], 0.5);
+  // No gantry table and no postings here: the two other starts are unknown.
+  EXPECT_EQ(j["rise_from_gantry"], json::parse(R"({"count": 0, "min_s": null, "max_s": null, "mean_s": null,
+      "lag_min_s": null, "lag_max_s": null, "lag_mean_s": null})"));
   EXPECT_EQ(j["scenario"], "synthetic");
   EXPECT_EQ(j["seed"], 42);
   EXPECT_EQ(j["mode"], "lockstep");
@@ -60,7 +79,8 @@ TEST(BenchReportJson, HasExactlyTheIssuesKeys) {
   ASSERT_EQ(j["events"].size(), 3u);
   EXPECT_EQ(j["events"][0], json::parse(R"({"kind": "rise", "t_s": 5.0, "from_mps": 20.0, "to_mps": 24.4704,
       "duration_s": 2.7, "constrained": false, "complete": true, "end": "reached", "gantry": 60,
-      "reached_before_gantry": null})"));
+      "reached_before_gantry": null, "t_gantry_s": null, "t_feed_s": null, "trigger": null,
+      "duration_from_gantry_s": null, "duration_from_feed_s": null})"));
   EXPECT_EQ(j["events"][1]["kind"], "fall");
   EXPECT_EQ(j["events"][1]["constrained"], true);
   EXPECT_EQ(j["events"][1]["duration_s"], 1.2);  // v within 0.5 after 12 of 15 ramp samples

@@ -90,6 +90,21 @@ TEST(FwFirmware, AccControlAt30HzWithChecksumAndFixedFields) {
   EXPECT_EQ(h.fw->counters().acc_frames, 300u);
 }
 
+TEST(FwFirmware, AccelCmdAltIsZeroAsLibpandaOrACopyOfTheCommand) {
+  for (const auto mode : {FirmwareConfig::AccelCmdAlt::zero, FirmwareConfig::AccelCmdAlt::accel_cmd}) {
+    FirmwareConfig cfg;
+    cfg.accel_cmd_alt = mode;
+    Harness h(cfg);
+    h.car.set_speed_kph = 120;
+    h.mm = 75.0;  // outside the corridor: the driver's set speed, above v, so it accelerates
+    h.advance_to(4 * kS);
+    const auto v = test::decode(h.acc.back());
+    ASSERT_GT(v.at("ACCEL_CMD"), 0.1);
+    if (mode == FirmwareConfig::AccelCmdAlt::zero) EXPECT_EQ(v.at("ACCEL_CMD_ALT"), 0.0);
+    else EXPECT_NEAR(v.at("ACCEL_CMD_ALT"), v.at("ACCEL_CMD"), 0.025);  // its 0.05 m/s^2 steps
+  }
+}
+
 TEST(FwFirmware, SteppingAtTheDeadlinesGivesTheExactGrid) {
   Harness h;
   h.advance_to(3 * kS, /*at_deadlines=*/true);

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "sail/firmware/gps2vsl.hpp"
@@ -78,6 +80,35 @@ TEST(FwGps2Vsl, WestboundTrackMakesEveryGantryRelevantInOrderAtTheThreshold) {
   EXPECT_EQ(g.last().state, GantryState::active);
   EXPECT_EQ(g.last().gantry_id, 41);  // held after passing the last gantry
   EXPECT_EQ(g.last().direction, Direction::west);
+}
+
+TEST(FwGps2Vsl, DetectionPeriodPicksTheGantryOnlyOnItsGrid) {
+  const Corridor& c = Corridor::embedded();
+  EXPECT_DOUBLE_EQ(Gps2VslConfig{}.detection_period_s, 0.0);
+  Gps2VslConfig cfg;
+  cfg.detection_period_s = 1.0;
+  Gps2Vsl g(cfg, c);
+  Gps2Vsl every(Gps2VslConfig{}, c);
+  // 10 Hz fixes at 30 m/s: each change comes at a whole second, at most 1 s (30 m) after
+  // the fix that crossed the threshold, and in the same order.
+  const double step_mi = 3.0 / kMetresPerMile;
+  std::vector<std::pair<int, int>> changes, immediate;  // (gantry, fix index)
+  int k = 0;
+  for (double mm = 70.6; mm >= 60.0; mm -= step_mi, ++k) {
+    const auto a = g.step(Gps2VslInputs{c.point_at(mm)}, k == 0 ? 0.0 : 0.1);
+    const auto b = every.step(Gps2VslInputs{c.point_at(mm)}, k == 0 ? 0.0 : 0.1);
+    if (a.gantry_changed && a.gantry_id != 0) changes.emplace_back(a.gantry_id, k);
+    if (b.gantry_changed && b.gantry_id != 0) immediate.emplace_back(b.gantry_id, k);
+  }
+  ASSERT_EQ(changes.size(), immediate.size());
+  ASSERT_GT(changes.size(), 10u);
+  for (std::size_t i = 0; i < changes.size(); ++i) {
+    EXPECT_EQ(changes[i].first, immediate[i].first);
+    EXPECT_EQ(changes[i].second % 10, 0) << i;  // t = k * 0.1 s on the 1 s grid
+    EXPECT_GE(changes[i].second, immediate[i].second);
+    EXPECT_LT(changes[i].second - immediate[i].second, 10) << i;
+  }
+  EXPECT_THROW(Gps2Vsl(Gps2VslConfig{0.15, true, true, 10.0, 2.0, -1.0}, c), std::invalid_argument);
 }
 
 TEST(FwGps2Vsl, EastboundTrackToo) {

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <vector>
+#include <optional>
 
 #include "sail/firmware/posted_speed.hpp"
 
@@ -55,6 +57,49 @@ TEST(FwPostedSpeed, FetchesOnGantryChangeAndEveryFiveSeconds) {
   EXPECT_TRUE(o.request_fetch);
   EXPECT_EQ(o.status, VslStatus::unknown_gantry);
   EXPECT_EQ(p.describe(), "VSL unavailable: gantry 53 is not in the snapshot");
+}
+
+TEST(FwPostedSpeed, PollModeFetchesEveryFiveSecondsAndAGantryChangeReadsTheCache) {
+  PostedSpeedConfig cfg;
+  cfg.fetch_mode = FetchMode::poll;
+  EXPECT_EQ(to_string(cfg.fetch_mode), "poll");
+  EXPECT_EQ(to_string(PostedSpeedConfig{}.fetch_mode), "on_gantry_change");
+  PostedSpeed p(cfg);
+  // Fetches from the first step, on a 5 s grid, with or without a relevant gantry.
+  std::vector<double> asked;
+  double t = 0;
+  auto step = [&](int gantry, std::optional<FetchOutcome> f = std::nullopt) {
+    const auto o = p.step({gantry, std::move(f)}, t == 0 ? 0.0 : 0.01);
+    if (o.request_fetch) asked.push_back(t);
+    t += 0.01;
+    return o;
+  };
+  auto o = step(0);
+  EXPECT_TRUE(o.request_fetch);
+  EXPECT_EQ(o.status, VslStatus::idle);
+  step(0, ok(R"({"gantries":[{"id":52,"posted_mph":45},{"id":53,"posted_mph":40}]})"));
+  while (t < 6.0) step(0);
+  ASSERT_EQ(asked.size(), 2u);
+  EXPECT_NEAR(asked[1], 5.0, 1e-9);
+  step(0, ok(R"({"gantries":[{"id":52,"posted_mph":45},{"id":53,"posted_mph":40}]})"));
+  // A gantry change: the cached snapshot answers and no fetch is asked.
+  o = step(52);
+  EXPECT_FALSE(o.request_fetch);
+  EXPECT_TRUE(o.fresh);
+  EXPECT_DOUBLE_EQ(*o.speed_mph, 45.0);
+  // The feed changes gantry 52 to 35: a new gantry (53) still reads the old cache; the
+  // change arrives with the next poll at 10 s.
+  while (t < 8.0) step(52);
+  o = step(53);
+  EXPECT_FALSE(o.request_fetch);
+  EXPECT_DOUBLE_EQ(*o.speed_mph, 40.0);
+  o = step(52);
+  EXPECT_DOUBLE_EQ(*o.speed_mph, 45.0);
+  while (asked.size() < 3) step(52);
+  EXPECT_NEAR(asked[2], 10.0, 1e-9);
+  o = step(52, ok(R"({"gantries":[{"id":52,"posted_mph":35},{"id":53,"posted_mph":40}]})"));
+  EXPECT_DOUBLE_EQ(*o.speed_mph, 35.0);
+  EXPECT_NEAR(o.value_age_s, 0.0, 1e-12);
 }
 
 TEST(FwPostedSpeed, StaleAfterThirtySeconds) {

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <algorithm>
 #include <fstream>
+#include <vector>
 #include <cstdio>
 
 #include "cli_util.hpp"
@@ -175,6 +177,100 @@ TEST_F(BenchRun, SettleToleranceIsAppliedRecordedAndKeptByReport) {
     EXPECT_EQ(e.err, std::string("sail-bench: --settle-tolerance: must be a speed above 0 m/s, got ") + bad + "\n");
   }
   EXPECT_FALSE(std::filesystem::exists(*dir_ / "bad")) << "nothing runs after a refused tolerance";
+}
+
+// The events' three starts on the step scenarios. Their postings come at t = 60, 150 and
+// 240 s at gantries the ego already holds, so each event is triggered by the feed. With the
+// default firmware a fetch follows each gantry change and then every 5 s, so the ingestion
+// lags the posting by where that 5 s grid falls; with paper_deployment.json the firmware
+// polls on a 5 s grid from t = 0 that meets the feed's 15 s snapshot grid at each posting,
+// so the lag is the 80 ms round trip rounded up to the next 10 Hz sample.
+TEST(SailBench, EventStartsOnTheStepScenarios) {
+  TempDir d;
+  const std::string paper = " --firmware-config " + source("firmware_shim/configs/paper_deployment.json");
+  struct Case {
+    const char* scenario;
+    std::string options;
+    std::vector<double> t_s;
+  };
+  const std::vector<Case> cases = {{"step_up", "", {60.7, 152.4, 244.6}},
+                                   {"step_up", paper, {60.1, 150.1, 240.1}},
+                                   {"step_down", "", {62.5, 153.2, 243.0}},
+                                   {"step_down", paper, {60.1, 150.1, 240.1}}};
+  int n = 0;
+  for (const Case& c : cases) {
+    const std::string out = d / ("run" + std::to_string(n++));
+    const auto r = run(kBench + " run " + c.scenario + c.options + " --quiet --out " + out);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto j = read_json(out + "/report.json");
+    const std::string kind = std::string(c.scenario) == "step_up" ? "rise" : "fall";
+    const auto& ev = j["events"];
+    ASSERT_EQ(ev.size(), 3u) << c.scenario << c.options;
+    const double posted[] = {60.0, 150.0, 240.0};
+    double lag_sum = 0, lag_max = 0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto& e = ev[i];
+      SCOPED_TRACE(std::string(c.scenario) + c.options + " event " + std::to_string(i));
+      EXPECT_EQ(e["kind"], kind);
+      EXPECT_EQ(e["end"], "reached");
+      EXPECT_EQ(e["trigger"], "feed");
+      EXPECT_DOUBLE_EQ(e["t_s"].get<double>(), c.t_s[i]);
+      EXPECT_DOUBLE_EQ(e["t_feed_s"].get<double>(), posted[i]);
+      // The gantry's threshold was crossed long before (a held gantry), and before both.
+      ASSERT_TRUE(e["t_gantry_s"].is_number());
+      EXPECT_LT(e["t_gantry_s"].get<double>(), posted[i]);
+      EXPECT_TRUE(e["duration_from_gantry_s"].is_null());
+      const double lag = c.t_s[i] - posted[i];
+      EXPECT_NEAR(e["duration_from_feed_s"].get<double>(), e["duration_s"].get<double>() + lag, 2e-4);
+      lag_sum += lag;
+      lag_max = std::max(lag_max, lag);
+    }
+    const auto& from_feed = j[kind + "_from_feed"];
+    EXPECT_EQ(from_feed["count"], j[kind]["count"]);
+    EXPECT_NEAR(from_feed["lag_mean_s"].get<double>(), lag_sum / 3, 1e-4);
+    EXPECT_NEAR(from_feed["lag_max_s"].get<double>(), lag_max, 1e-4);
+    EXPECT_NEAR(from_feed["mean_s"].get<double>(), j[kind]["mean_s"].get<double>() + lag_sum / 3, 2e-4);
+    EXPECT_EQ(j[kind + "_from_gantry"]["count"], 0);
+    // The summary shows the same rows.
+    const auto again = run(kBench + " run " + c.scenario + c.options + " --out " + out);
+    EXPECT_NE(again.out.find(kind + "   feed           3 "), std::string::npos) << again.out;
+  }
+}
+
+// i24_morning with the deployed timing: both triggers occur; a crossing is ingested at the
+// next whole second of the 1 Hz detection (plus the GPS's and the samples' 0.1 s); every
+// start comes before the ingestion it led to (the deployed timing detects late, never early).
+TEST(SailBench, EventStartsOnTheMorningDriveWithTheDeployedTiming) {
+  TempDir d;
+  const auto r = run(kBench + " run i24_morning --quiet --firmware-config " +
+                     source("firmware_shim/configs/paper_deployment.json") + " --out " + (d / "p"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = read_json(d / "p/report.json");
+  int gantry = 0, feed = 0;
+  for (const auto& e : j["events"]) {
+    const double t = e["t_s"].get<double>();
+    if (e["t_feed_s"].is_number()) {
+      EXPECT_LE(e["t_feed_s"].get<double>(), t);
+    }
+    if (e["trigger"] == "gantry") {
+      ++gantry;
+      const double lag = t - e["t_gantry_s"].get<double>();
+      EXPECT_GE(lag, 0.0) << t;
+      EXPECT_LE(lag, 1.0 + 0.1 + 0.1 + 1e-6) << t;
+      if (e["complete"] == true) {
+        EXPECT_NEAR(e["duration_from_gantry_s"].get<double>(), e["duration_s"].get<double>() + lag, 2e-4);
+      }
+    } else if (e["trigger"] == "feed") {
+      ++feed;
+      EXPECT_LE(t - e["t_feed_s"].get<double>(), 15.0 + 5.0 + 0.1 + 0.1) << t;
+    }
+  }
+  EXPECT_GT(gantry, 5);
+  EXPECT_GT(feed, 5);
+  for (const char* kind : {"rise", "fall"})
+    EXPECT_LE(j[std::string(kind) + "_from_gantry"]["count"].get<int>() + j[std::string(kind) + "_from_feed"]["count"].get<int>(),
+              j[kind]["count"].get<int>())
+        << kind;
 }
 
 TEST(SailBench, CheckPassesTheGatedScenariosAndNamesFailures) {

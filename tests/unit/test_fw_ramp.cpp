@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "sail/firmware/ramp.hpp"
 
@@ -35,6 +36,38 @@ TEST(FwRamp, DefaultsAreThePapers) {
   const RampConfig cfg;
   EXPECT_DOUBLE_EQ(cfg.up_rate_mps2, 1.5);
   EXPECT_DOUBLE_EQ(cfg.down_rate_mps2, 2.0);
+}
+
+TEST(FwRamp, SampleAndHoldMovesOnlyOnTheGridOrANewTarget) {
+  EXPECT_DOUBLE_EQ(RampConfig{}.output_period_s, 0.0);
+  RampConfig cfg;
+  cfg.output_period_s = 0.1;
+  Ramp r(cfg);
+  r.reset(20.0);
+  // Stepped at 10 ms toward 25: the first step moves at once (a new target, and on the
+  // grid: t = 0.01 >= 0); then the value moves at t = 0.1, 0.2, 0.3 by 1.5 m/s^2 times the
+  // time since it last moved, and is held in between.
+  std::vector<double> values;  // values[k]: the step at t = (k + 1) * 0.01
+  for (int k = 1; k <= 31; ++k) values.push_back(r.step(RampInputs{25.0}, 0.01).value_mps);
+  EXPECT_NEAR(values[0], 20.0 + 1.5 * 0.01, 1e-12);
+  for (int k = 1; k < 9; ++k) EXPECT_EQ(values[k], values[0]) << k;
+  EXPECT_NEAR(values[9], 20.0 + 1.5 * 0.1, 1e-9);
+  for (int k = 10; k < 19; ++k) EXPECT_EQ(values[k], values[9]) << k;
+  EXPECT_NEAR(values[19], 20.0 + 1.5 * 0.2, 1e-9);
+  EXPECT_NEAR(values[29], 20.0 + 1.5 * 0.3, 1e-9);
+  EXPECT_EQ(values[30], values[29]);
+  // Never ahead of the continuous ramp, never more than one period behind it.
+  Ramp c;
+  c.reset(20.0);
+  Ramp h(cfg);
+  h.reset(20.0);
+  for (int k = 1; k <= 600; ++k) {
+    const double vc = c.step(RampInputs{25.0}, 0.01).value_mps, vh = h.step(RampInputs{25.0}, 0.01).value_mps;
+    EXPECT_LE(vh, vc + 1e-12) << k;
+    EXPECT_GE(vh, vc - 1.5 * 0.1 - 1e-9) << k;
+  }
+  EXPECT_DOUBLE_EQ(h.value(), 25.0);
+  EXPECT_THROW(Ramp(RampConfig{1.5, 2.0, -0.1}), std::invalid_argument);
 }
 
 TEST(FwRamp, RisesFrom20To25InExactly5Over1_5SecondsAt10ms) {
