@@ -179,12 +179,15 @@ TEST_F(BenchRun, SettleToleranceIsAppliedRecordedAndKeptByReport) {
   EXPECT_FALSE(std::filesystem::exists(*dir_ / "bad")) << "nothing runs after a refused tolerance";
 }
 
-// The events' three starts on the step scenarios. Their postings come at t = 60, 150 and
-// 240 s at gantries the ego already holds, so each event is triggered by the feed. With the
-// default firmware a fetch follows each gantry change and then every 5 s, so the ingestion
-// lags the posting by where that 5 s grid falls; with paper_deployment.json the firmware
-// polls on a 5 s grid from t = 0 that meets the feed's 15 s snapshot grid at each posting,
-// so the lag is the 80 ms round trip rounded up to the next 10 Hz sample.
+// The events' three starts on the step scenarios. step_up's postings come at t = 60, 150
+// and 240 s at gantries the ego already holds, so each event is triggered by the feed;
+// step_down's first and last too, while its 10 mph step is in the feed (from 130 s) before
+// the ego crosses gantry 68's threshold, which triggers it. With the default firmware a
+// fetch follows each gantry change and then every 5 s, so a feed-triggered ingestion lags
+// the posting by where that 5 s grid falls; with paper_deployment.json the firmware polls on
+// a 5 s grid from t = 0 that meets the feed's 15 s snapshot grid at each posting, so the lag
+// is the 80 ms round trip rounded up to the next 10 Hz sample, and a crossing waits for the
+// 1 Hz detection.
 TEST(SailBench, EventStartsOnTheStepScenarios) {
   TempDir d;
   const std::string paper = " --firmware-config " + source("firmware_shim/configs/paper_deployment.json");
@@ -192,11 +195,15 @@ TEST(SailBench, EventStartsOnTheStepScenarios) {
     const char* scenario;
     std::string options;
     std::vector<double> t_s;
+    std::vector<double> posted;
+    std::vector<const char*> trigger;
   };
-  const std::vector<Case> cases = {{"step_up", "", {60.7, 152.4, 244.6}},
-                                   {"step_up", paper, {60.1, 150.1, 240.1}},
-                                   {"step_down", "", {62.5, 153.2, 243.0}},
-                                   {"step_down", paper, {60.1, 150.1, 240.1}}};
+  const std::vector<double> up_posted{60.0, 150.0, 240.0}, down_posted{60.0, 130.0, 240.0};
+  const std::vector<const char*> all_feed{"feed", "feed", "feed"}, crossing{"feed", "gantry", "feed"};
+  const std::vector<Case> cases = {{"step_up", "", {60.3, 150.9, 241.8}, up_posted, all_feed},
+                                   {"step_up", paper, {60.1, 150.1, 240.1}, up_posted, all_feed},
+                                   {"step_down", "", {61.9, 145.8, 240.4}, down_posted, crossing},
+                                   {"step_down", paper, {60.1, 146.0, 240.1}, down_posted, crossing}};
   int n = 0;
   for (const Case& c : cases) {
     const std::string out = d / ("run" + std::to_string(n++));
@@ -206,40 +213,52 @@ TEST(SailBench, EventStartsOnTheStepScenarios) {
     const std::string kind = std::string(c.scenario) == "step_up" ? "rise" : "fall";
     const auto& ev = j["events"];
     ASSERT_EQ(ev.size(), 3u) << c.scenario << c.options;
-    const double posted[] = {60.0, 150.0, 240.0};
     double lag_sum = 0, lag_max = 0;
+    int by_feed = 0, by_gantry = 0;
     for (std::size_t i = 0; i < 3; ++i) {
       const auto& e = ev[i];
       SCOPED_TRACE(std::string(c.scenario) + c.options + " event " + std::to_string(i));
       EXPECT_EQ(e["kind"], kind);
       EXPECT_EQ(e["end"], "reached");
-      EXPECT_EQ(e["trigger"], "feed");
+      EXPECT_EQ(e["trigger"], c.trigger[i]);
       EXPECT_DOUBLE_EQ(e["t_s"].get<double>(), c.t_s[i]);
-      EXPECT_DOUBLE_EQ(e["t_feed_s"].get<double>(), posted[i]);
-      // The gantry's threshold was crossed long before (a held gantry), and before both.
+      EXPECT_DOUBLE_EQ(e["t_feed_s"].get<double>(), c.posted[i]);
       ASSERT_TRUE(e["t_gantry_s"].is_number());
-      EXPECT_LT(e["t_gantry_s"].get<double>(), posted[i]);
-      EXPECT_TRUE(e["duration_from_gantry_s"].is_null());
-      const double lag = c.t_s[i] - posted[i];
-      EXPECT_NEAR(e["duration_from_feed_s"].get<double>(), e["duration_s"].get<double>() + lag, 2e-4);
-      lag_sum += lag;
-      lag_max = std::max(lag_max, lag);
+      const double t_gantry = e["t_gantry_s"].get<double>();
+      if (std::string(c.trigger[i]) == "feed") {
+        // The gantry's threshold was crossed long before (a held gantry), and before both.
+        EXPECT_LT(t_gantry, c.posted[i]);
+        EXPECT_TRUE(e["duration_from_gantry_s"].is_null());
+        const double lag = c.t_s[i] - c.posted[i];
+        EXPECT_NEAR(e["duration_from_feed_s"].get<double>(), e["duration_s"].get<double>() + lag, 2e-4);
+        lag_sum += lag;
+        lag_max = std::max(lag_max, lag);
+        ++by_feed;
+      } else {
+        // The posting was waiting in the feed; the crossing came just before the ingestion.
+        EXPECT_GT(t_gantry, c.posted[i]);
+        EXPECT_LE(t_gantry, c.t_s[i]);
+        EXPECT_TRUE(e["duration_from_feed_s"].is_null());
+        EXPECT_NEAR(e["duration_from_gantry_s"].get<double>(), e["duration_s"].get<double>() + c.t_s[i] - t_gantry, 2e-4);
+        ++by_gantry;
+      }
     }
     const auto& from_feed = j[kind + "_from_feed"];
-    EXPECT_EQ(from_feed["count"], j[kind]["count"]);
-    EXPECT_NEAR(from_feed["lag_mean_s"].get<double>(), lag_sum / 3, 1e-4);
+    EXPECT_EQ(from_feed["count"], by_feed);
+    EXPECT_NEAR(from_feed["lag_mean_s"].get<double>(), lag_sum / by_feed, 1e-4);
     EXPECT_NEAR(from_feed["lag_max_s"].get<double>(), lag_max, 1e-4);
-    EXPECT_NEAR(from_feed["mean_s"].get<double>(), j[kind]["mean_s"].get<double>() + lag_sum / 3, 2e-4);
-    EXPECT_EQ(j[kind + "_from_gantry"]["count"], 0);
+    EXPECT_EQ(j[kind + "_from_gantry"]["count"], by_gantry);
     // The summary shows the same rows.
     const auto again = run(kBench + " run " + c.scenario + c.options + " --out " + out);
-    EXPECT_NE(again.out.find(kind + "   feed           3 "), std::string::npos) << again.out;
+    EXPECT_NE(again.out.find(kind + "   feed           " + std::to_string(by_feed) + " "), std::string::npos)
+        << again.out;
   }
 }
 
 // i24_morning with the deployed timing: both triggers occur; a crossing is ingested at the
 // next whole second of the 1 Hz detection (plus the GPS's and the samples' 0.1 s); every
-// start comes before the ingestion it led to (the deployed timing detects late, never early).
+// start comes before the ingestion it led to (the deployed timing detects late), but for
+// the GPS's noise, which can place the car past the threshold a 10 Hz fix early.
 TEST(SailBench, EventStartsOnTheMorningDriveWithTheDeployedTiming) {
   TempDir d;
   const auto r = run(kBench + " run i24_morning --quiet --firmware-config " +
@@ -255,7 +274,7 @@ TEST(SailBench, EventStartsOnTheMorningDriveWithTheDeployedTiming) {
     if (e["trigger"] == "gantry") {
       ++gantry;
       const double lag = t - e["t_gantry_s"].get<double>();
-      EXPECT_GE(lag, 0.0) << t;
+      EXPECT_GE(lag, -0.1) << t;  // the GPS's noise can show the crossing a sample early
       EXPECT_LE(lag, 1.0 + 0.1 + 0.1 + 1e-6) << t;
       if (e["complete"] == true) {
         EXPECT_NEAR(e["duration_from_gantry_s"].get<double>(), e["duration_s"].get<double>() + lag, 2e-4);

@@ -80,7 +80,7 @@ TEST(SailPlantCli, BadScenarioNamesTheKey) {
   RunResult r = run(bin("sail-plant") + " --scenario " + (d / "bad.json"));
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "sail-plant: " + (d / "bad.json") +
-                       ": traffic.vehicels: unknown key (known here: cut_in_rate_per_min, driver_variation, head, "
+                       ": traffic.vehicels: unknown key (known here: acc_gains_file, cut_in_rate_per_min, driver_variation, head, "
                        "initial_gap_s, model, pilot, vehicles)\n");
 }
 
