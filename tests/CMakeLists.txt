@@ -60,15 +60,19 @@ if(SAIL_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.
   add_subdirectory(benchmarks)
 endif()
 
-# CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json.
-# i24_morning is gated on variability and safety; its rise and fall times are not yet:
-# with the documented default params the emulated RAV4 answers posted-speed steps faster
-# than the paper's car (see README, "sail-bench").
+# CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json, and
+# i24_morning twice: with the default firmware (rise and fall in regression bands around
+# the bench's own figures, which miss the paper's) and with the paper's deployed timing
+# (rise in the paper's band, fall in a regression band); both files say why.
 if(TARGET sail-bench)
   add_test(NAME bench_check_standard_scenarios
     COMMAND sail-bench check step_up step_down lead_brake cut_in fault_acc_timeout)
-  add_test(NAME bench_check_i24_morning_variability_safety
-    COMMAND sail-bench check i24_morning --figures variability,safety)
-  set_tests_properties(bench_check_standard_scenarios bench_check_i24_morning_variability_safety
+  add_test(NAME bench_check_i24_morning
+    COMMAND sail-bench check i24_morning)
+  add_test(NAME bench_check_i24_morning_paper_deployment
+    COMMAND sail-bench check i24_morning
+      --firmware-config ${CMAKE_SOURCE_DIR}/firmware_shim/configs/paper_deployment.json
+      --bands ${CMAKE_SOURCE_DIR}/bench/bands_paper_deployment.json)
+  set_tests_properties(bench_check_standard_scenarios bench_check_i24_morning bench_check_i24_morning_paper_deployment
     PROPERTIES LABELS closed-loop TIMEOUT 300)
 endif()

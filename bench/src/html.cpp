@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <set>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -403,10 +404,20 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
        " m/s of it; "
        "complete, unconstrained events only. The paper: rise 8 events, 3.97-11.50 s, mean 6.21 s; fall 6 events, "
        "5.21-8.08 s, mean 6.79 s.</p>\n<table>\n" +
-       row({"", "count", "min (s)", "max (s)", "mean (s)"}, "th");
-  for (const auto& [name, st] : {std::pair{"rise", an.rise}, std::pair{"fall", an.fall}})
-    h += row({name, std::to_string(st.count), figure(st.min_s), figure(st.max_s), figure(st.mean_s)});
+       row({"", "count", "min (s)", "max (s)", "mean (s)", "paper"}, "th");
+  for (const auto& [name, st, paper] : {std::tuple{"rise", an.rise, "8 events, 3.97-11.50 s, mean 6.21 s"},
+                                        std::tuple{"fall", an.fall, "6 events, 5.21-8.08 s, mean 6.79 s"}})
+    h += row({name, std::to_string(st.count), figure(st.min_s), figure(st.max_s), figure(st.mean_s), paper});
   h += "</table>\n";
+  h += "<p>Where the bench and the paper differ (README, \"Rise and fall: the bench against the paper\"): the "
+       "bench's car is the RAV4 fitted to a recorded stock-ACC drive, which does what ACCEL_CMD asks after about "
+       "0.35 s and brakes as soon as a deceleration asks for more than the road load gives (the recording's "
+       "PCM_CRUISE ACC_BRAKING agrees on 89% of its samples), so under the "
+       "P controller (0.8 1/s) a 5 mph fall takes 2.5-3 s. The paper's falls average 0.3-0.6 m/s^2, like a car "
+       "that coasts on mild requests: a car, or a deployment, that the one public recording does not show. CI "
+       "gates i24_morning's rises against the paper's band with the deployed timing (paper_deployment.json) and "
+       "its falls, and the default firmware's rises, against a regression band around the bench's own figures "
+       "(bench/bands.json).</p>\n";
 
   h += "<h3>From three starts: how much of a duration is pipeline</h3>\n<p>Each event measured from the "
        "firmware's ingestion of the new v_gr (above), and from what made the new limit apply: the ego crossing "

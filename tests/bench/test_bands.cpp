@@ -49,9 +49,21 @@ json paper_like_report() {
               {"compliance", 0.8}};
 }
 
-json repo_bands() {
-  std::ifstream in(std::string(SAIL_SOURCE_DIR) + "/bench/bands.json");
+json bands_file(const std::string& name) {
+  std::ifstream in(std::string(SAIL_SOURCE_DIR) + "/bench/" + name);
   return json::parse(in);
+}
+json repo_bands() { return bands_file("bands.json"); }
+
+// The repo's bands with i24_morning's rise and fall in the paper's bands (what
+// bands_paper_deployment.json gates the rises on; the falls are the issue's too), so the
+// machinery is tested on the paper's own figures.
+json paper_bands() {
+  json b = repo_bands();
+  b["scenarios"]["i24_morning"]["rise"] = bands_file("bands_paper_deployment.json")["scenarios"]["i24_morning"]["rise"];
+  b["scenarios"]["i24_morning"]["fall"] =
+      json::parse(R"({"count_min": 4, "duration_s": [4.0, 9.5], "mean_s": {"target": 6.79, "tolerance_pct": 30}})");
+  return b;
 }
 
 std::vector<std::string> messages(const std::vector<BandFailure>& fs) {
@@ -61,7 +73,7 @@ std::vector<std::string> messages(const std::vector<BandFailure>& fs) {
 }
 
 TEST(BenchBands, PaperFiguresPassTheRepoBands) {
-  EXPECT_EQ(messages(check_bands(repo_bands(), "i24_morning", paper_like_report())), std::vector<std::string>{});
+  EXPECT_EQ(messages(check_bands(paper_bands(), "i24_morning", paper_like_report())), std::vector<std::string>{});
 }
 
 TEST(BenchBands, EachFigureOutsideItsBandIsNamedWithValueAndBand) {
@@ -74,7 +86,7 @@ TEST(BenchBands, EachFigureOutsideItsBandIsNamedWithValueAndBand) {
   r["variability"][2]["reduction_pct"] = nullptr;
   r["safety"]["collisions"] = 1;
   r["safety"]["min_time_gap_s"] = 0.95;
-  const auto fs = check_bands(repo_bands(), "i24_morning", r);
+  const auto fs = check_bands(paper_bands(), "i24_morning", r);
   EXPECT_EQ(messages(fs), (std::vector<std::string>{
                               "i24_morning: rise.count = 3, band >= 5",
                               "i24_morning: rise at t_s 400 (20 -> 24.4704 m/s): duration_s = 12.6, band [3, 12.5]",
@@ -97,7 +109,7 @@ TEST(BenchBands, NoCountedEventsFailsTheMean) {
   json r = paper_like_report();
   r["rise"] = {{"count", 0}, {"min_s", nullptr}, {"max_s", nullptr}, {"mean_s", nullptr}};
   r["events"] = json::array();
-  EXPECT_EQ(messages(check_bands(repo_bands(), "i24_morning", r)),
+  EXPECT_EQ(messages(check_bands(paper_bands(), "i24_morning", r)),
             (std::vector<std::string>{
                 "i24_morning: rise.count = 0, band >= 5",
                 "i24_morning: rise.mean_s = null (no counted rise), band 6.21 +- 30% = [4.347, 8.073]"}));
@@ -107,11 +119,11 @@ TEST(BenchBands, RealTimeModesAreLoosened) {
   json r = paper_like_report();
   r["events"][4]["duration_s"] = 15.0;  // > 12.5 but < 12.5 * 1.5
   r["rise"]["mean_s"] = 9.0;            // > 6.21 * 1.3 but < 6.21 * 1.45
-  EXPECT_EQ(check_bands(repo_bands(), "i24_morning", r).size(), 2u);
+  EXPECT_EQ(check_bands(paper_bands(), "i24_morning", r).size(), 2u);
   r["mode"] = "processes";
-  EXPECT_EQ(messages(check_bands(repo_bands(), "i24_morning", r)), std::vector<std::string>{});
+  EXPECT_EQ(messages(check_bands(paper_bands(), "i24_morning", r)), std::vector<std::string>{});
   r["events"][4]["duration_s"] = 19.0;
-  EXPECT_EQ(messages(check_bands(repo_bands(), "i24_morning", r)),
+  EXPECT_EQ(messages(check_bands(paper_bands(), "i24_morning", r)),
             std::vector<std::string>{"i24_morning: rise at t_s 400 (20 -> 24.4704 m/s): duration_s = 19, band [2, 18.75]"});
 }
 
@@ -163,12 +175,12 @@ TEST(BenchBands, MissingScenarioMalformedBandsAndMissingFieldsAreFailures) {
             std::vector<std::string>{"bands: loosened.duration_factor: expected a number >= 1"});
   json no_safety = paper_like_report();
   no_safety.erase("safety");
-  EXPECT_EQ(messages(check_bands(repo_bands(), "i24_morning", no_safety)),
+  EXPECT_EQ(messages(check_bands(paper_bands(), "i24_morning", no_safety)),
             std::vector<std::string>{"i24_morning: report has no safety"});
   json null_speed = paper_like_report();
   null_speed["events"][0]["from_mps"] = nullptr;
   null_speed["events"][0]["duration_s"] = 20.0;
-  const auto fs = check_bands(repo_bands(), "i24_morning", null_speed);
+  const auto fs = check_bands(paper_bands(), "i24_morning", null_speed);
   ASSERT_EQ(fs.size(), 1u);
   EXPECT_EQ(fs[0].figure, "i24_morning report");
   EXPECT_EQ(fs[0].message.rfind("i24_morning: report does not have make_report_json's layout: [json.exception.type_error", 0), 0u);
@@ -225,8 +237,14 @@ TEST(BenchBands, RepoBandsCoverTheStandardScenarios) {
     ASSERT_TRUE(b["scenarios"].contains(s)) << s;
     EXPECT_EQ(b["scenarios"][s]["safety"], json::parse(R"({"collisions_max": 0, "min_time_gap_s_above": 1.0})")) << s;
   }
-  EXPECT_EQ(b["scenarios"]["i24_morning"]["rise"]["count_min"], 5);
-  EXPECT_EQ(b["scenarios"]["i24_morning"]["fall"]["count_min"], 4);
+  // i24_morning's rise and fall: regression bands around the bench's own figures; with the
+  // deployed timing the rise is the paper's band.
+  EXPECT_EQ(b["scenarios"]["i24_morning"]["rise"]["count_min"], 10);
+  EXPECT_EQ(b["scenarios"]["i24_morning"]["fall"]["count_min"], 12);
+  const json d = bands_file("bands_paper_deployment.json");
+  EXPECT_EQ(d["scenarios"]["i24_morning"]["rise"],
+            json::parse(R"({"count_min": 5, "duration_s": [3.0, 12.5], "mean_s": {"target": 6.21, "tolerance_pct": 30}})"));
+  EXPECT_EQ(d["scenarios"]["i24_morning"]["safety"], b["scenarios"]["i24_morning"]["safety"]);
   EXPECT_EQ(b["scenarios"]["step_up"]["target_before_gantry"], true);
   EXPECT_EQ(b["scenarios"]["step_down"]["target_before_gantry"], true);
   // The floors are the ramp's own time: a 10 mph rise takes at least 4.4704 / 1.5 s.

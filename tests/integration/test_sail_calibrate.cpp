@@ -35,7 +35,7 @@ class CalibrateDrive : public ::testing::Test {
     const auto r = run(kBench + " run i24_morning --duration 600 --quiet --out " + (*dir_ / "drive") + kTruth);
     ASSERT_EQ(r.status, 0) << r.err;
     fit_ = new RunResult(
-        run(kCal + " fit " + (*dir_ / "drive") + kHighwayFit + " --threads 2 --out " + (*dir_ / "fitted.json")));
+        run(kCal + " fit " + (*dir_ / "drive") + kHighwayFit + " --folds 0 --threads 2 --out " + (*dir_ / "fitted.json")));
   }
   static void TearDownTestSuite() {
     delete fit_;
@@ -113,7 +113,8 @@ TEST(SailCalibrate, ASubsetIsFittedAndBadInputsAreNamed) {
   auto r = run(kBench + " run step_down --duration 170 --quiet --out " + (d / "drive"));
   ASSERT_EQ(r.status, 0) << r.err;
   const std::string shipped = source("calibration/params/rav4_2020_default.json");
-  r = run(kCal + " fit " + (d / "drive") + " --params " + shipped + " --fit powertrain_tau_s --out " + (d / "f.json"));
+  r = run(kCal + " fit " + (d / "drive") + " --params " + shipped + " --fit powertrain_tau_s --folds 0 --out " +
+          (d / "f.json"));
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   const auto p = read_json(d / "f.json")["params"];
   const auto def = read_json(shipped)["params"];

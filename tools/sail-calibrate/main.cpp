@@ -115,6 +115,11 @@ void print_windows(const std::vector<cal::WindowTrace>& traces) {
         brk_same += s.braking_sim == s.braking_rec;
       }
     }
+    if (worst == 0.0) {
+      std::printf("%6.1f-%6.1f s %5.2f-%5.2f m/s %8s m/s %26s\n", w.t_first_s, w.t_last_s, vmin, vmax,
+                  num(w.rms_mps, "%.4f").c_str(), "none (at standstill)");
+      continue;
+    }
     std::printf("%6.1f-%6.1f s %5.2f-%5.2f m/s %8s m/s %+9.3f m/s at %6.1f s\n", w.t_first_s, w.t_last_s, vmin, vmax,
                 num(w.rms_mps, "%.4f").c_str(), worst, worst_t);
   }
@@ -148,7 +153,9 @@ int cmd_fit(const FitArgs& a) {
                   cv.rms_held_out_mps / cv.rms_in_sample_mps);
       for (std::size_t f = 0; f < cv.folds.size(); ++f) {
         std::string ids;
-        for (auto i : cv.folds[f].held_out) ids += (ids.empty() ? "" : ",") + std::to_string(i + 1);
+        const auto& held = cv.folds[f].held_out;
+        for (std::size_t k = 0; k < held.size() && k < 6; ++k) ids += (ids.empty() ? "" : ",") + std::to_string(held[k] + 1);
+        if (held.size() > 6) ids += ",... (" + std::to_string(held.size()) + " windows)";
         std::printf("  fold %zu: held out window %s: train %s m/s, held-out %s m/s\n", f + 1, ids.c_str(),
                     num(cv.folds[f].rms_train_mps, "%.4f").c_str(), num(cv.folds[f].rms_held_out_mps, "%.4f").c_str());
       }
