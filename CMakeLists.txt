@@ -20,12 +20,20 @@ endif()
 if(SAIL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen stops trusting malloc's 16-byte alignment (__SANITIZE_ADDRESS__) and
+  # offsets its blocks by hand, while Debian's libceres was built trusting it: an Eigen
+  # function our code instantiates then interposes the library's, which frees a block it did
+  # not offset (ASan's bad-free in Ceres' covariance). glibc's and ASan's malloc both align
+  # to 16 bytes, all Eigen asks for without AVX, so keep the library's choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Every program lands in build/bin (or <builddir>/bin for other trees).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # Where tests find the third-party reference data; tests skip when it is absent.
 set(SAIL_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Reference data folder (../shared)")
+
+include(cmake/sail_embed_text.cmake)
 
 find_package(Threads REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)

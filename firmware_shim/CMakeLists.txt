@@ -8,12 +8,7 @@ file(GLOB SAIL_FIRMWARE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 
 # The corridor table is data, not plant code: compiled in like the project DBC.
 set(SAIL_FIRMWARE_CORRIDOR ${CMAKE_SOURCE_DIR}/vehicle_model/data/i24_corridor.json)
-set(generated_corridor ${CMAKE_CURRENT_BINARY_DIR}/i24_corridor_text.cpp)
-add_custom_command(OUTPUT ${generated_corridor}
-  COMMAND ${CMAKE_COMMAND} -DINPUT=${SAIL_FIRMWARE_CORRIDOR} -DOUTPUT=${generated_corridor} -DNAMESPACE=sail::fw
-          -DNAME=i24_corridor_text -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
-  DEPENDS ${SAIL_FIRMWARE_CORRIDOR} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
-  COMMENT "Embedding i24_corridor.json")
+sail_embed_text(generated_corridor ${SAIL_FIRMWARE_CORRIDOR} sail::fw i24_corridor_text)
 
 add_library(sail_firmware_core ${SAIL_FIRMWARE_CORE_SOURCES} ${generated_corridor})
 target_include_directories(sail_firmware_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)

@@ -4,12 +4,7 @@ file(GLOB SAIL_VEHICLE_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 # The default params file (the car fitted to a recorded drive) is compiled in, so the main
 # job runs on a machine without the source tree.
 set(SAIL_DEFAULT_PARAMS ${CMAKE_SOURCE_DIR}/calibration/params/rav4_2020_default.json)
-set(generated_params ${CMAKE_CURRENT_BINARY_DIR}/rav4_2020_default_text.cpp)
-add_custom_command(OUTPUT ${generated_params}
-  COMMAND ${CMAKE_COMMAND} -DINPUT=${SAIL_DEFAULT_PARAMS} -DOUTPUT=${generated_params} -DNAMESPACE=sail::vm
-          -DNAME=default_params_text -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
-  DEPENDS ${SAIL_DEFAULT_PARAMS} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
-  COMMENT "Embedding rav4_2020_default.json")
+sail_embed_text(generated_params ${SAIL_DEFAULT_PARAMS} sail::vm default_params_text)
 add_library(sail_vehicle_model ${SAIL_VEHICLE_MODEL_SOURCES} ${generated_params})
 target_include_directories(sail_vehicle_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
 target_link_libraries(sail_vehicle_model PUBLIC sail_can sail_project_dbc nlohmann_json::nlohmann_json)

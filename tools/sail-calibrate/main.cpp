@@ -360,7 +360,7 @@ int main(int argc, char** argv) {
       "was recorded. The drive is a bus log with the ACC_CONTROL the car received and the SPEED it reported\n"
       "(the real car's log, or a bench run's bus.log); only engaged stretches count (cruise active, gas\n"
       "released, brake not pressed). The fit runs the bench's own dynamics on Ceres Jets.\n\n"
-      "  sail-calibrate fit drive.log --out fitted.json       fit every fittable coefficient\n"
+      "  sail-calibrate fit drive.log --out fitted.json       fit from the documented estimates, cross-validated\n"
       "  sail-calibrate fit drive.log --fit powertrain_tau_s,brake_tau_s --params mine.json\n"
       "  sail-calibrate score drive.log --params fitted.json  how well a params file explains a drive\n"
       "  sail-calibrate report drive.log --params fitted.json --out fit.html   the same, window by window, in HTML\n"
@@ -374,13 +374,15 @@ int main(int argc, char** argv) {
   fa.from_estimates = true;
   auto* fit = app.add_subcommand("fit", "fit coefficients to the drive; print them with their standard deviations");
   add_common(fit, fa);
-  std::string known;
-  for (auto k : cal::kFittableCoefficients) known += (known.empty() ? "" : ", ") + std::string(k);
-  std::string defaults;
-  for (auto k : cal::kDefaultFit) defaults += (defaults.empty() ? "" : ",") + std::string(k);
-  fit->add_option("--fit", fa.fit.fit, "coefficients to fit, comma-separated, of " + known + "\n(default: " + defaults +
-                                           "; rolling resistance and drag\ncancel out of a drive the PCM compensates "
-                                           "road load in)")
+  // The keys three to a line, so the help stays readable.
+  auto listed = [](const auto& keys) {
+    std::string out;
+    for (std::size_t i = 0; i < keys.size(); ++i) out += (i == 0 ? "" : i % 3 == 0 ? ",\n  " : ", ") + std::string(keys[i]);
+    return out;
+  };
+  fit->add_option("--fit", fa.fit.fit, "coefficients to fit, comma-separated, of\n  " + listed(cal::kFittableCoefficients) +
+                                           "\n(default: all but rolling_resistance and drag_area_m2, which cancel out of\n"
+                                           "a drive whose PCM compensates road load)")
       ->delimiter(',');
   fit->add_option("--dead-time-grid", fa.fit.dead_time_grid, "points of the dead time's plausible range profiled\n"
                                                            "for the start (0: start from the params file's)")
