@@ -34,6 +34,11 @@ if(SAIL_INTEGRATION_SOURCES)
     SAIL_SHARED_DIR="${SAIL_SHARED_DIR}"
     SAIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     SAIL_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  # Programs built with the sanitizers run fits about ten times slower: a test may then do
+  # less of the same work (it says what it leaves to the Release tree).
+  if(SAIL_SANITIZE)
+    target_compile_definitions(sail_integration_tests PRIVATE SAIL_SANITIZED=1)
+  endif()
   add_dependencies(sail_integration_tests sail-can sail-plant)
   # The programs of the parts above the libraries, when they have landed.
   foreach(dep sail-bench sail-firmware sail-vsl sail-calibrate)

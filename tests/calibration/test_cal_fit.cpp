@@ -142,6 +142,43 @@ TEST(CalFit, ASubsetIsFittedAndTheRestKeptExactly) {
   EXPECT_EQ(std::memcmp(&expect, &r.params, sizeof expect), 0);
 }
 
+// k-fold by window on a car of known coefficients: each fold holds out every third window,
+// and the held-out windows are explained as well as the fitted ones (to the noise).
+TEST(CalFit, CrossValidationScoresEachWindowWithTheFoldThatDidNotSeeIt) {
+  const vm::VehicleParams truth = with({7, 0.15, 0.9, 0.2, 0.1, -0.3, 0.010, 0.86});
+  const Drive d = simulated_drive(truth, 7);
+  const PlantFitOptions o = twenty_second_windows({"powertrain_tau_s"});
+  static int seen_folds = 0;  // the progress callback is a plain function pointer
+  seen_folds = 0;
+  const CrossValidation cv =
+      cross_validate(d, vm::documented_estimates(), 3, o, nullptr, [](int, int folds) { seen_folds = folds; });
+  EXPECT_EQ(seen_folds, 3);
+  EXPECT_EQ(cv.windows, 15u);
+  ASSERT_EQ(cv.folds.size(), 3u);
+  std::vector<int> count(15, 0);
+  for (std::size_t f = 0; f < 3; ++f) {
+    EXPECT_EQ(cv.folds[f].held_out.size(), 5u);
+    for (std::size_t i : cv.folds[f].held_out) {
+      EXPECT_EQ(i % 3, f);
+      ++count[i];
+    }
+    ASSERT_EQ(cv.folds[f].coefficients.size(), 1u);
+    EXPECT_NEAR(cv.folds[f].coefficients[0].fitted, 0.9, 0.02);
+    EXPECT_LT(cv.folds[f].rms_held_out_mps, 0.022);
+    EXPECT_LT(cv.folds[f].rms_train_mps, 0.022);
+  }
+  for (int c : count) EXPECT_EQ(c, 1);  // every window held out exactly once
+  EXPECT_LT(cv.rms_in_sample_mps, 0.021);
+  EXPECT_LT(cv.rms_held_out_mps, 1.1 * cv.rms_in_sample_mps);
+  EXPECT_THROW(cross_validate(d, vm::documented_estimates(), 1, o), std::invalid_argument);
+  try {
+    cross_validate(d, vm::documented_estimates(), 16, o);
+    ADD_FAILURE() << "16 folds of 15 windows accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "cross-validation: 16 folds need at least as many windows; the drive has 15 (shorten --window)");
+  }
+}
+
 TEST(CalFit, BadRequestsAreRefusedWithTheirReason) {
   const Drive d = simulated_drive(vm::documented_estimates(), 6);
   auto message = [&](PlantFitOptions o, const Drive& drive) {

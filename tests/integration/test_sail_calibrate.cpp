@@ -164,20 +164,32 @@ TEST(SailCalibrate, TheRealStockAccDriveIsFittedWholeAndTheShippedCarIsItsResult
   const std::string log = shared("data/drives/rav4_2020_stock_acc_libpanda.csv");
   if (!std::filesystem::exists(log)) GTEST_SKIP() << "no " << log << " (../shared absent)";
   TempDir d;
-  const auto r = run(kCal + " fit " + log + " --out " + (d / "fitted.json") + " --report " + (d / "fit.html"));
+#ifdef SAIL_SANITIZED
+  // The same fit without its ten cross-validation refits (565 s under the sanitizers): the
+  // held-out figures are the Release tree's to check, cross_validate's code CalFit's.
+  const bool cross_validated = false;
+  const std::string folds = " --folds 0";
+#else
+  const bool cross_validated = true;
+  const std::string folds;
+#endif
+  const auto r =
+      run(kCal + " fit " + log + folds + " --out " + (d / "fitted.json") + " --report " + (d / "fit.html"));
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   // 105.9 s engaged; residuals from the 4 s warm-up after the trim on, in 10 s windows.
   EXPECT_NE(r.out.find("1 engaged stretches, 105.9 s engaged"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("fit: 10 windows of 10 s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("SPEED reads 0 below 0.375 m/s"), std::string::npos) << r.out;
-  const std::size_t cv = r.out.find("cross-validation, 5 folds by window: in-sample ");
-  ASSERT_NE(cv, std::string::npos) << r.out;
-  const double in_sample = std::stod(r.out.substr(cv + 47));
-  const std::size_t ho = r.out.find("held-out ", cv);
-  const double held_out = std::stod(r.out.substr(ho + 9));
-  EXPECT_LE(held_out, 0.15) << r.out;
-  EXPECT_LE(held_out, 1.5 * in_sample) << r.out;
-  EXPECT_GT(held_out, in_sample) << r.out;
+  if (cross_validated) {
+    const std::size_t cv = r.out.find("cross-validation, 5 folds by window: in-sample ");
+    ASSERT_NE(cv, std::string::npos) << r.out;
+    const double in_sample = std::stod(r.out.substr(cv + 47));
+    const std::size_t ho = r.out.find("held-out ", cv);
+    const double held_out = std::stod(r.out.substr(ho + 9));
+    EXPECT_LE(held_out, 0.15) << r.out;
+    EXPECT_LE(held_out, 1.5 * in_sample) << r.out;
+    EXPECT_GT(held_out, in_sample) << r.out;
+  }
   // The car answers what it is asked with the brakes where the recording says it did.
   const std::size_t brk = r.out.find("ACC_BRAKING agrees on ");
   ASSERT_NE(brk, std::string::npos) << r.out;
