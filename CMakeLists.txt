@@ -12,8 +12,23 @@ endif()
 option(SAIL_WERROR "Treat warnings as errors" OFF)
 option(SAIL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SAIL_BENCHMARKS "Build the Google Benchmark programs" ON)
+# The Pi runs the firmware and sail-can only. A cross build (cmake/toolchains/) leaves out
+# what only the bench PC runs: the fits (Ceres), the VSL feed's store and server (SQLite,
+# cpp-httplib), their programs, sail-plant, the fuzz and qemu tests.
+if(CMAKE_CROSSCOMPILING)
+  set(sail_host_parts_default OFF)
+else()
+  set(sail_host_parts_default ON)
+endif()
+option(SAIL_HOST_PARTS "Build the bench PC's parts (fits, VSL store and server, their programs)" ${sail_host_parts_default})
 
 add_compile_options(-Wall -Wextra)
+# No fused multiply-add where the source has a multiply and an add: GCC contracts them by
+# default in C++ (-ffp-contract=fast) wherever the target has FMA, which aarch64 always
+# has and baseline x86-64 has not, so the Pi's firmware would round differently from the
+# bench's (seen: the codec's exact check of raw * factor + offset against its reference
+# failed on aarch64). Off, both builds compute the same bits.
+add_compile_options(-ffp-contract=off)
 if(SAIL_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -40,20 +55,25 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 
-add_subdirectory(can)
-add_subdirectory(dbc)
-add_subdirectory(vehicle_model)
-add_subdirectory(firmware_shim)
-add_subdirectory(calibration)
-# Parts above the libraries (each folder is added when it exists, so parts land one by one):
-# vsl/ the VSL feed's store and snapshot builder; bench/ the closed-loop bench and its
-# analysis and reports.
-foreach(part vsl bench)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
-endforeach()
-add_subdirectory(tools)
+# Where `cmake --install` puts things: programs in bin/, the data their users read (DBCs,
+# the corridor table, scenarios, params, bands, firmware configs) in share/sail/.
+include(GNUInstallDirs)
+set(SAIL_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/sail)
+
+# The parts, each below the ones it uses: dependencies only run downwards.
+add_subdirectory(text)           # sail_text: JSON strings, short figures
+add_subdirectory(can)            # sail_can: the CAN kit
+add_subdirectory(dbc)            # the DBCs the bench ships, compiled in
+add_subdirectory(corridor)       # sail_corridor: the I-24 corridor table and its parser
+add_subdirectory(vehicle_model)  # sail_vehicle_model: the plant
+add_subdirectory(firmware)       # sail_firmware_core and its shell sail_firmware
+if(SAIL_HOST_PARTS)
+  add_subdirectory(calibration)  # sail_calibration: the plant and controller fits
+endif()
+add_subdirectory(vsl)            # sail_vsl, sail_vsl_store, sail_vsl_server: the VSL feed
+add_subdirectory(bench)          # sail_bench: the closed-loop bench
+add_subdirectory(tools)          # the programs
+add_subdirectory(firmware/packaging)  # the Pi's Debian package (cpack -G DEB)
 
 enable_testing()
 add_subdirectory(tests)

@@ -7,3 +7,5 @@ add_library(sail_calibration src/drive.cpp src/plant_fit.cpp src/controller_fit.
 target_include_directories(sail_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sail_calibration PUBLIC sail_can sail_vehicle_model
   PRIVATE sail_firmware_core sail_firmware_dbc nlohmann_json::nlohmann_json Ceres::ceres)
+
+install(DIRECTORY params/ DESTINATION ${SAIL_INSTALL_DATADIR}/params FILES_MATCHING PATTERN "*.json")

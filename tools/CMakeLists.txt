@@ -1,17 +1,12 @@
-add_executable(sail-can sail-can/main.cpp)
-target_link_libraries(sail-can PRIVATE sail_can CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(sail-can PRIVATE SAIL_VERSION="${PROJECT_VERSION}")
+# cli/: sail_cli, the plumbing the programs' mains share.
+add_subdirectory(cli)
 
-add_executable(sail-plant sail-plant/main.cpp)
-# libcurl: --vsl-url posts the traffic operations' postings to sail-vsl (the program only;
-# the vehicle_model library stays free of I/O).
-find_package(CURL REQUIRED)
-target_link_libraries(sail-plant PRIVATE sail_vehicle_model CLI11::CLI11 CURL::libcurl Threads::Threads)
-target_compile_definitions(sail-plant PRIVATE SAIL_VERSION="${PROJECT_VERSION}")
-
-# The other programs each bring their own CMakeLists.txt in their folder.
-foreach(tool sail-firmware sail-vsl sail-bench sail-calibrate)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
-    add_subdirectory(${tool})
-  endif()
-endforeach()
+# One folder a program, each with its CMakeLists.txt (and its install rule).
+add_subdirectory(sail-can)
+add_subdirectory(sail-firmware)
+add_subdirectory(sail-bench)
+if(SAIL_HOST_PARTS)
+  add_subdirectory(sail-plant)
+  add_subdirectory(sail-vsl)
+  add_subdirectory(sail-calibrate)
+endif()

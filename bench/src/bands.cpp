@@ -23,11 +23,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <optional>
 #include <stdexcept>
 
 #include "sail/bench/analysis.hpp"
+#include "sail/text/number.hpp"
 
 namespace sail::bench {
 
@@ -36,17 +36,7 @@ namespace {
 using nlohmann::json;
 
 // Short decimal for messages: up to four decimals, trailing zeros dropped (12.5, 3, 4.347).
-std::string fmt(double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.4f", x);
-  std::string s = buf;
-  if (s.find('.') != std::string::npos) {
-    while (s.back() == '0') s.pop_back();
-    if (s.back() == '.') s.pop_back();
-  }
-  if (s == "-0") s = "0";
-  return s;
-}
+std::string fmt(double x) { return text::trimmed_fixed(x, 4); }
 
 std::string fmt(const json& v) {
   if (v.is_number()) return fmt(v.get<double>());

@@ -12,7 +12,7 @@
 #include "sail/can/integrity.hpp"
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
-#include "sail/firmware/corridor.hpp"
+#include "sail/corridor/corridor.hpp"
 
 namespace sail::bench {
 
@@ -51,15 +51,15 @@ struct Plan {
   }
 
   Plan() {
-    car = &fw::project_codec();
-    tel = &fw::telemetry_codec();
+    car = &firmware::project_codec();
+    tel = &firmware::telemetry_codec();
     speed = must(*car, kSpeedId);
     pcm = must(*car, kPcmCruiseId);
     brake = must(*car, kBrakeModuleId);
     acc = must(*car, kAccControlId);
-    state = must(*tel, fw::kTelemetryStateId);
-    tspeed = must(*tel, fw::kTelemetrySpeedId);
-    accel = must(*tel, fw::kTelemetryAccelId);
+    state = must(*tel, firmware::kTelemetryStateId);
+    tspeed = must(*tel, firmware::kTelemetrySpeedId);
+    accel = must(*tel, firmware::kTelemetryAccelId);
     speed_v = must(speed, "SPEED");
     pcm_active = must(pcm, "CRUISE_ACTIVE");
     pcm_gas_released = must(pcm, "GAS_RELEASED");
@@ -226,7 +226,7 @@ void SampleBuilder::add(const can::Frame& f) {
         ++stats_.acc_frames;
       }
       break;
-    case fw::kTelemetryStateId:
+    case firmware::kTelemetryStateId:
       if (decode(*p.tel, *p.state)) {
         allowed_ = v[p.st_allowed] != 0;
         in_corridor_ = v[p.st_corridor] != 0;
@@ -238,14 +238,14 @@ void SampleBuilder::add(const can::Frame& f) {
         ++stats_.telemetry_frames;
       }
       break;
-    case fw::kTelemetrySpeedId:
+    case firmware::kTelemetrySpeedId:
       if (decode(*p.tel, *p.tspeed)) {
         v_gr_ = v[p.sp_vgr];
         ramp_ = v[p.sp_ramp];
         ++stats_.telemetry_frames;
       }
       break;
-    case fw::kTelemetryAccelId:
+    case firmware::kTelemetryAccelId:
       if (decode(*p.tel, *p.accel)) {
         u_nom_ = v[p.ac_nom];
         u_safe_ = raw[p.ac_safe] == kUSafeNoneRaw ? INFINITY : v[p.ac_safe];
@@ -290,11 +290,7 @@ std::vector<Sample> samples_from_frames(const std::vector<can::Frame>& frames, c
   return samples;
 }
 
-std::vector<Gantry> corridor_gantries() {
-  std::vector<Gantry> out;
-  for (const auto& g : fw::Corridor::embedded().gantries()) out.push_back({g.id, g.mile_marker});
-  return out;
-}
+std::vector<Gantry> corridor_gantries() { return corridor::embedded().gantries; }
 
 ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& o) {
   namespace fs = std::filesystem;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "sail/bench/report.hpp"
+#include "sail/text/number.hpp"
 
 namespace sail::bench {
 
@@ -26,15 +27,7 @@ std::string num(double x, const char* format = "%.1f") {
 // Tick and table figures: up to `decimals` decimals, trailing zeros dropped.
 std::string figure(double x, int decimals = 2) {
   if (!std::isfinite(x)) return "&#8211;";  // en dash: no value
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, x);
-  std::string s = buf;
-  if (s.find('.') != std::string::npos) {
-    while (s.back() == '0') s.pop_back();
-    if (s.back() == '.') s.pop_back();
-  }
-  if (s == "-0") s = "0";
-  return s;
+  return text::trimmed_fixed(x, decimals);
 }
 
 std::string escape(const std::string& text) {

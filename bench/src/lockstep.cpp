@@ -12,7 +12,7 @@
 
 #include "heap.hpp"
 #include "sail/can/log.hpp"
-#include "sail/firmware/embedded.hpp"
+#include "sail/corridor/corridor.hpp"
 #include "sail/firmware/firmware.hpp"
 #include "sail/firmware/vsl_record.hpp"
 #include "sail/vehicle_model/nmea.hpp"
@@ -31,22 +31,22 @@ std::string read_file(const std::string& path, const char* what) {
   return ss.str();
 }
 
-fw::FirmwareConfig firmware_config(const LockstepOptions& o) {
+firmware::FirmwareConfig firmware_config(const LockstepOptions& o) {
   if (!o.firmware_config_path.empty()) {
     try {
-      return fw::FirmwareConfig::from_text(read_file(o.firmware_config_path, "firmware config"));
+      return firmware::FirmwareConfig::from_text(read_file(o.firmware_config_path, "firmware config"));
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(o.firmware_config_path + ": " + e.what());
     }
   }
-  if (!o.firmware_config_text.empty()) return fw::FirmwareConfig::from_text(o.firmware_config_text);
-  return fw::FirmwareConfig{};
+  if (!o.firmware_config_text.empty()) return firmware::FirmwareConfig::from_text(o.firmware_config_text);
+  return firmware::FirmwareConfig{};
 }
 
-// The VSL feed's gantries from the corridor table the firmware also carries (parsed once:
+// The VSL feed's gantries from the corridor table the firmware also carries (built once:
 // sweeps run many short scenarios, and parsing cost as much as a minute of driving).
 const std::vector<vsl::Gantry>& feed_gantries() {
-  static const std::vector<vsl::Gantry> gantries = vsl::parse_corridor_json(fw::i24_corridor_text());
+  static const std::vector<vsl::Gantry> gantries = vsl::feed_gantries(corridor::embedded());
   return gantries;
 }
 
@@ -59,7 +59,7 @@ void write_sentence(std::ostream& out, std::int64_t t_ns, std::string_view sente
   out << stamp << sentence << '\n';
 }
 
-ControlMode control_mode(const fw::Telemetry& t) {
+ControlMode control_mode(const firmware::Telemetry& t) {
   if (!t.controls_allowed) return ControlMode::off;
   return t.cbf_active ? ControlMode::cbf : ControlMode::nominal;
 }
@@ -74,18 +74,18 @@ struct PendingFetch {
 
 LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& rec) {
   keep_heap_mapped();  // see heap.hpp
-  vm::Scenario scenario = vm::load_scenario(o.scenario_path);
+  vehicle_model::Scenario scenario = vehicle_model::load_scenario(o.scenario_path);
   if (o.seed) scenario.seed = *o.seed;
   if (o.duration_s) {
     if (!(*o.duration_s > 0)) throw std::invalid_argument("duration must be > 0 s");
     scenario.duration_s = *o.duration_s;
   }
-  vm::VehicleParams params = vm::params_for(scenario, o.params_path);
-  for (const auto& [key, value] : o.set_params) vm::set_param(params, key, value, "set_params");
+  vehicle_model::VehicleParams params = vehicle_model::params_for(scenario, o.params_path);
+  for (const auto& [key, value] : o.set_params) vehicle_model::set_param(params, key, value, "set_params");
   std::string result_config_json;
-  fw::Firmware firmware(firmware_config(o));
+  firmware::Firmware firmware(firmware_config(o));
   result_config_json = firmware.config().to_json().dump();
-  vm::Plant plant(scenario, params, vm::default_route(), o.epoch_ns);
+  vehicle_model::Plant plant(scenario, params, vehicle_model::default_route(), o.epoch_ns);
 
   vsl::PostingLog feed(feed_gantries(), vsl::PostingRules{});
   const std::int64_t snapshot_period_ns = static_cast<std::int64_t>(std::llround(o.snapshot_period_s * 1e9));
@@ -102,7 +102,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   // A schedule's postings at t = 0 are on the gantries when the run starts (the plant's
   // traffic operations hand them out at their first 10 Hz step, after the feed's first
   // build); the plant's copy of them later changes nothing.
-  if (scenario.vsl.mode == vm::VslSpec::Mode::schedule)
+  if (scenario.vsl.mode == vehicle_model::VslSpec::Mode::schedule)
     for (const auto& p : scenario.vsl.schedule)
       if (p.t_s <= 0) {
         try {
@@ -117,12 +117,12 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   result.run.scenario = scenario.name;
   result.run.seed = scenario.seed;
   result.run.mode = "lockstep";
-  for (const auto& g : fw::Corridor::embedded().gantries()) result.gantries.push_back({g.id, g.mile_marker});
+  result.gantries = corridor::embedded().gantries;
 
   // The bus of one plant step: the car's frames and the firmware's, written in time order.
   std::vector<can::Frame> step_frames;
   const can::BusName bus_name(o.bus_name);
-  fw::FirmwareOutputs out;
+  firmware::FirmwareOutputs out;
   bool started = false;
   std::size_t next_frame = 0;  // plant frames of this step not yet given to the firmware
   struct SentenceSpan {
@@ -136,7 +136,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   auto answer_fetch = [&]() {
     const PendingFetch pf = fetches.front();
     fetches.erase(fetches.begin());
-    fw::VslResponse r;
+    firmware::VslResponse r;
     r.id = pf.id;
     if (firmware_has_version == snapshot_version) {
       r.http_status = 304;  // If-None-Match with the current ETag
@@ -147,12 +147,12 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
       firmware_has_version = snapshot_version;
       ++result.vsl_snapshots;
     }
-    if (rec.vsl) *rec.vsl << fw::vsl_record_line(r, pf.due_ns, fw::VslBodyKind::json) << '\n';  // the feed's JSON
+    if (rec.vsl) *rec.vsl << firmware::vsl_record_line(r, pf.due_ns, firmware::VslBodyKind::json) << '\n';  // the feed's JSON
     firmware.on_vsl_response(r, pf.due_ns);
   };
 
-  while (plant.end() == vm::PlantEnd::running) {
-    const vm::PlantStep& ps = plant.step();
+  while (plant.end() == vehicle_model::PlantEnd::running) {
+    const vehicle_model::PlantStep& ps = plant.step();
     const std::int64_t now = plant.bus_time_ns();
     step_frames.clear();
 
@@ -179,10 +179,10 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     sentences.clear();
     for (const auto& fix : ps.fixes) {
       std::size_t start = sentence_text.size();
-      vm::append_rmc(sentence_text, fix);
+      vehicle_model::append_rmc(sentence_text, fix);
       sentences.push_back({fix.utc_ns, start, sentence_text.size() - start - 2});  // without CR LF
       start = sentence_text.size();
-      vm::append_gga(sentence_text, fix);
+      vehicle_model::append_gga(sentence_text, fix);
       sentences.push_back({fix.utc_ns, start, sentence_text.size() - start - 2});
     }
     std::size_t next_sentence = 0;
@@ -248,9 +248,9 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     result.frames += ps.frames.size();
 
     // The 10 Hz series: the plant's truth and the firmware's state at the same instant.
-    const vm::PlantState& st = plant.state();
+    const vehicle_model::PlantState& st = plant.state();
     if (std::llround(st.t_s * 100.0) % 10 == 0) {
-      const fw::Telemetry t = firmware.telemetry(now);
+      const firmware::Telemetry t = firmware.telemetry(now);
       Sample s;
       s.t_s = st.t_s;
       s.mile_marker = st.mile_marker;
@@ -268,15 +268,15 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
       s.engaged = t.controls_allowed;
       s.in_corridor = t.in_corridor;
       s.cbf_active = t.cbf_active && t.controls_allowed;
-      s.driver_intervened = st.driver_driving || st.cruise != vm::CruiseMode::engaged;
-      s.collision = plant.end() == vm::PlantEnd::collision;
+      s.driver_intervened = st.driver_driving || st.cruise != vehicle_model::CruiseMode::engaged;
+      s.collision = plant.end() == vehicle_model::PlantEnd::collision;
       s.time_gap_s = st.lead_gap_m && st.v_mps > 0.1 ? *st.lead_gap_m / st.v_mps : kNaN;
       result.samples.push_back(s);
     }
   }
 
   result.end_reason = plant.end_reason();
-  result.collision = plant.end() == vm::PlantEnd::collision;
+  result.collision = plant.end() == vehicle_model::PlantEnd::collision;
   result.run.simulated_s = plant.time_s();
   AnalysisConfig cfg = o.analysis;
   if (cfg.gantry_mile_markers.empty()) cfg.gantry_mile_markers = gantry_mile_markers(result.gantries);

@@ -322,7 +322,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     throw std::invalid_argument("bus must be udp or socketcan:IFACE, not " + o.bus);
   const std::string iface = socketcan ? o.bus.substr(10) : "";
 
-  vm::Scenario scenario = vm::load_scenario(o.scenario_path);
+  vehicle_model::Scenario scenario = vehicle_model::load_scenario(o.scenario_path);
   fs::create_directories(dir / "logs");
   TempState state;
   auto say = [&](const std::string& what) {
@@ -369,7 +369,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   // lockstep's feed; else the first snapshot period (15 s) shows the corridor's 70 mph
   // defaults and step_up starts by speeding up to 70 mph. The plant posts them again at
   // t = 0; a repeated posting changes nothing.
-  if (scenario.vsl.mode == vm::VslSpec::Mode::schedule)
+  if (scenario.vsl.mode == vehicle_model::VslSpec::Mode::schedule)
     for (const auto& p : scenario.vsl.schedule) {
       if (p.t_s > 0) continue;
       ChildProcess post("sail-vsl post",

@@ -17,8 +17,8 @@ namespace {
 constexpr std::uint32_t kAccControlId = 0x343;
 
 bool firmware_output(const can::Frame& f) {
-  return !f.extended && (f.id == kAccControlId || f.id == fw::kTelemetryStateId || f.id == fw::kTelemetrySpeedId ||
-                         f.id == fw::kTelemetryAccelId);
+  return !f.extended && (f.id == kAccControlId || f.id == firmware::kTelemetryStateId || f.id == firmware::kTelemetrySpeedId ||
+                         f.id == firmware::kTelemetryAccelId);
 }
 
 struct TimedLine {
@@ -52,17 +52,17 @@ std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
   return out;
 }
 
-std::vector<fw::VslRecord> read_vsl(const std::filesystem::path& path) {
+std::vector<firmware::VslRecord> read_vsl(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path.string());
-  std::vector<fw::VslRecord> out;
+  std::vector<firmware::VslRecord> out;
   std::string line;
   std::size_t n = 0;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty()) continue;
     try {
-      out.push_back(fw::parse_vsl_record_line(line));
+      out.push_back(firmware::parse_vsl_record_line(line));
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": " + e.what());
     }
@@ -87,7 +87,7 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
     }
   }
   const std::vector<TimedLine> sentences = o.gps ? read_gps(*o.gps) : std::vector<TimedLine>{};
-  const std::vector<fw::VslRecord> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<fw::VslRecord>{};
+  const std::vector<firmware::VslRecord> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<firmware::VslRecord>{};
   if (recorded.empty() && !o.start_ns) throw std::runtime_error(o.bus_log.string() + ": no ACC_CONTROL frames to replay against");
 
   ReplayResult result;
@@ -96,8 +96,8 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   result.inputs_sentences = sentences.size();
   result.inputs_vsl = responses.size();
 
-  fw::Firmware firmware(o.firmware_config_text.empty() ? fw::FirmwareConfig{}
-                                                       : fw::FirmwareConfig::from_text(o.firmware_config_text));
+  firmware::Firmware firmware(o.firmware_config_text.empty() ? firmware::FirmwareConfig{}
+                                                       : firmware::FirmwareConfig::from_text(o.firmware_config_text));
   const std::int64_t start = o.start_ns.value_or(recorded.front().t_ns);
   std::int64_t end = start;
   if (!inputs.empty()) end = std::max(end, inputs.back().t_ns);
@@ -125,7 +125,7 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   };
 
   std::vector<can::Frame> replayed;
-  fw::FirmwareOutputs out;
+  firmware::FirmwareOutputs out;
   std::unique_ptr<can::LogWriter> writer;
   if (o.out) writer = can::open_log_writer(o.out->string(), can::LogFormat::candump);
   const can::BusName bus = inputs.empty() ? can::BusName("can0") : inputs.front().bus;
@@ -153,7 +153,7 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   }
 
   // The diff: per signal max error over the common frames, and the first divergence.
-  const can::Codec& codec = fw::project_codec();
+  const can::Codec& codec = firmware::project_codec();
   const can::CompiledMessage* acc = codec.find("ACC_CONTROL");
   if (!acc) throw std::logic_error("the project DBC has no ACC_CONTROL");
   for (std::size_t k = 0; k < acc->size(); ++k) result.signals.push_back({acc->signal(k).name, 0.0});

@@ -141,11 +141,11 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
           var.params_path = p.string();
         } else if (k == "set_params") {
           if (!val.is_object() || val.empty()) bad(where + ".set_params", "expected an object {coefficient: value, ...}");
-          vm::VehicleParams scratch = vm::default_params();
+          vehicle_model::VehicleParams scratch = vehicle_model::default_params();
           for (const auto& [key, x] : val.items()) {
             if (!x.is_number()) bad(where + ".set_params." + key, std::string("expected a number, got ") + x.type_name());
             // Checked here so a bad key stops the sweep before any job runs.
-            vm::set_param(scratch, key, x.get<double>(), where + ".set_params");
+            vehicle_model::set_param(scratch, key, x.get<double>(), where + ".set_params");
             var.set_params.emplace_back(key, x.get<double>());
           }
         } else {

@@ -19,7 +19,7 @@
 #include "sail/firmware/lead.hpp"
 #include "sail/vehicle_model/car_can.hpp"
 
-namespace sail::cal {
+namespace sail::calibration {
 
 namespace {
 
@@ -60,7 +60,7 @@ const TelemetryPlan& telemetry_plan() {
 
 // The car's messages the stock-ACC view reads (the project DBC).
 struct CarPlan {
-  std::shared_ptr<const can::Codec> codec = vm::project_codec();
+  std::shared_ptr<const can::Codec> codec = vehicle_model::project_codec();
   const can::CompiledMessage *acc = must(*codec, 0x343), *speed = must(*codec, 0xB4), *pcm = must(*codec, 0x1D2),
                              *brake = must(*codec, 0x226), *dsu = must(*codec, 0x365), *track0 = must(*codec, 0x180);
   int accel_cmd = must(acc, "ACCEL_CMD"), v = must(speed, "SPEED"), active = must(pcm, "CRUISE_ACTIVE"),
@@ -519,18 +519,18 @@ void AccLogBuilder::add(const can::Frame& f) {
       ++skips.no_lead;
       return;
     }
-    // The association the firmware makes (fw::LeadSelector, can_to_ros'), on held tracks.
-    fw::LeadConfig lc;
+    // The association the firmware makes (firmware::LeadSelector, can_to_ros'), on held tracks.
+    firmware::LeadConfig lc;
     lc.no_lead_distance_m = o_.no_lead_distance_m;
     lc.match_tolerance_m = o_.match_tolerance_m;
     lc.max_lateral_m = o_.max_lateral_m;
     lc.track_stale_s = o_.max_track_age_s;
-    std::array<fw::RadarTrack, fw::kRadarTracks> held{};
+    std::array<firmware::RadarTrack, firmware::kRadarTracks> held{};
     for (std::size_t i = 0; i < held.size(); ++i) {
       const Track& tr = tracks_[i];
-      held[i] = fw::RadarTrack{tr.long_m, tr.lat_m, tr.rel_mps, tr.valid, t - tr.t};
+      held[i] = firmware::RadarTrack{tr.long_m, tr.lat_m, tr.rel_mps, tr.valid, t - tr.t};
     }
-    const fw::LeadOutputs lead = fw::LeadSelector(lc).step(fw::LeadInputs{lead_->second, &held, speed_->second});
+    const firmware::LeadOutputs lead = firmware::LeadSelector(lc).step(firmware::LeadInputs{lead_->second, &held, speed_->second});
     if (lead.track < 0 || !lead.lead) {
       ++skips.no_track;
       return;
@@ -662,4 +662,4 @@ ControllerModel detect_model(const ControllerLog& log) {
                               " frame with a good checksum: neither controller can be fitted");
 }
 
-}  // namespace sail::cal
+}  // namespace sail::calibration

@@ -9,7 +9,7 @@
 #include "sail/can/log.hpp"
 #include "sail/vehicle_model/car_can.hpp"
 
-namespace sail::cal {
+namespace sail::calibration {
 
 namespace {
 
@@ -20,7 +20,7 @@ constexpr std::uint32_t kAccControlId = 0x343;   // ACC_CONTROL (835)
 constexpr double kKmhToMps = 1.0 / 3.6;
 
 struct Plan {
-  std::shared_ptr<const can::Codec> codec = vm::project_codec();
+  std::shared_ptr<const can::Codec> codec = vehicle_model::project_codec();
   const can::CompiledMessage *speed, *pcm, *brake, *acc;
   int speed_v, active, gas_released, brake_pressed, accel_cmd, release, accel_net, acc_braking;
   // Which of them carry the Toyota checksum in their last byte (a CHECKSUM signal).
@@ -159,4 +159,4 @@ Drive read_drive(const std::string& path, const DriveOptions& options) {
   return d;
 }
 
-}  // namespace sail::cal
+}  // namespace sail::calibration

@@ -8,9 +8,9 @@
 
 #include <ceres/ceres.h>
 
-#include "sail/vehicle_model/dynamics.hpp"
+#include "sail/vehicle_model/internal/dynamics.hpp"
 
-namespace sail::cal {
+namespace sail::calibration {
 
 namespace {
 
@@ -20,7 +20,7 @@ constexpr int kCoef = static_cast<int>(kFittableCoefficients.size());
 constexpr double kLookbackS = 4.5;
 
 template <typename T>
-T& coefficient(vm::VehicleParamsT<T>& p, int which) {
+T& coefficient(vehicle_model::VehicleParamsT<T>& p, int which) {
   switch (which) {
     case 0: return p.actuator_dead_time_s;
     case 1: return p.powertrain_tau_s;
@@ -41,7 +41,7 @@ constexpr int kReleaseDelay = 7;
 // A speed sensor that reads 0 below floor (the RAV4's SPEED does below about 0.37 m/s).
 template <typename T>
 T as_reported(const T& v, double floor) {
-  return vm::value_of(v) < floor ? T(0.0) : v;
+  return vehicle_model::value_of(v) < floor ? T(0.0) : v;
 }
 
 // One multiple-shooting window: the commands that act on it and the speeds it is fitted to.
@@ -182,27 +182,27 @@ std::vector<Window> make_windows(const Drive& drive, const PlantFitOptions& o) {
 // The window's commands are the ACC's: net accelerations the PCM compensates road load for
 // (DynamicsInput::net_command), held at standstill like StandstillHold does.
 template <typename T, typename Visit>
-void run_window(const Window& w, const vm::VehicleParamsT<T>& p, const T& v_sim, Visit&& visit) {
-  vm::DynamicsState<T> st;
+void run_window(const Window& w, const vehicle_model::VehicleParamsT<T>& p, const T& v_sim, Visit&& visit) {
+  vehicle_model::DynamicsState<T> st;
   st.t = w.t_sim;
-  st.v = vm::tmax(v_sim, T(0.0));
-  st.history = vm::CommandHistory<T>(T(w.u_before));
-  const double delay = vm::value_of(p.standstill_release_delay_s);
+  st.v = vehicle_model::tmax(v_sim, T(0.0));
+  st.history = vehicle_model::CommandHistory<T>(T(w.u_before));
+  const double delay = vehicle_model::value_of(p.standstill_release_delay_s);
   double u0 = w.u_before;
   held_commands(w, delay, [&](double t, double u) {
     st.history.hold(t, T(u));
     if (t <= w.t_sim) u0 = u;
   });
   const T& c = p.coast_threshold_mps2;
-  const T w0 = vm::pcm_gain(p, st.v) * T(u0) + vm::pcm_compensation(p, st.v);
-  st.a_pt = vm::tmax(w0, c);
-  st.a_br = vm::tmin(vm::tmax(T(w0 - c), T(-p.max_brake_decel_mps2)), T(0.0));
-  vm::DynamicsInput<T> in;
+  const T w0 = vehicle_model::pcm_gain(p, st.v) * T(u0) + vehicle_model::pcm_compensation(p, st.v);
+  st.a_pt = vehicle_model::tmax(w0, c);
+  st.a_br = vehicle_model::tmin(vehicle_model::tmax(T(w0 - c), T(-p.max_brake_decel_mps2)), T(0.0));
+  vehicle_model::DynamicsInput<T> in;
   in.command_in_history = true;
   in.net_command = true;
   for (std::size_t k = 0; k < w.samples.size(); ++k) {
     const double target = w.samples[k].t_s;
-    while (target - st.t > 1e-12) vm::advance(st, in, p, std::min(w.max_step_s, target - st.t));
+    while (target - st.t > 1e-12) vehicle_model::advance(st, in, p, std::min(w.max_step_s, target - st.t));
     visit(k, st);
   }
 }
@@ -212,18 +212,18 @@ void run_window(const Window& w, const vm::VehicleParamsT<T>& p, const T& v_sim,
 // sample period: one dynamics call is exact for the lags at any length, but its speed
 // carries an error of order dt^3 where the forcing varies.
 template <typename T>
-void window_residuals(const Window& w, const vm::VehicleParamsT<T>& p, const T& v_sim, T* residuals) {
-  run_window(w, p, v_sim, [&](std::size_t k, const vm::DynamicsState<T>& st) {
+void window_residuals(const Window& w, const vehicle_model::VehicleParamsT<T>& p, const T& v_sim, T* residuals) {
+  run_window(w, p, v_sim, [&](std::size_t k, const vehicle_model::DynamicsState<T>& st) {
     residuals[k] = as_reported(st.v, w.speed_floor) - T(w.samples[k].v_mps);
   });
 }
 
 struct WindowCost {
   const Window* window;
-  vm::VehicleParams base;
+  vehicle_model::VehicleParams base;
   template <typename T>
   bool operator()(const T* coef, const T* init, T* residuals) const {
-    vm::VehicleParamsT<T> p = vm::params_cast<T>(base);
+    vehicle_model::VehicleParamsT<T> p = vehicle_model::params_cast<T>(base);
     for (int i = 0; i < kCoef; ++i) coefficient(p, i) = coef[i];
     window_residuals(*window, p, init[0], residuals);
     return true;
@@ -281,7 +281,7 @@ struct Solved {
   std::array<double, kCoef * kCoef> cov{};
 };
 
-Solved solve(const std::vector<Window>& windows, const vm::VehicleParams& base, std::array<double, kCoef>& coef,
+Solved solve(const std::vector<Window>& windows, const vehicle_model::VehicleParams& base, std::array<double, kCoef>& coef,
              const std::vector<int>& fitted, const PlantFitOptions& options, bool covariance_wanted) {
   std::vector<double> v_sim(windows.size());
   ceres::Problem problem;
@@ -305,7 +305,7 @@ Solved solve(const std::vector<Window>& windows, const vm::VehicleParams& base, 
     if (!constant.empty()) problem.SetManifold(coef.data(), new ceres::SubsetManifold(kCoef, constant));
     for (int i : fitted) {
       if (i == kReleaseDelay) continue;  // held on Jets; profiled
-      const vm::ParamSpec* spec = vm::find_param_spec(kFittableCoefficients[static_cast<std::size_t>(i)]);
+      const vehicle_model::ParamSpec* spec = vehicle_model::find_param_spec(kFittableCoefficients[static_cast<std::size_t>(i)]);
       problem.SetParameterLowerBound(coef.data(), i, spec->domain_min);
       problem.SetParameterUpperBound(coef.data(), i, spec->domain_max);
     }
@@ -332,7 +332,7 @@ Solved solve(const std::vector<Window>& windows, const vm::VehicleParams& base, 
   return out;
 }
 
-std::array<double, kCoef> coefficients_of(vm::VehicleParams p) {
+std::array<double, kCoef> coefficients_of(vehicle_model::VehicleParams p) {
   std::array<double, kCoef> c{};
   for (int i = 0; i < kCoef; ++i) c[static_cast<std::size_t>(i)] = coefficient(p, i);
   return c;
@@ -360,7 +360,7 @@ struct DelayProfile {
   double best = 0, halfwidth = 0;
 };
 
-DelayProfile profile_release_delay(const std::vector<Window>& windows, const vm::VehicleParams& base,
+DelayProfile profile_release_delay(const std::vector<Window>& windows, const vehicle_model::VehicleParams& base,
                                    const std::array<double, kCoef>& coef, const PlantFitOptions& options, double lo,
                                    double hi, double sigma2) {
   std::vector<Window> moving_off;
@@ -373,7 +373,7 @@ DelayProfile profile_release_delay(const std::vector<Window>& windows, const vm:
   for (int k = 0; k < n; ++k) {
     std::array<double, kCoef> c = coef;
     c[kReleaseDelay] = lo + (hi - lo) * k / (n - 1);
-    vm::VehicleParams p = base;
+    vehicle_model::VehicleParams p = base;
     coefficient(p, kReleaseDelay) = c[kReleaseDelay];
     costs.emplace_back(c[kReleaseDelay], 2.0 * solve(moving_off, p, c, {}, options, false).summary.final_cost);
   }
@@ -387,12 +387,12 @@ DelayProfile profile_release_delay(const std::vector<Window>& windows, const vm:
   return out;
 }
 
-PlantFitResult fit_windows(const std::vector<Window>& windows, const vm::VehicleParams& initial,
-                           const PlantFitOptions& options, const vm::ParamsDocument* initial_document) {
+PlantFitResult fit_windows(const std::vector<Window>& windows, const vehicle_model::VehicleParams& initial,
+                           const PlantFitOptions& options, const vehicle_model::ParamsDocument* initial_document) {
   const std::vector<int> fitted = fitted_indexes(options);
   check_windows(windows, options);
 
-  vm::VehicleParams p0 = initial;
+  vehicle_model::VehicleParams p0 = initial;
   std::array<double, kCoef> coef = coefficients_of(initial);
   // Where to start. A delay and a slower lag can stand in for each other, so the cost has
   // more than one valley in the dead time, and their basins are not nested (seen on a
@@ -405,9 +405,9 @@ PlantFitResult fit_windows(const std::vector<Window>& windows, const vm::Vehicle
   for (int i : fitted)
     if (i != 0 && i != 3 && i != 4 && i != kReleaseDelay) smooth.push_back(i);
   auto range_of = [&](int i) {
-    const vm::ParamSpec* spec = vm::find_param_spec(kFittableCoefficients[static_cast<std::size_t>(i)]);
+    const vehicle_model::ParamSpec* spec = vehicle_model::find_param_spec(kFittableCoefficients[static_cast<std::size_t>(i)]);
     if (initial_document) {
-      const vm::ParamMeta& m = initial_document->meta_of(spec->key);
+      const vehicle_model::ParamMeta& m = initial_document->meta_of(spec->key);
       return std::pair{m.min, m.max};
     }
     return std::pair{spec->default_min, spec->default_max};
@@ -434,7 +434,7 @@ PlantFitResult fit_windows(const std::vector<Window>& windows, const vm::Vehicle
   // would otherwise bend to absorb: profiled at the start, before they are fitted.
   const bool delay_fitted = std::find(fitted.begin(), fitted.end(), kReleaseDelay) != fitted.end();
   auto profile_delay = [&](double sigma2) {
-    vm::VehicleParams at = initial;
+    vehicle_model::VehicleParams at = initial;
     for (int i : fitted) coefficient(at, i) = coef[static_cast<std::size_t>(i)];
     const auto [lo, hi] = range_of(kReleaseDelay);
     return profile_release_delay(windows, at, coef, options, lo, hi, sigma2);
@@ -489,7 +489,7 @@ PlantFitResult fit_windows(const std::vector<Window>& windows, const vm::Vehicle
 
   for (int i : fitted) {
     const std::string_view key = kFittableCoefficients[static_cast<std::size_t>(i)];
-    const vm::ParamSpec* spec = vm::find_param_spec(key);
+    const vehicle_model::ParamSpec* spec = vehicle_model::find_param_spec(key);
     FittedCoefficient f;
     f.key = std::string(key);
     f.unit = std::string(spec->unit);
@@ -513,7 +513,7 @@ PlantFitResult fit_windows(const std::vector<Window>& windows, const vm::Vehicle
 
 }  // namespace
 
-double speed_rms(const Drive& drive, const vm::VehicleParams& params, const PlantFitOptions& options) {
+double speed_rms(const Drive& drive, const vehicle_model::VehicleParams& params, const PlantFitOptions& options) {
   fitted_indexes(options);  // the same option checks as a fit
   const std::vector<Window> windows = make_windows(drive, options);
   check_windows(windows, options);
@@ -521,13 +521,13 @@ double speed_rms(const Drive& drive, const vm::VehicleParams& params, const Plan
   return rms_of(solve(windows, params, coef, {}, options, false));
 }
 
-PlantFitResult fit_plant(const Drive& drive, const vm::VehicleParams& initial, const PlantFitOptions& options,
-                         const vm::ParamsDocument* initial_document) {
+PlantFitResult fit_plant(const Drive& drive, const vehicle_model::VehicleParams& initial, const PlantFitOptions& options,
+                         const vehicle_model::ParamsDocument* initial_document) {
   fitted_indexes(options);
   return fit_windows(make_windows(drive, options), initial, options, initial_document);
 }
 
-std::vector<WindowTrace> trace_windows(const Drive& drive, const vm::VehicleParams& params,
+std::vector<WindowTrace> trace_windows(const Drive& drive, const vehicle_model::VehicleParams& params,
                                        const PlantFitOptions& options) {
   fitted_indexes(options);
   const std::vector<Window> windows = make_windows(drive, options);
@@ -559,7 +559,7 @@ std::vector<WindowTrace> trace_windows(const Drive& drive, const vm::VehiclePara
     held_commands(w, delay, [&](double t, double u) { cmds.emplace_back(t, u); });
     std::size_t ci = 0, pi = 0;
     double u_now = w.u_before, ss = 0;
-    run_window(w, params, v0, [&](std::size_t k, const vm::DynamicsState<double>& st) {
+    run_window(w, params, v0, [&](std::size_t k, const vehicle_model::DynamicsState<double>& st) {
       WindowTrace::Sample s;
       s.t_s = w.samples[k].t_s;
       s.v_meas_mps = w.samples[k].v_mps;
@@ -567,7 +567,7 @@ std::vector<WindowTrace> trace_windows(const Drive& drive, const vm::VehiclePara
       s.a_sim_mps2 = st.a;
       while (ci < cmds.size() && cmds[ci].first <= s.t_s) u_now = cmds[ci++].second;
       s.cmd_mps2 = u_now;
-      s.accel_net_sim_mps2 = std::min(st.a_pt, vm::max_accel(params, st.v)) + st.a_br;
+      s.accel_net_sim_mps2 = std::min(st.a_pt, vehicle_model::max_accel(params, st.v)) + st.a_br;
       s.braking_sim = st.a_br < -0.01;
       while (pi < w.pcm.size() && w.pcm[pi].t_s <= s.t_s) ++pi;
       if (pi > 0) {
@@ -585,8 +585,8 @@ std::vector<WindowTrace> trace_windows(const Drive& drive, const vm::VehiclePara
   return out;
 }
 
-CrossValidation cross_validate(const Drive& drive, const vm::VehicleParams& initial, int folds,
-                               const PlantFitOptions& options, const vm::ParamsDocument* initial_document,
+CrossValidation cross_validate(const Drive& drive, const vehicle_model::VehicleParams& initial, int folds,
+                               const PlantFitOptions& options, const vehicle_model::ParamsDocument* initial_document,
                                void (*progress)(int, int)) {
   fitted_indexes(options);
   const std::vector<Window> windows = make_windows(drive, options);
@@ -639,4 +639,4 @@ CrossValidation cross_validate(const Drive& drive, const vm::VehicleParams& init
   return cv;
 }
 
-}  // namespace sail::cal
+}  // namespace sail::calibration

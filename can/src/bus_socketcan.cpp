@@ -74,7 +74,7 @@ std::string socket_error_message(std::string_view prefix, int err) {
   std::string p(prefix);
   if (err == EAFNOSUPPORT)
     return p + ": this kernel has no CAN support (AF_CAN: " + std::strerror(err) +
-           "); run it on a host with SocketCAN or in tests/vm";
+           "); run it on a host with SocketCAN or in tests/qemu";
   if (err == EPROTONOSUPPORT)
     return p + ": CAN_RAW is not available (" + std::strerror(err) + "); load it with `modprobe can-raw`";
   return p + ": socket(AF_CAN, SOCK_RAW, CAN_RAW): " + std::strerror(err);

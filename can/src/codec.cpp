@@ -161,7 +161,7 @@ std::uint64_t Codec::to_raw_bits(const SignalPlan& p, double physical, bool* sat
     if (saturated) *saturated = sat;
     return bits;
   }
-  physical = clamp_physical(p, physical, sat);
+  physical = internal::clamp_physical(p, physical, sat);
   std::uint64_t bits = 0;
   if (p.value_type == ValueType::float32) {
     bits = std::bit_cast<std::uint32_t>(static_cast<float>((physical - p.offset) / p.factor));

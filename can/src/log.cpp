@@ -1,5 +1,6 @@
 // Format names, detection and the reader/writer factories, plus the helpers the format
 // files share (log_internal.hpp).
+#include <chrono>
 #include <cstdio>
 #include <stdexcept>
 
@@ -270,29 +271,6 @@ std::optional<std::uint64_t> bus_number(const BusName& bus) {
 }
 
 namespace {
-// Howard Hinnant's civil calendar algorithms: exact for any year, no time zone.
-std::int64_t days_from_civil(std::int64_t y, unsigned m, unsigned d) {
-  y -= m <= 2;
-  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
-  const auto yoe = static_cast<unsigned>(y - era * 400);
-  const unsigned doy = (153 * (m > 2 ? m - 3 : m + 9) + 2) / 5 + d - 1;
-  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
-}
-
-void civil_from_days(std::int64_t z, std::int64_t& y, unsigned& m, unsigned& d) {
-  z += 719468;
-  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const auto doe = static_cast<unsigned>(z - era * 146097);
-  const unsigned yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  y = static_cast<std::int64_t>(yoe) + era * 400;
-  const unsigned doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const unsigned mp = (5 * doy + 2) / 153;
-  d = doy - (153 * mp + 2) / 5 + 1;
-  m = mp < 10 ? mp + 3 : mp - 9;
-  y += m <= 2;
-}
-
 constexpr const char* kMonths[] = {"Jan", "Feb", "Mar", "Apr", "May", "Jun",
                                    "Jul", "Aug", "Sep", "Oct", "Nov", "Dec"};
 constexpr const char* kWeekdays[] = {"Sun", "Mon", "Tue", "Wed", "Thu", "Fri", "Sat"};
@@ -335,22 +313,24 @@ std::optional<std::int64_t> parse_asc_date(std::string_view text) {
   std::uint64_t year = 0;
   // Nanoseconds since 1970 in an int64 reach 1677-09 to 2262-04: refuse years beyond.
   if (!parse_uint(next, year) || year < 1678 || year > 2261) return std::nullopt;
-  std::int64_t days = days_from_civil(static_cast<std::int64_t>(year), month, static_cast<unsigned>(day));
+  // Day 29 to 31 of a shorter month counts on into the next one: sys_days of y/m/1 plus the days.
+  const std::chrono::year_month_day date{std::chrono::year{static_cast<int>(year)}, std::chrono::month{month},
+                                         std::chrono::day{static_cast<unsigned>(day)}};
+  const std::int64_t days = std::chrono::sys_days{date}.time_since_epoch().count();
   std::int64_t secs = days * 86400 + static_cast<std::int64_t>(hh * 3600 + mm * 60);
   return secs * 1'000'000'000 + ss_ns;
 }
 
 std::string format_asc_date(std::int64_t seconds) {
-  std::int64_t days = seconds >= 0 ? seconds / 86400 : -((-seconds + 86399) / 86400);
-  std::int64_t sod = seconds - days * 86400;
-  std::int64_t y = 0;
-  unsigned m = 0, d = 0;
-  civil_from_days(days, y, m, d);
-  auto wd = static_cast<unsigned>(((days % 7) + 7 + 4) % 7);  // 1970-01-01 was a Thursday
+  const std::chrono::sys_seconds t{std::chrono::seconds{seconds}};
+  const auto day = std::chrono::floor<std::chrono::days>(t);
+  const std::chrono::year_month_day date{day};
+  const std::chrono::hh_mm_ss hms{t - day};
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%s %s %2u %02d:%02d:%02d %lld", kWeekdays[wd], kMonths[m - 1], d,
-                static_cast<int>(sod / 3600), static_cast<int>(sod / 60 % 60), static_cast<int>(sod % 60),
-                static_cast<long long>(y));
+  std::snprintf(buf, sizeof buf, "%s %s %2u %02d:%02d:%02d %lld", kWeekdays[std::chrono::weekday{day}.c_encoding()],
+                kMonths[unsigned{date.month()} - 1], unsigned{date.day()}, static_cast<int>(hms.hours().count()),
+                static_cast<int>(hms.minutes().count()), static_cast<int>(hms.seconds().count()),
+                static_cast<long long>(int{date.year()}));
   return buf;
 }
 

@@ -39,7 +39,7 @@ inline std::vector<Sample> morning_like_run() {
 // Westbound gantries every half mile like the feed's ids 41-74 (mm 53.19-70.33).
 inline std::vector<Gantry> half_mile_gantries() {
   std::vector<Gantry> g;
-  for (int id = 41; id <= 74; ++id) g.push_back(Gantry{id, 53.19 + (id - 41) * (70.33 - 53.19) / 33.0});
+  for (int id = 41; id <= 74; ++id) g.push_back(Gantry{.id = id, .mile_marker = 53.19 + (id - 41) * (70.33 - 53.19) / 33.0});
   return g;
 }
 

@@ -56,7 +56,7 @@ json bands_file(const std::string& name) {
 json repo_bands() { return bands_file("bands.json"); }
 
 // The repo's bands with i24_morning's rise and fall in the paper's bands (what
-// bands_paper_deployment.json gates the rises on; the falls are the too), so the
+// bands_paper_deployment.json gates the rises on; the paper's falls too), so the
 // machinery is tested on the paper's own figures.
 json paper_bands() {
   json b = repo_bands();

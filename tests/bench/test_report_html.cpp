@@ -28,7 +28,7 @@ std::string morning_html() {
   AnalysisConfig cfg;
   HtmlOptions opt;
   opt.gantries = test::half_mile_gantries();
-  opt.gantries.push_back(Gantry{99, 80.0});  // off the run: not drawn
+  opt.gantries.push_back(Gantry{.id = 99, .mile_marker = 80.0});  // off the run: not drawn
   cfg.gantry_mile_markers = gantry_mile_markers(opt.gantries);
   return make_report_html(morning_info(), analyse(samples, cfg), samples, opt);
 }
@@ -102,7 +102,7 @@ TEST(BenchReportHtml, OnlyTheSelectedGantriesAndLabelsThatFit) {
   const std::string label = "y=\"41.0\" text-anchor=\"middle\">";
   HtmlOptions opt;
   // 59 and 60 westbound; 20 an eastbound gantry at the same place; 58 close to 59.
-  opt.gantries = {{60, 69.97}, {59, 69.93}, {58, 69.929}, {20, 69.95}};
+  opt.gantries = {{.id = 60, .mile_marker = 69.97}, {.id = 59, .mile_marker = 69.93}, {.id = 58, .mile_marker = 69.929}, {.id = 20, .mile_marker = 69.95}};
   const std::string h = make_report_html(RunInfo{}, analyse(s), s, opt);
   EXPECT_EQ(count(h, "stroke=\"#9a9a9a\" stroke-width=\"1\"/>"), 2u);
   EXPECT_NE(h.find(label + "60</text>"), std::string::npos);

@@ -167,7 +167,7 @@ TEST(BenchReportJson, SameInputGivesTheSameBytesButWallTime) {
 }
 
 TEST(BenchReportJson, GantryTable) {
-  const auto m = gantry_mile_markers({{41, 53.19}, {74, 70.33}});
+  const auto m = gantry_mile_markers({{.id = 41, .mile_marker = 53.19}, {.id = 74, .mile_marker = 70.33}});
   EXPECT_EQ(m.size(), 2u);
   EXPECT_EQ(m.at(74), 70.33);
 }

@@ -8,7 +8,7 @@
 #include <map>
 
 #include "html_fixture.hpp"
-#include "integration/cli_util.hpp"
+#include "test_support.hpp"
 #include "sail/bench/report.hpp"
 
 #ifdef SAIL_HAVE_PNG

@@ -27,7 +27,7 @@ add_test(NAME bench_smoke
     ${CMAKE_SOURCE_DIR}/dbc/toyota_rav4_tss2.dbc ${CMAKE_CURRENT_BINARY_DIR}/smoke)
 set_tests_properties(bench_smoke PROPERTIES LABELS bench-smoke TIMEOUT 120)
 
-# Benchmarks of the parts above the libraries, each in its own file (firmware.cmake, ...).
-foreach(part firmware vsl bench)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
-endforeach()
+# The firmware loop's latency, the VSL feed and the closed loop, each in its own file.
+include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/vsl.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench.cmake)

@@ -45,7 +45,7 @@ double quantile(std::vector<double> v, double q) {
 }
 
 Frame speed_frame(double kph) {
-  const auto& c = sail::fw::project_codec();
+  const auto& c = sail::firmware::project_codec();
   auto r = c.encode("SPEED", {{"SPEED", kph}});
   sail::can::apply_checksum(r.frame, *c.find("SPEED"));
   return r.frame;
@@ -68,7 +68,7 @@ Result measure(const std::string& transport, int cycles, int priority) {
     car = sail::can::open_bus("udp://127.0.0.1:0");
     fw_uri = "udp://127.0.0.1:0?peer=" + car->uri().substr(6);
   }
-  sail::fw::FirmwareConfig cfg;
+  sail::firmware::FirmwareConfig cfg;
   cfg.telemetry_can = false;
   cfg.shutdown_cancel_s = 0;
   cfg.realtime_priority = priority;
@@ -81,10 +81,10 @@ Result measure(const std::string& transport, int cycles, int priority) {
   std::atomic<bool> stop{false};
   std::ostringstream quiet;
   std::thread fw([&] {
-    sail::fw::ShellOptions o;
+    sail::firmware::ShellOptions o;
     o.bus_uri = fw_uri;
     o.vsl_url = "none";
-    sail::fw::run_firmware(o, cfg, stop, quiet);
+    sail::firmware::run_firmware(o, cfg, stop, quiet);
   });
   sail::can::Clock& clock = car->clock();
   // A receiver thread stamps every ACC_CONTROL as it arrives (udp stamps at read time, so
@@ -140,12 +140,12 @@ Result measure(const std::string& transport, int cycles, int priority) {
 
 double core_step_ns() {
   using namespace std::chrono;
-  sail::fw::Firmware fw;
-  const auto& c = sail::fw::project_codec();
+  sail::firmware::Firmware fw;
+  const auto& c = sail::firmware::project_codec();
   auto pcm = c.encode("PCM_CRUISE", {{"CRUISE_STATE", 8.0}, {"GAS_RELEASED", 1.0}});
   sail::can::apply_checksum(pcm.frame, *c.find("PCM_CRUISE"));
   const Frame speed = speed_frame(90.0);
-  sail::fw::FirmwareOutputs out;
+  sail::firmware::FirmwareOutputs out;
   const int steps = 200000;
   const auto t0 = steady_clock::now();
   for (int k = 0; k < steps; ++k) {

@@ -1,6 +1,6 @@
 // The closed loop in lockstep: plant + firmware core + VSL feed, frames through the DBC
 // codec and snapshots through JSON. x_real_time = simulated seconds per wall second
-// (issue target: 10,000 for i24_morning on one core). BM_Sweep/threads runs the same four
+// (target: 10,000 for i24_morning on one core). BM_Sweep/threads runs the same four
 // jobs on 1 or 2 threads: jobs_per_s of the two gives the scaling (target 1.8x).
 #include <benchmark/benchmark.h>
 
@@ -15,7 +15,7 @@ using namespace sail;
 
 namespace {
 
-std::string scenario(const char* name) { return vm::scenarios_dir() + "/" + name + ".json"; }
+std::string scenario(const char* name) { return vehicle_model::scenarios_dir() + "/" + name + ".json"; }
 
 void BM_Lockstep(benchmark::State& state) {
   bench::LockstepOptions o;

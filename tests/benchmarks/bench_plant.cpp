@@ -5,7 +5,7 @@
 
 #include "sail/vehicle_model/plant.hpp"
 
-using namespace sail::vm;
+using namespace sail::vehicle_model;
 
 namespace {
 

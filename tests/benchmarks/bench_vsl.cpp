@@ -21,7 +21,7 @@ constexpr std::int64_t kNow = 1797066000 * kS;  // 2026-12-12T09:00:00Z
 constexpr int kPostings = 100'000;
 
 std::vector<Gantry> corridor() {
-  std::ifstream in(std::string(SAIL_SOURCE_DIR) + "/vehicle_model/data/i24_corridor.json");
+  std::ifstream in(std::string(SAIL_SOURCE_DIR) + "/corridor/data/i24_corridor.json");
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_corridor_json(ss.str());

@@ -2,7 +2,7 @@
 # The VSL feed's HTTP speed: wrk against `sail-vsl serve` (GET /vsl/current.json) and,
 # in the same run, against nginx serving the same snapshot bytes as a static file from
 # another loopback port. Prints requests/s, p50/p99 latency and the ratio, and checks the
-# issue's targets: at least half of nginx's requests/s, p99 under 10 ms at 64 connections.
+# targets: at least half of nginx's requests/s, p99 under 10 ms at 64 connections.
 #
 # Usage: tests/benchmarks/vsl_wrk.sh [BUILD_DIR]     (default: build)
 # Environment: DURATION (wrk seconds, default 10), CONNECTIONS (64), THREADS (2),

@@ -13,7 +13,7 @@
 #include "sail/can/integrity.hpp"
 #include "sail/firmware/firmware.hpp"
 
-namespace sail::fw::test {
+namespace sail::firmware::test {
 
 inline constexpr std::int64_t kMs = 1000000;
 inline constexpr std::int64_t kS = 1000000000;
@@ -117,4 +117,4 @@ inline std::map<std::string, double> decode(const can::Frame& f, const can::Code
   return out;
 }
 
-}  // namespace sail::fw::test
+}  // namespace sail::firmware::test

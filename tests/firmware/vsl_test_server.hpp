@@ -10,7 +10,7 @@
 #include <string>
 #include <thread>
 
-namespace sail::fw::test {
+namespace sail::firmware::test {
 
 class VslTestServer {
  public:
@@ -112,4 +112,4 @@ inline std::string snapshot(int mph74, int mph53 = 70) {
          std::to_string(mph53) + R"(, "triggered": false, "posted_at": null}]})";
 }
 
-}  // namespace sail::fw::test
+}  // namespace sail::firmware::test

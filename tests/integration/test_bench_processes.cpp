@@ -8,7 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "integration/cli_util.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace sail::test;

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "sail/can/log.hpp"
-#include "unit/log_test_util.hpp"
+#include "can/log_test_util.hpp"
 
 using namespace sail::can;
 using namespace sail::can::test;

@@ -7,7 +7,7 @@
 #include <vector>
 #include <cstdio>
 
-#include "cli_util.hpp"
+#include "test_support.hpp"
 
 namespace sail::test {
 namespace {
@@ -190,7 +190,7 @@ TEST_F(BenchRun, SettleToleranceIsAppliedRecordedAndKeptByReport) {
 // 1 Hz detection.
 TEST(SailBench, EventStartsOnTheStepScenarios) {
   TempDir d;
-  const std::string paper = " --firmware-config " + source("firmware_shim/configs/paper_deployment.json");
+  const std::string paper = " --firmware-config " + source("firmware/configs/paper_deployment.json");
   struct Case {
     const char* scenario;
     std::string options;
@@ -262,7 +262,7 @@ TEST(SailBench, EventStartsOnTheStepScenarios) {
 TEST(SailBench, EventStartsOnTheMorningDriveWithTheDeployedTiming) {
   TempDir d;
   const auto r = run(kBench + " run i24_morning --quiet --firmware-config " +
-                     source("firmware_shim/configs/paper_deployment.json") + " --out " + (d / "p"));
+                     source("firmware/configs/paper_deployment.json") + " --out " + (d / "p"));
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = read_json(d / "p/report.json");
   int gantry = 0, feed = 0;

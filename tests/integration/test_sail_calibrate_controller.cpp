@@ -6,7 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "cli_util.hpp"
+#include "test_support.hpp"
 
 namespace sail::test {
 namespace {

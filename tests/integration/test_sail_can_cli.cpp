@@ -3,7 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli_util.hpp"
+#include "test_support.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/log.hpp"
 

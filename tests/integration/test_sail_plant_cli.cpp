@@ -6,7 +6,7 @@
 
 #include <map>
 
-#include "cli_util.hpp"
+#include "test_support.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/log.hpp"
 

@@ -23,7 +23,7 @@ std::string write_file(const TempDir& d, const std::string& name, const std::str
   return d / name;
 }
 
-TEST(VslCli, HelpTeachesEachCommandAndUsageErrorsExit2) {
+TEST(VslIntegrationCli, HelpTeachesEachCommandAndUsageErrorsExit2) {
   auto h = run(kVsl + " --help");
   EXPECT_EQ(h.status, 0);
   for (const char* c : {"init", "serve", "post", "show", "replay", "import-postings", "export-postings", "Exit codes"})
@@ -42,13 +42,13 @@ TEST(VslCli, HelpTeachesEachCommandAndUsageErrorsExit2) {
   EXPECT_EQ(listen.err, "sail-vsl: --listen: expected HOST:PORT, got \"localhost\"\n");
 }
 
-TEST(VslCli, InitShowPostExportImport) {
+TEST(VslIntegrationCli, InitShowPostExportImport) {
   TempDir d;
   std::string db = d / "vsl.db";
   auto init = run(kVsl + " init --db " + db);
   ASSERT_EQ(init.status, 0) << init.err;
   EXPECT_EQ(init.err, "sail-vsl: initialised " + db + ": schema version 2, 67 gantries from " +
-                          source("vehicle_model/data/i24_corridor.json") + " (default 70 mph), 0 postings\n");
+                          source("corridor/data/i24_corridor.json") + " (default 70 mph), 0 postings\n");
   auto post = run(kVsl + " post --db " + db + " --gantry 65 --mph 45 --operator desk-2");
   ASSERT_EQ(post.status, 0) << post.err;
   json p = json::parse(post.out);
@@ -99,7 +99,7 @@ TEST(VslCli, InitShowPostExportImport) {
   EXPECT_EQ(missing.err, "sail-vsl: no database at " + (d / "nope.db") + " (create it with sail-vsl init --db " + (d / "nope.db") + ")\n");
 }
 
-TEST(VslCli, ReplayPostsAScheduleInRealTime) {
+TEST(VslIntegrationCli, ReplayPostsAScheduleInRealTime) {
   TempDir d;
   std::string db = make_db(d);
   std::string sched = write_file(d, "s.json", R"({"vsl": {"mode": "schedule", "schedule": [
@@ -123,7 +123,7 @@ TEST(VslCli, ReplayPostsAScheduleInRealTime) {
 
 // `sail-vsl serve` as a child: what curl sees, posting through --url, window expiry on
 // the real clock with a small --window, and a clean exit on SIGTERM.
-TEST(VslCli, ServeAnswersCurlAndStopsCleanlyOnSigterm) {
+TEST(VslIntegrationCli, ServeAnswersCurlAndStopsCleanlyOnSigterm) {
   TempDir d;
   std::string db = make_db(d);
   std::string token = write_file(d, "token", "t0ken\n");
@@ -159,7 +159,7 @@ TEST(VslCli, ServeAnswersCurlAndStopsCleanlyOnSigterm) {
 }
 
 // Postings acknowledged (201) before a SIGKILL are all in the database afterwards.
-TEST(VslDurability, EveryAcknowledgedPostingSurvivesKill9) {
+TEST(VslIntegrationDurability, EveryAcknowledgedPostingSurvivesKill9) {
   TempDir d;
   std::string db = make_db(d);
   std::string token = write_file(d, "token", "k9\n");

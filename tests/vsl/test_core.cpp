@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "integration/cli_util.hpp"
+#include "test_support.hpp"
 #include "sail/vsl/snapshot.hpp"
 
 namespace sail::vsl {
@@ -146,7 +146,7 @@ TEST(VslCoreJson, RowsPutTheGantryIdAtIndex2AndTheMphAtIndex9) {
 }
 
 TEST(VslCoreJson, SnapshotOfTheRealCorridorParsesBackAndIsAbout15kB) {
-  auto gantries = parse_corridor_json(test::slurp(test::source("vehicle_model/data/i24_corridor.json")));
+  auto gantries = parse_corridor_json(test::slurp(test::source("corridor/data/i24_corridor.json")));
   ASSERT_EQ(gantries.size(), 67u);
   PostingIndex idx;
   for (const auto& g : gantries) idx.add(g.id, 45, kT0 - kS, g.id);
@@ -165,7 +165,7 @@ TEST(VslCoreJson, SnapshotOfTheRealCorridorParsesBackAndIsAbout15kB) {
 }
 
 TEST(VslCoreCorridor, ReadsTheProjectsCorridorTable) {
-  auto g = parse_corridor_json(test::slurp(test::source("vehicle_model/data/i24_corridor.json")), 65);
+  auto g = parse_corridor_json(test::slurp(test::source("corridor/data/i24_corridor.json")), 65);
   ASSERT_EQ(g.size(), 67u);
   EXPECT_EQ(g[0], (Gantry{41, 'w', 53.19, 36.1161374, -86.7252193, 65}));
   int east = 0;
@@ -173,24 +173,13 @@ TEST(VslCoreCorridor, ReadsTheProjectsCorridorTable) {
   EXPECT_EQ(east, 33);  // ids 1-33 eastbound, 41-74 westbound
 }
 
-TEST(VslCoreCorridor, NamesWhatIsWrong) {
-  auto err = [](const std::string& text) {
-    try {
-      parse_corridor_json(text);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_EQ(err("{"), "corridor: not valid JSON (at byte 2)");
-  EXPECT_EQ(err(R"({"format": "other/1", "gantries": []})"), "corridor: expected format \"sail.i24_corridor/1\", got \"other/1\"");
-  EXPECT_EQ(err(R"({"format": "sail.i24_corridor/1", "gantries": [{"id": 1, "direction": "e", "mile_marker": 53}]})"),
-            "corridor: gantries[0]: missing \"lat\"");
-  EXPECT_EQ(err(R"({"format": "sail.i24_corridor/1", "gantries": [{"id": 1, "direction": "n", "mile_marker": 53, "lat": 1, "lon": 2}]})"),
-            "corridor: gantries[0]: \"direction\" must be \"e\" or \"w\", got \"n\"");
-  EXPECT_EQ(err(R"({"format": "sail.i24_corridor/1", "gantries": [{"id": 1, "direction": "e", "mile_marker": 53, "lat": 1, "lon": 2},
-                   {"id": 1, "direction": "e", "mile_marker": 54, "lat": 1, "lon": 2}]})"),
-            "corridor: gantries[1]: duplicate gantry id 1");
+TEST(VslCoreCorridor, ErrorsNameTheOrigin) {
+  try {
+    parse_corridor_json(R"({"format": "other/1"})", kDefaultMph, "c.json");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "c.json: corridor: format: expected \"sail.i24_corridor/1\", got \"other/1\"");
+  }
 }
 
 TEST(VslCoreSubset, FiltersByDirectionAndInclusiveMileMarkerRange) {

@@ -21,7 +21,7 @@ constexpr std::int64_t kT0 = 1797066000 * kS;  // 2026-12-12T09:00:00Z
 const std::string kToken = "s3cret-token";
 const std::string kAuth = "Authorization: Bearer " + kToken;
 
-class VslServer : public ::testing::Test {
+class VslIntegrationServer : public ::testing::Test {
  protected:
   TempDir dir;
   std::string db = make_db(dir);
@@ -77,7 +77,7 @@ class VslServer : public ::testing::Test {
   }
 };
 
-TEST_F(VslServer, ServesTheSnapshotOfAllGantriesBeforeAnyPosting) {
+TEST_F(VslIntegrationServer, ServesTheSnapshotOfAllGantriesBeforeAnyPosting) {
   start();
   auto r = http("GET", url("/vsl/current.json"));
   ASSERT_EQ(r.status, 200) << r.error;
@@ -100,7 +100,7 @@ TEST_F(VslServer, ServesTheSnapshotOfAllGantriesBeforeAnyPosting) {
   EXPECT_EQ(r.body, to_json(st.snapshot(kT0, 3600 * kS)));
 }
 
-TEST_F(VslServer, SnapshotShowsPostingsAfterTheNextBuild) {
+TEST_F(VslIntegrationServer, SnapshotShowsPostingsAfterTheNextBuild) {
   start();
   auto r = post(R"([{"gantry": 65, "mph": 45, "operator": "tmc-1"}, {"gantry": 66, "mph": 70}])");
   ASSERT_EQ(r.status, 201) << r.body;
@@ -124,7 +124,7 @@ TEST_F(VslServer, SnapshotShowsPostingsAfterTheNextBuild) {
   EXPECT_EQ(st.posting_count(), 3);
 }
 
-TEST_F(VslServer, PostingsOlderThanTheWindowFallBackToTheDefault) {
+TEST_F(VslIntegrationServer, PostingsOlderThanTheWindowFallBackToTheDefault) {
   start();
   ASSERT_EQ(post(R"({"gantry": 50, "mph": 40})").status, 201);
   ASSERT_TRUE(shows(50, 40));
@@ -138,7 +138,7 @@ TEST_F(VslServer, PostingsOlderThanTheWindowFallBackToTheDefault) {
   EXPECT_TRUE(g["posted_at"].is_null());
 }
 
-TEST_F(VslServer, EtagAndIfNoneMatchGive304UntilTheSnapshotChanges) {
+TEST_F(VslIntegrationServer, EtagAndIfNoneMatchGive304UntilTheSnapshotChanges) {
   start();
   auto a = http("GET", url("/vsl/current.json"));
   ASSERT_EQ(a.status, 200);
@@ -161,7 +161,7 @@ TEST_F(VslServer, EtagAndIfNoneMatchGive304UntilTheSnapshotChanges) {
   EXPECT_EQ(http("GET", url("/vsl/current.json"), {"If-None-Match: " + c.header("etag")}).status, 304);
 }
 
-TEST_F(VslServer, GzipWhenAskedAndOnlyThen) {
+TEST_F(VslIntegrationServer, GzipWhenAskedAndOnlyThen) {
   start();
   auto plain = http("GET", url("/vsl/current.json"));
   auto gz = http("GET", url("/vsl/current.json"), {"Accept-Encoding: gzip, deflate, br"});
@@ -180,7 +180,7 @@ TEST_F(VslServer, GzipWhenAskedAndOnlyThen) {
   EXPECT_EQ(gunzip(rows.body), http("GET", url("/vsl/current_vsl_speeds.json")).body);
 }
 
-TEST_F(VslServer, SubsetsByDirectionAndMileMarker) {
+TEST_F(VslIntegrationServer, SubsetsByDirectionAndMileMarker) {
   start();
   std::set<int> want_w, want_range;
   for (const auto& g : corridor_gantries()) {
@@ -206,7 +206,7 @@ TEST_F(VslServer, SubsetsByDirectionAndMileMarker) {
   EXPECT_EQ(http("GET", url("/vsl/current.json?direction=e"), {"If-None-Match: " + a.header("etag")}).status, 304);
 }
 
-TEST_F(VslServer, OriginalRowsPutGantryAtIndex2AndMphAtIndex9) {
+TEST_F(VslIntegrationServer, OriginalRowsPutGantryAtIndex2AndMphAtIndex9) {
   start();
   ASSERT_EQ(post(R"([{"gantry": 70, "mph": 35}, {"gantry": 5, "mph": 60}])").status, 201);
   ASSERT_TRUE(shows(70, 35));
@@ -225,7 +225,7 @@ TEST_F(VslServer, OriginalRowsPutGantryAtIndex2AndMphAtIndex9) {
   EXPECT_EQ(http("GET", url("/vsl/current_vsl_speeds.json?direction=e")).body.find("\"w\""), std::string::npos);
 }
 
-TEST_F(VslServer, WritesNeedTheBearerTokenAndNothingChangesWithout) {
+TEST_F(VslIntegrationServer, WritesNeedTheBearerTokenAndNothingChangesWithout) {
   start();
   const std::string before = http("GET", url("/vsl/current.json")).body;
   auto none = post(R"({"gantry": 65, "mph": 45})", {});
@@ -242,7 +242,7 @@ TEST_F(VslServer, WritesNeedTheBearerTokenAndNothingChangesWithout) {
   EXPECT_EQ(http("GET", url("/vsl/current.json")).body, before);
 }
 
-TEST_F(VslServer, WithoutATokenWritesAreDisabled) {
+TEST_F(VslIntegrationServer, WithoutATokenWritesAreDisabled) {
   ServerConfig c = config();
   c.token.reset();
   start(c);
@@ -252,7 +252,7 @@ TEST_F(VslServer, WithoutATokenWritesAreDisabled) {
   EXPECT_EQ(Store(db).posting_count(), 0);
 }
 
-TEST_F(VslServer, BadBodiesAreRefusedWithAMessageAndStoreNothing) {
+TEST_F(VslIntegrationServer, BadBodiesAreRefusedWithAMessageAndStoreNothing) {
   ServerConfig c = config();
   c.max_body_bytes = 1024;
   start(c);
@@ -277,7 +277,7 @@ TEST_F(VslServer, BadBodiesAreRefusedWithAMessageAndStoreNothing) {
   EXPECT_EQ(nf.body, "{\"error\": \"no such endpoint: GET /vsl/nothing\"}\n");
 }
 
-TEST_F(VslServer, SqlTextInFieldsIsStoredVerbatim) {
+TEST_F(VslIntegrationServer, SqlTextInFieldsIsStoredVerbatim) {
   start();
   const std::string evil = "x'); DROP TABLE postings; --";
   ASSERT_EQ(post(json{{"gantry", 65}, {"mph", 45}, {"operator", evil}}.dump()).status, 201);
@@ -286,7 +286,7 @@ TEST_F(VslServer, SqlTextInFieldsIsStoredVerbatim) {
   EXPECT_EQ(p[0].operator_name, evil);
 }
 
-TEST_F(VslServer, ASlowLorisClientIsDroppedWithoutBlockingOthers) {
+TEST_F(VslIntegrationServer, ASlowLorisClientIsDroppedWithoutBlockingOthers) {
   start();
   std::vector<std::unique_ptr<RawSocket>> slow;
   for (int i = 0; i < 8; ++i) {
@@ -302,7 +302,7 @@ TEST_F(VslServer, ASlowLorisClientIsDroppedWithoutBlockingOthers) {
   for (auto& s : slow) EXPECT_TRUE(s->closed_by_peer_within(15));
 }
 
-TEST_F(VslServer, ServesTheLastGoodSnapshotWhileBuildsFailAndReportsItsAge) {
+TEST_F(VslIntegrationServer, ServesTheLastGoodSnapshotWhileBuildsFailAndReportsItsAge) {
   start();
   ASSERT_EQ(post(R"({"gantry": 65, "mph": 45})").status, 201);
   ASSERT_TRUE(shows(65, 45));
@@ -338,7 +338,7 @@ TEST_F(VslServer, ServesTheLastGoodSnapshotWhileBuildsFailAndReportsItsAge) {
   EXPECT_EQ(json::parse(http("GET", url("/vsl/current.json")).body)["generated_at"], "2026-12-12T09:00:10Z");
 }
 
-TEST_F(VslServer, ALockedDatabaseRefusesWritesWith503AndReadsGoOn) {
+TEST_F(VslIntegrationServer, ALockedDatabaseRefusesWritesWith503AndReadsGoOn) {
   ServerConfig c = config();
   c.busy_timeout_ms = 200;
   start(c);
@@ -354,7 +354,7 @@ TEST_F(VslServer, ALockedDatabaseRefusesWritesWith503AndReadsGoOn) {
   EXPECT_EQ(Store(db).posting_count(), 1);
 }
 
-TEST_F(VslServer, MetricsCountRequestsAndReportSnapshotAgeAndBuildTime) {
+TEST_F(VslIntegrationServer, MetricsCountRequestsAndReportSnapshotAgeAndBuildTime) {
   start();
   http("GET", url("/vsl/current.json"));
   http("GET", url("/vsl/current.json"));
@@ -367,7 +367,7 @@ TEST_F(VslServer, MetricsCountRequestsAndReportSnapshotAgeAndBuildTime) {
   EXPECT_NE(m.find("sail_vsl_snapshot_gantries 67\n"), std::string::npos);
 }
 
-TEST_F(VslServer, RefusesToStartOnABusyPortAndWithoutADatabase) {
+TEST_F(VslIntegrationServer, RefusesToStartOnABusyPortAndWithoutADatabase) {
   start();
   ServerConfig c = config();
   c.port = server->port();

@@ -13,7 +13,7 @@ using namespace test;
 constexpr std::int64_t kS = kNsPerSecond;
 constexpr std::int64_t kT0 = 1797066000 * kS;
 
-TEST(VslStore, CreatesTheSchemaInWalModeWithFullSync) {
+TEST(VslIntegrationStore, CreatesTheSchemaInWalModeWithFullSync) {
   TempDir d;
   std::string db = make_db(d);
   Store s(db);
@@ -25,7 +25,7 @@ TEST(VslStore, CreatesTheSchemaInWalModeWithFullSync) {
   EXPECT_EQ(raw.scalar("SELECT count(*) FROM sqlite_master WHERE name = 'postings_by_gantry_time'"), 1);
 }
 
-TEST(VslStore, MigratesAVersion1DatabaseAndKeepsItsRows) {
+TEST(VslIntegrationStore, MigratesAVersion1DatabaseAndKeepsItsRows) {
   TempDir d;
   std::string db = d / "old.db";
   {
@@ -48,7 +48,7 @@ TEST(VslStore, MigratesAVersion1DatabaseAndKeepsItsRows) {
   EXPECT_EQ(raw.exec("DELETE FROM postings"), "postings are append-only");
 }
 
-TEST(VslStore, RefusesASchemaNewerThanItKnowsAndAMissingFile) {
+TEST(VslIntegrationStore, RefusesASchemaNewerThanItKnowsAndAMissingFile) {
   TempDir d;
   std::string db = make_db(d);
   {
@@ -70,7 +70,7 @@ TEST(VslStore, RefusesASchemaNewerThanItKnowsAndAMissingFile) {
   }
 }
 
-TEST(VslStore, AppendsAllOrNoneAndReportsIds) {
+TEST(VslIntegrationStore, AppendsAllOrNoneAndReportsIds) {
   TempDir d;
   Store s(make_db(d));
   auto added = s.append_postings({{65, 45, "http", "a"}, {66, 50, "http", "b"}}, kT0);
@@ -95,7 +95,7 @@ TEST(VslStore, AppendsAllOrNoneAndReportsIds) {
 
 // The store's SQL (one index seek per gantry) and the core's PostingIndex agree on every
 // gantry for random postings, at random times, with a small window.
-TEST(VslStore, SnapshotAgreesWithTheInMemoryLog) {
+TEST(VslIntegrationStore, SnapshotAgreesWithTheInMemoryLog) {
   TempDir d;
   Store s(make_db(d));
   auto gantries = corridor_gantries();
@@ -117,7 +117,7 @@ TEST(VslStore, SnapshotAgreesWithTheInMemoryLog) {
   }
 }
 
-TEST(VslStore, ACorruptRowFailsTheSnapshotWithItsName) {
+TEST(VslIntegrationStore, ACorruptRowFailsTheSnapshotWithItsName) {
   TempDir d;
   std::string db = make_db(d);
   Store s(db);

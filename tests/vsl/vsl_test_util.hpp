@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "integration/cli_util.hpp"
+#include "test_support.hpp"
 #include "sail/vsl/snapshot.hpp"
 #include "sail/vsl/store.hpp"
 
@@ -127,7 +127,7 @@ inline bool wait_until(const std::function<bool()>& pred, double timeout_s = 20)
 }
 
 inline std::vector<Gantry> corridor_gantries() {
-  return parse_corridor_json(slurp(source("vehicle_model/data/i24_corridor.json")));
+  return parse_corridor_json(slurp(source("corridor/data/i24_corridor.json")));
 }
 
 // A database as `sail-vsl init` makes it: schema and the 67 gantries.

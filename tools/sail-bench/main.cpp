@@ -6,7 +6,6 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -22,6 +21,8 @@
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/replay.hpp"
 #include "sail/bench/sweep.hpp"
+#include "sail/cli/exit.hpp"
+#include "sail/cli/signals.hpp"
 #include "sail/vehicle_model/params.hpp"
 #include "sail/vehicle_model/scenario.hpp"
 
@@ -33,9 +34,9 @@ namespace {
 // A scenario argument: a path, or the name of a shipped scenario (i24_morning).
 std::string scenario_path(const std::string& arg) {
   if (fs::exists(arg)) return arg;
-  const std::string shipped = vm::scenarios_dir() + "/" + arg + (arg.ends_with(".json") ? "" : ".json");
+  const std::string shipped = vehicle_model::scenarios_dir() + "/" + arg + (arg.ends_with(".json") ? "" : ".json");
   if (fs::exists(shipped)) return shipped;
-  throw std::runtime_error("no scenario " + arg + " (neither a file nor one of " + vm::scenarios_dir() + ")");
+  throw std::runtime_error("no scenario " + arg + " (neither a file nor one of " + vehicle_model::scenarios_dir() + ")");
 }
 
 std::string fmt(double v, int decimals = 2) {
@@ -107,15 +108,21 @@ struct RunArgs {
   bool quiet = false;
 };
 
-bench::LockstepOptions lockstep_options(const RunArgs& a) {
-  bench::LockstepOptions o;
+// What every mode takes from the run's arguments (LockstepOptions, ProcessesOptions).
+template <class Options>
+void set_run_options(Options& o, const RunArgs& a) {
   o.scenario_path = scenario_path(a.scenario);
   o.seed = a.seed;
   if (a.duration > 0) o.duration_s = a.duration;
   o.params_path = a.params;
   o.firmware_config_path = a.firmware_config;
   if (a.settle_tolerance) o.analysis.tolerance_mps = *a.settle_tolerance;
-  vm::VehicleParams scratch = vm::default_params();
+}
+
+bench::LockstepOptions lockstep_options(const RunArgs& a) {
+  bench::LockstepOptions o;
+  set_run_options(o, a);
+  vehicle_model::VehicleParams scratch = vehicle_model::default_params();
   for (const auto& kv : a.set_params) {
     const std::size_t eq = kv.find('=');
     double value = 0;
@@ -128,7 +135,7 @@ bench::LockstepOptions lockstep_options(const RunArgs& a) {
     if (!ok)
       throw std::invalid_argument("--set-param: expected KEY=VALUE (e.g. powertrain_tau_s=1.0), got \"" + kv + "\"");
     const std::string key = kv.substr(0, eq);
-    vm::set_param(scratch, key, value, "--set-param");  // a bad key or value fails before the run
+    vehicle_model::set_param(scratch, key, value, "--set-param");  // a bad key or value fails before the run
     o.set_params.emplace_back(key, value);
   }
   return o;
@@ -158,26 +165,14 @@ void print_process_problems(const bench::ProcessesResult& r) {
   if (!r.problem.empty()) std::fprintf(stderr, "sail-bench: run failed: %s\n", r.problem.c_str());
 }
 
-// SIGINT/SIGTERM during a real-time run: stop the processes in order, keep the report.
-std::atomic<bool> g_stop_processes{false};
-extern "C" void on_stop_processes(int) { g_stop_processes = true; }
-
 bench::ProcessesOptions processes_options(const RunArgs& a, const std::string& mode) {
   bench::ProcessesOptions o;
-  o.scenario_path = scenario_path(a.scenario);
-  o.seed = a.seed;
-  if (a.duration > 0) o.duration_s = a.duration;
-  o.params_path = a.params;
-  o.firmware_config_path = a.firmware_config;
-  if (a.settle_tolerance) o.analysis.tolerance_mps = *a.settle_tolerance;
+  set_run_options(o, a);
   o.mode = mode;
   o.progress = !a.quiet;
-  o.stop_requested = &g_stop_processes;
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_processes;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  // SIGINT/SIGTERM during a real-time run: stop the processes in order, keep the report.
+  o.stop_requested = &sail::cli::stop_requested();
+  sail::cli::stop_on_signals();
   return o;
 }
 
@@ -190,12 +185,12 @@ int finish_processes(const bench::ProcessesResult& r, const RunArgs& a, const fs
   return r.report.analysis.safety.collisions > 0 ? 3 : 0;
 }
 
-// vm mode. On the host: tests/vm/run boots the guest and runs tests/vm/bench_run.sh, which
-// runs this same command in the guest (SAIL_VM=1 there), with the outputs written to the
-// run's read-write share and copied back into DIR (SAIL_VM_OUT_HOST). In the guest: the
+// vm mode. On the host: tests/qemu/run boots the guest and runs tests/qemu/bench_run.sh, which
+// runs this same command in the guest (SAIL_QEMU_GUEST=1 there), with the outputs written to the
+// run's read-write share and copied back into DIR (SAIL_QEMU_OUT_HOST). In the guest: the
 // processes mode on the guest's real vcan0, recorded by candump -L.
 int run_vm(const RunArgs& a, const fs::path& dir) {
-  const char* in_guest = std::getenv("SAIL_VM");
+  const char* in_guest = std::getenv("SAIL_QEMU_GUEST");
   if (in_guest && std::string(in_guest) == "1") {
     bench::ProcessesOptions o = processes_options(a, "vm");
     o.bus = "socketcan:vcan0";
@@ -203,11 +198,11 @@ int run_vm(const RunArgs& a, const fs::path& dir) {
     return finish_processes(bench::run_processes_to_dir(o, dir), a, dir);
   }
   const fs::path source = fs::path(SAIL_BANDS_FILE).parent_path().parent_path();
-  const char* run_env = std::getenv("SAIL_VM_RUN");
-  const fs::path vm_run = run_env ? fs::path(run_env) : source / "tests/vm/run";
+  const char* run_env = std::getenv("SAIL_QEMU_RUN");
+  const fs::path vm_run = run_env ? fs::path(run_env) : source / "tests/qemu/run";
   const fs::path guest_script = vm_run.parent_path() / "bench_run.sh";
   if (!fs::exists(vm_run) || !fs::exists(guest_script))
-    throw std::runtime_error("no VM harness at " + vm_run.string() + " (set SAIL_VM_RUN to tests/vm/run)");
+    throw std::runtime_error("no VM harness at " + vm_run.string() + " (set SAIL_QEMU_RUN to tests/qemu/run)");
   fs::create_directories(dir);
   std::vector<std::string> args{"bash", vm_run.string(), guest_script.string(), bench::own_bin_dir().string(),
                                 fs::absolute(scenario_path(a.scenario)).string()};
@@ -218,21 +213,21 @@ int run_vm(const RunArgs& a, const fs::path& dir) {
   if (!a.firmware_config.empty()) add("--firmware-config", fs::absolute(a.firmware_config).string());
   if (a.settle_tolerance) add("--settle-tolerance", fmt(*a.settle_tolerance, 6));
   if (a.quiet) args.push_back("--quiet");
-  ::setenv("SAIL_VM_OUT_HOST", fs::absolute(dir).c_str(), 1);
-  if (!std::getenv("SAIL_VM_TIMEOUT")) {
-    const double duration = a.duration > 0 ? a.duration : vm::load_scenario(scenario_path(a.scenario)).duration_s;
-    ::setenv("SAIL_VM_TIMEOUT", std::to_string(static_cast<int>(duration) + 180).c_str(), 1);
+  ::setenv("SAIL_QEMU_OUT_HOST", fs::absolute(dir).c_str(), 1);
+  if (!std::getenv("SAIL_QEMU_TIMEOUT")) {
+    const double duration = a.duration > 0 ? a.duration : vehicle_model::load_scenario(scenario_path(a.scenario)).duration_s;
+    ::setenv("SAIL_QEMU_TIMEOUT", std::to_string(static_cast<int>(duration) + 180).c_str(), 1);
   }
   if (!a.quiet) std::fprintf(stderr, "sail-bench: booting the VM (%s)\n", vm_run.c_str());
   // The guest's stderr (progress, failures) is kept in DIR/logs/vm.stderr; its last lines
   // are shown here. The summary is rebuilt on the host from the outputs that came back.
   fs::create_directories(dir / "logs");
-  bench::ChildProcess vm_proc("tests/vm/run", args, dir / "logs" / "vm.stderr");
+  bench::ChildProcess vm_proc("tests/qemu/run", args, dir / "logs" / "vm.stderr");
   vm_proc.wait_for(std::chrono::hours(24));
   const int rc = vm_proc.term_signal() ? 1 : vm_proc.exit_code();
   if (rc != 0 && rc != 3) {
     for (const auto& l : vm_proc.last_lines()) std::fprintf(stderr, "  vm: %s\n", l.c_str());
-    std::fprintf(stderr, "sail-bench: the vm run failed: tests/vm/run %s (124: guest timeout, 125: VM failure)\n",
+    std::fprintf(stderr, "sail-bench: the vm run failed: tests/qemu/run %s (124: guest timeout, 125: VM failure)\n",
                  vm_proc.status_text().c_str());
     return 1;
   }
@@ -615,21 +610,17 @@ int main(int argc, char** argv) {
   merge->add_option("dirs", merge_dirs, "shard output folders or sweep.csv files")->required();
   merge->add_option("-o,--out", merge_out, "write the merged sweep.csv here");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;  // --help and --version exit 0, usage errors 2
-  }
-  try {
-    if (*run) return cmd_run(ra);
-    if (*check) return cmd_check(ca);
-    if (*report) return cmd_report(rpa);
-    if (*replay) return cmd_replay(pa);
-    if (*sweep) return cmd_sweep(sa);
-    if (*merge) return cmd_merge(merge_dirs, merge_out);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sail-bench: %s\n", e.what());
-    return 2;
-  }
-  return 0;
+  if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
+  return sail::cli::run(
+      "sail-bench",
+      [&] {
+        if (*run) return cmd_run(ra);
+        if (*check) return cmd_check(ca);
+        if (*report) return cmd_report(rpa);
+        if (*replay) return cmd_replay(pa);
+        if (*sweep) return cmd_sweep(sa);
+        if (*merge) return cmd_merge(merge_dirs, merge_out);
+        return 0;
+      },
+      {.failure_code = 2});
 }

@@ -1,5 +1,5 @@
 // sail-calibrate: fits the plant's coefficients to a recorded drive, so the bench runs the
-// car that was recorded (ARCHITECTURE.md, user 2). The fit itself is sail::cal::fit_plant.
+// car that was recorded (ARCHITECTURE.md, user 2). The fit itself is sail::calibration::fit_plant.
 #include <CLI/CLI.hpp>
 
 #include <unistd.h>
@@ -16,6 +16,7 @@
 #include "sail/calibration/controller_fit.hpp"
 #include "sail/calibration/drive.hpp"
 #include "sail/calibration/plant_fit.hpp"
+#include "sail/cli/exit.hpp"
 #include "sail/vehicle_model/params.hpp"
 #include "report_html.hpp"
 
@@ -34,8 +35,8 @@ std::string num(double x, const char* f = "%.4g") {
 struct Common {
   std::string log, params;
   bool from_estimates = false;  // no --params: the documented estimates, not the shipped car
-  cal::PlantFitOptions fit;
-  cal::DriveOptions drive;
+  calibration::PlantFitOptions fit;
+  calibration::DriveOptions drive;
 };
 
 void add_common(CLI::App* c, Common& a) {
@@ -59,18 +60,18 @@ void add_common(CLI::App* c, Common& a) {
 }
 
 struct Loaded {
-  cal::Drive drive;
-  vm::ParamsDocument doc;
+  calibration::Drive drive;
+  vehicle_model::ParamsDocument doc;
 };
 
 Loaded load(const Common& a) {
   Loaded l;
   fs::path log = a.log;
   if (fs::is_directory(log)) log /= "bus.log";
-  l.drive = cal::read_drive(log.string(), a.drive);
-  l.doc = !a.params.empty() ? vm::load_params_document(a.params)
-          : a.from_estimates ? vm::estimates_document()
-                             : vm::load_params_document(vm::default_params_path());
+  l.drive = calibration::read_drive(log.string(), a.drive);
+  l.doc = !a.params.empty() ? vehicle_model::load_params_document(a.params)
+          : a.from_estimates ? vehicle_model::estimates_document()
+                             : vehicle_model::load_params_document(vehicle_model::default_params_path());
   std::printf("drive %s: %zu engaged stretches, %.1f s engaged (%llu frames: %llu SPEED, %llu ACC_CONTROL, %llu bad "
               "checksum)\n",
               log.c_str(), l.drive.segments.size(), l.drive.stats.engaged_s,
@@ -99,7 +100,7 @@ void progress(int fold, int folds) {
 }
 
 // What the model still does not explain, window by window, and how its PCM_CRUISE compares.
-void print_windows(const std::vector<cal::WindowTrace>& traces) {
+void print_windows(const std::vector<calibration::WindowTrace>& traces) {
   std::printf("\n%-16s %12s %10s %26s\n", "window", "speed", "RMS", "largest residual");
   double net_ss = 0;
   std::size_t net_n = 0, brk_same = 0;
@@ -132,7 +133,7 @@ void print_windows(const std::vector<cal::WindowTrace>& traces) {
 
 int cmd_fit(const FitArgs& a) {
   Loaded l = load(a);
-  const cal::PlantFitResult r = cal::fit_plant(l.drive, l.doc.values, a.fit, &l.doc);
+  const calibration::PlantFitResult r = calibration::fit_plant(l.drive, l.doc.values, a.fit, &l.doc);
   std::printf("fit: %zu windows of %.3g s, %zu speed residuals; %d iterations, %s\n", r.windows, a.fit.window_s,
               r.residuals, r.iterations, r.converged ? "converged" : "NOT converged");
   if (r.speed_floor_mps > 0)
@@ -146,7 +147,7 @@ int cmd_fit(const FitArgs& a) {
     if (r.windows < static_cast<std::size_t>(a.folds)) {
       std::printf("cross-validation: skipped, %zu windows are fewer than %d folds (shorten --window)\n", r.windows, a.folds);
     } else {
-      const cal::CrossValidation cv = cal::cross_validate(l.drive, l.doc.values, a.folds, a.fit, &l.doc, progress);
+      const calibration::CrossValidation cv = calibration::cross_validate(l.drive, l.doc.values, a.folds, a.fit, &l.doc, progress);
       held_out = cv.rms_held_out_mps;
       std::printf("cross-validation, %d folds by window: in-sample %s m/s, held-out %s m/s (%.2fx)\n", a.folds,
                   num(cv.rms_in_sample_mps, "%.4f").c_str(), num(cv.rms_held_out_mps, "%.4f").c_str(),
@@ -173,7 +174,7 @@ int cmd_fit(const FitArgs& a) {
                 flag.c_str());
   }
   if (!a.out.empty()) {
-    vm::ParamsDocument doc = l.doc;
+    vehicle_model::ParamsDocument doc = l.doc;
     doc.values = r.params;
     const std::string drive = fs::path(a.log).filename().string();
     doc.description = "Fitted by sail-calibrate to " + drive + " (" + std::to_string(r.windows) + " windows of " +
@@ -184,7 +185,7 @@ int cmd_fit(const FitArgs& a) {
                       ") from " + (a.params.empty() ? std::string("the documented estimates") : a.params) +
                       "; the coefficients it did not fit keep their sources.";
     for (const auto& c : r.coefficients) {
-      vm::ParamMeta& m = doc.meta_of(c.key);
+      vehicle_model::ParamMeta& m = doc.meta_of(c.key);
       std::string src = "fitted by sail-calibrate to " + drive + ": " + num(c.fitted, "%.6g") + " +- " +
                         num(c.stddev, "%.2g") + " (1 sd; started from " + num(c.initial, "%.6g") + ")";
       if (c.at_domain_bound)
@@ -198,22 +199,22 @@ int cmd_fit(const FitArgs& a) {
       m.source = src;
     }
     // Rolling resistance and drag left out of an ACC drive's fit: say why it cannot set them.
-    for (auto key : cal::kFittableCoefficients) {
+    for (auto key : calibration::kFittableCoefficients) {
       if (std::any_of(r.coefficients.begin(), r.coefficients.end(), [&](const auto& c) { return c.key == key; })) continue;
-      vm::ParamMeta& m = doc.meta_of(key);
+      vehicle_model::ParamMeta& m = doc.meta_of(key);
       if (m.source.find("not fitted to ") != std::string::npos) continue;
       const bool road_load = key == "rolling_resistance" || key == "drag_area_m2";
       if (road_load && r.params.road_load_compensation == 1.0)
         m.source += "; not fitted to " + drive + ": the PCM compensates road load under the ACC, so an ACC drive "
                                                  "cannot pin it down";
     }
-    vm::save_params(doc, a.out);
+    vehicle_model::save_params(doc, a.out);
     std::printf("\nwrote %s (sail-bench run SCENARIO --params %s runs the fitted car)\n", a.out.c_str(), a.out.c_str());
   }
-  const std::vector<cal::WindowTrace> traces = cal::trace_windows(l.drive, r.params, a.fit);
+  const std::vector<calibration::WindowTrace> traces = calibration::trace_windows(l.drive, r.params, a.fit);
   print_windows(traces);
   if (!a.report.empty()) {
-    vm::ParamsDocument shown = l.doc;
+    vehicle_model::ParamsDocument shown = l.doc;
     shown.values = r.params;
     write_calibration_report(a.report, a.log, shown, &r, traces);
     std::printf("wrote %s\n", a.report.c_str());
@@ -227,7 +228,7 @@ struct ReportArgs : Common {
 };
 
 // Every window's samples as CSV, for pandas or a spreadsheet.
-void write_trace_csv(const std::string& path, const std::vector<cal::WindowTrace>& traces) {
+void write_trace_csv(const std::string& path, const std::vector<calibration::WindowTrace>& traces) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error(path + ": cannot open for writing");
   std::fprintf(f, "window,t_s,v_meas_mps,v_sim_mps,a_sim_mps2,accel_cmd_mps2,accel_net_sim_mps2,accel_net_rec_mps2,"
@@ -242,7 +243,7 @@ void write_trace_csv(const std::string& path, const std::vector<cal::WindowTrace
 
 int cmd_report(const ReportArgs& a) {
   Loaded l = load(a);
-  const std::vector<cal::WindowTrace> traces = cal::trace_windows(l.drive, l.doc.values, a.fit);
+  const std::vector<calibration::WindowTrace> traces = calibration::trace_windows(l.drive, l.doc.values, a.fit);
   print_windows(traces);
   write_calibration_report(a.out, a.log, l.doc, nullptr, traces);
   std::printf("wrote %s\n", a.out.c_str());
@@ -257,17 +258,17 @@ int cmd_score(const Common& a) {
   Loaded l = load(a);
   std::printf("speed residual RMS of %s: %s m/s (windows of %.3g s, each from its own fitted starting speed)\n",
               a.params.empty() ? "the shipped car" : a.params.c_str(),
-              num(cal::speed_rms(l.drive, l.doc.values, a.fit), "%.4f").c_str(), a.fit.window_s);
+              num(calibration::speed_rms(l.drive, l.doc.values, a.fit), "%.4f").c_str(), a.fit.window_s);
   return 0;
 }
 
 struct ControllerArgs {
   std::string log, model = "auto", out, source;
-  cal::FirmwareFitOptions firmware;
-  cal::AccFitOptions acc;
+  calibration::FirmwareFitOptions firmware;
+  calibration::AccFitOptions acc;
 };
 
-void print_gains(const std::vector<cal::FittedGain>& gains) {
+void print_gains(const std::vector<calibration::FittedGain>& gains) {
   std::printf("%-22s %11s %10s %8s  %s\n", "gain", "fitted", "+-1 sd", "samples", "unit");
   for (const auto& g : gains) {
     if (g.identified)
@@ -287,24 +288,24 @@ void write_file(const std::string& path, const std::string& text) {
 int cmd_fit_controller(const ControllerArgs& a) {
   fs::path log = a.log;
   if (fs::is_directory(log)) log /= "bus.log";
-  const cal::ControllerLog l = cal::read_controller_log(log.string());
+  const calibration::ControllerLog l = calibration::read_controller_log(log.string());
   std::printf("log %s: %llu frames (%llu telemetry, %llu ACC_CONTROL, %llu SPEED, %llu DSU_CRUISE, %llu radar track, "
               "%llu bad checksum)\n",
               log.c_str(), static_cast<unsigned long long>(l.frames), static_cast<unsigned long long>(l.telemetry_frames),
               static_cast<unsigned long long>(l.acc_frames), static_cast<unsigned long long>(l.speed_frames),
               static_cast<unsigned long long>(l.dsu_frames), static_cast<unsigned long long>(l.track_frames),
               static_cast<unsigned long long>(l.bad_checksum));
-  cal::ControllerModel model;
-  if (a.model == "firmware") model = cal::ControllerModel::firmware;
-  else if (a.model == "stock-acc") model = cal::ControllerModel::stock_acc;
-  else model = cal::detect_model(l);
+  calibration::ControllerModel model;
+  if (a.model == "firmware") model = calibration::ControllerModel::firmware;
+  else if (a.model == "stock-acc") model = calibration::ControllerModel::stock_acc;
+  else model = calibration::detect_model(l);
   const bool forced = a.model != "auto";
 
-  if (model == cal::ControllerModel::firmware) {
+  if (model == calibration::ControllerModel::firmware) {
     std::printf("model: the SAIL firmware (%s): u_cmd = min(k_p (ramp - v), (k/t_min)(s - (t_min v + s_min)) + "
                 "(v_l - v)/t_min), ramp and limits\n",
                 forced ? "--model firmware" : "telemetry frames in the log");
-    const cal::FirmwareFitResult r = cal::fit_firmware(l.firmware, a.firmware);
+    const calibration::FirmwareFitResult r = calibration::fit_firmware(l.firmware, a.firmware);
     std::printf("samples: %zu telemetry, %zu engaged, %zu the limits left alone (the command fit's)\n", r.samples,
                 r.engaged, r.command_samples);
     std::printf("command fit (%s): nominal branch %zu samples, RMS %s m/s^2; CBF branch %zu samples, RMS %s m/s^2; "
@@ -314,7 +315,7 @@ int cmd_fit_controller(const ControllerArgs& a) {
     std::printf("ramp fit: RAMP residual RMS %s m/s (RAMP resolution 0.01 m/s)\n\n", num(r.rms_ramp_mps, "%.2g").c_str());
     print_gains(r.gains);
     if (!a.out.empty()) {
-      write_file(a.out, cal::firmware_config_json(r));
+      write_file(a.out, calibration::firmware_config_json(r));
       std::printf("\nwrote %s (the identified gains as a firmware config: sail-bench run SCENARIO --firmware-config "
                   "%s)\n", a.out.c_str(), a.out.c_str());
     }
@@ -323,7 +324,7 @@ int cmd_fit_controller(const ControllerArgs& a) {
 
   std::printf("model: a stock ACC (%s): the traffic's ACC drivers, a = k1 (s - min_gap - tau v) + k2 (v_l - v)\n",
               forced ? "--model stock-acc" : "no telemetry; ACC_CONTROL and DSU_CRUISE in the log");
-  const cal::AccSkips& k = l.acc_skips;
+  const calibration::AccSkips& k = l.acc_skips;
   std::printf("samples at ACC_CONTROL times: %zu used of %llu; skipped %zu not engaged (cruise inactive, gas or brake), "
               "%zu no SPEED within 0.5 s, %zu no lead (DSU_CRUISE LEAD_DISTANCE 252, or none within 1 s), %zu no radar "
               "track within 1 m of the lead distance (|lat| <= 0.5 m)\n",
@@ -331,7 +332,7 @@ int cmd_fit_controller(const ControllerArgs& a) {
               k.no_track);
   if (l.acc_frames == 0) throw std::invalid_argument("no ACC_CONTROL (0x343) frame with a good checksum in the log");
   if (l.dsu_frames == 0) throw std::invalid_argument("no DSU_CRUISE (0x365) frame with a good checksum: no lead gap");
-  const cal::AccFitResult r = cal::fit_stock_acc(l.acc, a.acc);
+  const calibration::AccFitResult r = calibration::fit_stock_acc(l.acc, a.acc);
   std::printf("fit: acceleration residual RMS %s m/s^2 (the commands' sd %s), R^2 %s, %zu samples\n\n",
               num(r.rms_mps2, "%.3f").c_str(), num(r.accel_sd_mps2, "%.3f").c_str(), num(r.r2, "%.3f").c_str(),
               r.samples);
@@ -345,7 +346,7 @@ int cmd_fit_controller(const ControllerArgs& a) {
                       ": ACCEL_CMD (ACC_CONTROL) against the linear CTH-RV model of Gunter et al. 2020 the traffic "
                       "uses for ACC drivers, by least squares, inputs held at ACC_CONTROL times (SPEED, DSU_CRUISE "
                       "LEAD_DISTANCE, the radar track within 1 m of it and |lat| <= 0.5 m); " + fig + ".";
-    write_file(a.out, cal::acc_gains_json(r, src, k));
+    write_file(a.out, calibration::acc_gains_json(r, src, k));
     std::printf("\nwrote %s (a scenario's \"traffic\": {\"model\": \"gunter\", \"acc_gains_file\": \"%s\"} runs "
                 "its ACC drivers with these gains)\n", a.out.c_str(), a.out.c_str());
   }
@@ -380,7 +381,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < keys.size(); ++i) out += (i == 0 ? "" : i % 3 == 0 ? ",\n  " : ", ") + std::string(keys[i]);
     return out;
   };
-  fit->add_option("--fit", fa.fit.fit, "coefficients to fit, comma-separated, of\n  " + listed(cal::kFittableCoefficients) +
+  fit->add_option("--fit", fa.fit.fit, "coefficients to fit, comma-separated, of\n  " + listed(calibration::kFittableCoefficients) +
                                            "\n(default: all but rolling_resistance and drag_area_m2, which cancel out of\n"
                                            "a drive whose PCM compensates road load)")
       ->delimiter(',');
@@ -436,20 +437,15 @@ int main(int argc, char** argv) {
                  "firmware: samples a branch, a ramp direction or a limit needs to be identified")
       ->capture_default_str()->check(CLI::PositiveNumber);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
-    if (*fit) return cmd_fit(fa);
-    if (*score) return cmd_score(sa);
-    if (*report) return cmd_report(ra);
-    if (*fc) return cmd_fit_controller(ca);
-  } catch (const std::exception& e) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "sail-calibrate: %s\n", e.what());
-    return 2;
-  }
-  return 0;
+  if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
+  return sail::cli::run(
+      "sail-calibrate",
+      [&] {
+        if (*fit) return cmd_fit(fa);
+        if (*score) return cmd_score(sa);
+        if (*report) return cmd_report(ra);
+        if (*fc) return cmd_fit_controller(ca);
+        return 0;
+      },
+      {.failure_code = 2, .flush_stdout = true});
 }

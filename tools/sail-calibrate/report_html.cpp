@@ -8,7 +8,7 @@
 
 namespace {
 
-using sail::cal::WindowTrace;
+using sail::calibration::WindowTrace;
 
 std::string fmt(double x, const char* f = "%.4g") {
   if (!std::isfinite(x)) return "-";
@@ -98,8 +98,8 @@ std::vector<double> measured_accel(const WindowTrace& w) {
 
 }  // namespace
 
-void write_calibration_report(const std::string& path, const std::string& log, const sail::vm::ParamsDocument& doc,
-                              const sail::cal::PlantFitResult* fit, const std::vector<WindowTrace>& traces) {
+void write_calibration_report(const std::string& path, const std::string& log, const sail::vehicle_model::ParamsDocument& doc,
+                              const sail::calibration::PlantFitResult* fit, const std::vector<WindowTrace>& traces) {
   std::string h = "<!doctype html><html><head><meta charset='utf-8'><title>sail-calibrate: " + esc(log) +
                   "</title><style>body{font-family:sans-serif;max-width:1180px;margin:1em auto;color:#222}"
                   "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:2px 6px;"
@@ -119,8 +119,8 @@ void write_calibration_report(const std::string& path, const std::string& log, c
   h += ").</p>";
   h += "<h2>Coefficients</h2><table><tr><th>coefficient</th><th>value</th><th>&plusmn;1 sd</th><th>plausible</th>"
        "<th>unit</th><th>source</th></tr>";
-  for (const auto& spec : sail::vm::param_specs()) {
-    const sail::vm::ParamMeta& m = doc.meta_of(spec.key);
+  for (const auto& spec : sail::vehicle_model::param_specs()) {
+    const sail::vehicle_model::ParamMeta& m = doc.meta_of(spec.key);
     double value = fit ? fit->params.*(spec.member) : doc.values.*(spec.member);
     std::string sd = "", src = m.source;
     if (fit)

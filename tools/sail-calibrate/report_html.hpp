@@ -11,5 +11,5 @@
 // Measured and simulated speed and acceleration per window, the speed residuals, and the
 // coefficients: the fit's (with their +-1 sd) when `fit` is given, and every coefficient of
 // `doc` with its source. Throws std::runtime_error when the file cannot be written.
-void write_calibration_report(const std::string& path, const std::string& log, const sail::vm::ParamsDocument& doc,
-                              const sail::cal::PlantFitResult* fit, const std::vector<sail::cal::WindowTrace>& traces);
+void write_calibration_report(const std::string& path, const std::string& log, const sail::vehicle_model::ParamsDocument& doc,
+                              const sail::calibration::PlantFitResult* fit, const std::vector<sail::calibration::WindowTrace>& traces);

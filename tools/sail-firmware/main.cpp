@@ -1,5 +1,4 @@
 // sail-firmware: the VSL-following controller that runs on the Pi (and on the bench).
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -8,13 +7,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "sail/cli/exit.hpp"
+#include "sail/cli/signals.hpp"
 #include "sail/firmware/shell.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-
-void on_signal(int) { g_stop.store(true); }
 
 const char* kDescription = R"(sail-firmware: the production VSL-following controller (SAILing CAVs).
 
@@ -39,7 +36,7 @@ Exit codes: 0 success, 1 runtime failure (bus, GPS, config file), 2 usage error.
 
 int main(int argc, char** argv) {
   CLI::App app{kDescription, "sail-firmware"};
-  sail::fw::ShellOptions o;
+  sail::firmware::ShellOptions o;
   std::string config_path;
   bool print_config = false;
   app.add_option("--bus", o.bus_uri, "CAN bus URI: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT, sim:NAME");
@@ -55,14 +52,9 @@ int main(int argc, char** argv) {
   app.add_option("--telemetry-udp", o.telemetry_udp, "also send each state line as a UDP datagram to HOST:PORT");
   app.add_option("--duration", o.duration_s, "stop after this many seconds (0: run until SIGINT/SIGTERM)")->default_val(0.0);
   app.set_version_flag("--version", std::string("sail-firmware ") + SAIL_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
+  if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
 
-  sail::fw::FirmwareConfig config;
+  sail::firmware::FirmwareConfig config;
   if (!config_path.empty()) {
     std::ifstream in(config_path, std::ios::binary);
     if (!in) {
@@ -72,7 +64,7 @@ int main(int argc, char** argv) {
     std::stringstream ss;
     ss << in.rdbuf();
     try {
-      config = sail::fw::FirmwareConfig::from_text(ss.str());
+      config = sail::firmware::FirmwareConfig::from_text(ss.str());
     } catch (const std::exception& e) {
       std::cerr << "sail-firmware: " << config_path << ": " << e.what() << "\n";
       return 1;
@@ -90,18 +82,7 @@ int main(int argc, char** argv) {
     std::cerr << "sail-firmware: --vsl-url is required (a URL, or none; see --help)\n";
     return 2;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  try {
-    return sail::fw::run_firmware(o, config, g_stop, std::cerr);
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "sail-firmware: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "sail-firmware: " << e.what() << "\n";
-    return 1;
-  }
+  sail::cli::stop_on_signals();
+  return sail::cli::run("sail-firmware",
+                        [&] { return sail::firmware::run_firmware(o, config, sail::cli::stop_requested(), std::cerr); });
 }

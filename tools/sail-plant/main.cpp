@@ -7,7 +7,6 @@
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
-#include <csignal>
 #include <cstdio>
 #include <deque>
 #include <fstream>
@@ -19,6 +18,8 @@
 #include "sail/can/bus.hpp"
 #include "sail/can/clock.hpp"
 #include "sail/can/log.hpp"
+#include "sail/cli/exit.hpp"
+#include "sail/cli/signals.hpp"
 #include "sail/vehicle_model/gps_output.hpp"
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/plant.hpp"
@@ -26,9 +27,6 @@
 using namespace sail;
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop = true; }
 
 struct Args {
   std::string bus, gps, scenario, params, log, record, postings, vsl_url, vsl_token_file, gps_log;
@@ -170,10 +168,10 @@ void write_sentences(std::FILE* out, std::int64_t t_ns, const std::string& both)
 }
 
 int run(const Args& a) {
-  vm::Scenario scenario = vm::load_scenario(a.scenario);
+  vehicle_model::Scenario scenario = vehicle_model::load_scenario(a.scenario);
   if (a.duration > 0) scenario.duration_s = a.duration;
-  vm::VehicleParams params = vm::params_for(scenario, a.params);
-  vm::Route route = vm::default_route(vm::Direction::westbound);
+  vehicle_model::VehicleParams params = vehicle_model::params_for(scenario, a.params);
+  vehicle_model::Route route = vehicle_model::default_route(vehicle_model::Direction::westbound);
 
   std::unique_ptr<can::Bus> bus;
   can::SimClock sim_clock(1'668'598'200'000'000'000LL);  // 2022-11-16 11:30 UTC, a morning run
@@ -183,9 +181,9 @@ int run(const Args& a) {
     bus = can::open_bus(a.bus, bo);
   }
   can::Clock& clock = a.realtime ? (bus ? bus->clock() : can::RealClock::instance()) : static_cast<can::Clock&>(sim_clock);
-  std::unique_ptr<vm::GpsOutput> gps;
+  std::unique_ptr<vehicle_model::GpsOutput> gps;
   if (!a.gps.empty()) {
-    gps = vm::open_gps_output(a.gps);
+    gps = vehicle_model::open_gps_output(a.gps);
     if (!gps->reader_path().empty()) std::fprintf(stderr, "sail-plant: GPS NMEA on %s\n", gps->reader_path().c_str());
   }
   std::unique_ptr<can::LogWriter> recorder;
@@ -213,14 +211,13 @@ int run(const Args& a) {
     poster = std::make_unique<VslPoster>(a.vsl_url, read_token(a.vsl_token_file));
   }
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  sail::cli::stop_on_signals({.restart_calls = true});
   const std::int64_t t0 = clock.now_ns();
-  vm::Plant plant(scenario, params, route, t0);
+  vehicle_model::Plant plant(scenario, params, route, t0);
   std::fprintf(stderr, "sail-plant: %s, %.0f s from mile marker %.2f%s\n", scenario.name.c_str(), scenario.duration_s,
                scenario.start_mile_marker, a.realtime ? " in real time" : " in simulated time");
   std::uint64_t frames_sent = 0;
-  while (plant.end() == vm::PlantEnd::running && !g_stop) {
+  while (plant.end() == vehicle_model::PlantEnd::running && !sail::cli::stop_requested()) {
     const std::int64_t deadline = plant.bus_time_ns() + 10'000'000;
     if (bus) {
       // Everything the controller sent until this step's time reaches the car first.
@@ -231,7 +228,7 @@ int run(const Args& a) {
     }
     if (a.realtime) clock.sleep_until(deadline);
     else sim_clock.advance_to(deadline);
-    const vm::PlantStep& out = plant.step();
+    const vehicle_model::PlantStep& out = plant.step();
     for (const auto& f : out.frames) {
       if (bus) bus->send(f);
       if (recorder) {
@@ -243,7 +240,7 @@ int run(const Args& a) {
     }
     if (gps || gps_log)
       for (const auto& fix : out.fixes) {
-        const std::string both = vm::format_epoch(fix);
+        const std::string both = vehicle_model::format_epoch(fix);
         if (gps) gps->write(both);
         if (gps_log) write_sentences(gps_log, fix.utc_ns, both);
       }
@@ -256,10 +253,10 @@ int run(const Args& a) {
                 ", \"mph\": " + std::to_string(p.mph) + ", \"source\": \"sail-plant\", \"operator\": \"traffic-ops\"}";
       poster->post(body + "]");
     }
-    const vm::PlantState& s = plant.state();
+    const vehicle_model::PlantState& s = plant.state();
     if (log && std::lround(s.t_s * 100) % 10 == 0)
       std::fprintf(log, "%.2f,%.4f,%.2f,%.3f,%.3f,%.3f,%s,%.3f,%d,%s,%s,%s,%d,%s\n", s.t_s, s.mile_marker, s.s_m, s.v_mps,
-                   s.a_mps2, s.applied_cmd_mps2, std::string(vm::to_string(s.cruise)).c_str(), s.set_speed_mps,
+                   s.a_mps2, s.applied_cmd_mps2, std::string(vehicle_model::to_string(s.cruise)).c_str(), s.set_speed_mps,
                    s.driver_driving ? 1 : 0, opt(s.lead_gap_m).c_str(), opt(s.lead_speed_mps).c_str(),
                    opt(s.pilot_speed_mps).c_str(), s.lead_distance_can, s.cruise_fault.c_str());
   }
@@ -268,12 +265,12 @@ int run(const Args& a) {
   if (poster) poster->finish(std::chrono::seconds(5));
   if (log && log != stdout) std::fclose(log);
   if (postings) std::fclose(postings);
-  const vm::PlantState& s = plant.state();
-  std::string why = g_stop ? "stopped by a signal" : plant.end_reason();
+  const vehicle_model::PlantState& s = plant.state();
+  std::string why = sail::cli::stop_requested() ? "stopped by a signal" : plant.end_reason();
   std::fprintf(stderr, "sail-plant: ended: %s; t %.1f s, mile marker %.2f, %llu frames sent, cruise %s%s%s\n", why.c_str(),
-               s.t_s, s.mile_marker, static_cast<unsigned long long>(frames_sent), std::string(vm::to_string(s.cruise)).c_str(),
+               s.t_s, s.mile_marker, static_cast<unsigned long long>(frames_sent), std::string(vehicle_model::to_string(s.cruise)).c_str(),
                s.cruise_fault.empty() ? "" : ": ", s.cruise_fault.c_str());
-  return plant.end() == vm::PlantEnd::collision ? 3 : 0;
+  return plant.end() == vehicle_model::PlantEnd::collision ? 3 : 0;
 }
 
 }  // namespace
@@ -306,18 +303,6 @@ int main(int argc, char** argv) {
                  "a JSON list, source sail-plant), from a thread of their own so the car's timing never waits");
   app.add_option("--vsl-token-file", a.vsl_token_file, "File holding sail-vsl serve's bearer token (with --vsl-url)");
   app.add_option("--gps-log", a.gps_log, "Write every NMEA sentence as \"(seconds) sentence\" lines (bench gps.nmea)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
-    return run(a);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "sail-plant: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sail-plant: %s\n", e.what());
-    return 1;
-  }
+  if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
+  return sail::cli::run("sail-plant", [&] { return run(a); });
 }

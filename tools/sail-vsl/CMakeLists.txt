@@ -1,4 +1,5 @@
 add_executable(sail-vsl main.cpp)
-target_link_libraries(sail-vsl PRIVATE sail_vsl_server sail_vsl_store sail_vsl CLI11::CLI11 PkgConfig::CPPHTTPLIB)
+target_link_libraries(sail-vsl PRIVATE sail_vsl_server sail_vsl_store sail_vsl sail_cli CLI11::CLI11 PkgConfig::CPPHTTPLIB)
 target_compile_definitions(sail-vsl PRIVATE SAIL_VERSION="${PROJECT_VERSION}"
-  SAIL_VSL_CORRIDOR="${CMAKE_SOURCE_DIR}/vehicle_model/data/i24_corridor.json")
+  SAIL_VSL_CORRIDOR="${CMAKE_SOURCE_DIR}/corridor/data/i24_corridor.json")
+install(TARGETS sail-vsl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -8,7 +8,6 @@
 #include <cctype>
 #include <memory>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -17,6 +16,8 @@
 
 #include <sys/stat.h>
 
+#include "sail/cli/exit.hpp"
+#include "sail/cli/signals.hpp"
 #include "sail/vsl/server.hpp"
 #include "sail/vsl/snapshot.hpp"
 #include "sail/vsl/store.hpp"
@@ -25,22 +26,11 @@ using namespace sail::vsl;
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop = true; }
+using sail::cli::UsageError;
 
 void install_signal_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);  // a client hanging up must not kill the server
+  sail::cli::stop_on_signals({.ignore_sigpipe = true});  // a client hanging up must not kill the server
 }
-
-// A usage problem the user can fix by changing the command line: exit code 2.
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 void log(const std::string& line) { std::fprintf(stderr, "sail-vsl: %s\n", line.c_str()); }
 
@@ -158,7 +148,7 @@ int run_serve(const ServeArgs& a) {
   log("serving http://" + (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" +
       std::to_string(server.port()) + "/vsl/current.json from " + a.db + " (snapshot every " + period.str() +
       " s, window " + window.str() + " s, writes " + (cfg.token ? "need the bearer token" : "disabled: no --token-file") + ")");
-  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  while (!sail::cli::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   log("stopping");
   server.stop();
   log("stopped");
@@ -268,8 +258,8 @@ int run_replay(const ReplayArgs& a) {
     for (; i < schedule.size() && schedule[i].t_s == t; ++i)
       batch.push_back({schedule[i].gantry, schedule[i].mph, "replay", a.operator_name});
     const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(t / a.speed));
-    while (!g_stop && std::chrono::steady_clock::now() < due) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (g_stop) {
+    while (!sail::cli::stop_requested() && std::chrono::steady_clock::now() < due) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (sail::cli::stop_requested()) {
       log("interrupted after " + std::to_string(sent) + " of " + std::to_string(schedule.size()) + " postings");
       return 1;
     }
@@ -426,12 +416,8 @@ int main(int argc, char** argv) {
   c_export->add_option("--db", exp_db, "SQLite database file")->required();
   c_export->add_option("-o,--output", exp_out, "Output file (default: stdout)");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
+  if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
+  return sail::cli::run("sail-vsl", [&] {
     if (c_init->parsed()) return run_init(init);
     if (c_serve->parsed()) return run_serve(serve);
     if (c_post->parsed()) return run_post(post);
@@ -439,15 +425,6 @@ int main(int argc, char** argv) {
     if (c_replay->parsed()) return run_replay(replay);
     if (c_import->parsed()) return run_import(imp_db, imp_csv, imp_rules);
     if (c_export->parsed()) return run_export(exp_db, exp_out);
-  } catch (const UsageError& e) {
-    log(e.what());
     return 2;
-  } catch (const std::invalid_argument& e) {
-    log(e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    log(e.what());
-    return 1;
-  }
-  return 2;
+  });
 }

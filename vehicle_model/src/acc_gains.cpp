@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 AccGains parse_acc_gains(const std::string& text, const std::string& source) {
   using nlohmann::json;
@@ -72,4 +72,4 @@ void apply(const AccGains& g, LinearParams& p) {
   p.min_gap_m = g.min_gap_m;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

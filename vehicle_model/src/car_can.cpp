@@ -1,6 +1,6 @@
 #include "sail/vehicle_model/car_can.hpp"
 
-#include "sail/vehicle_model/round_half_away.hpp"
+#include "round_half_away.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -11,7 +11,7 @@
 #include "sail/can/integrity.hpp"
 #include "sail/dbc/project_dbc.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 constexpr double kKmhPerMps = 3.6;
@@ -391,4 +391,4 @@ void AccControlReader::on_frame(const can::Frame& f) {
   status_.last_problem.clear();
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -1,12 +1,12 @@
 #include "sail/vehicle_model/cruise.hpp"
 
-#include "sail/vehicle_model/round_half_away.hpp"
+#include "round_half_away.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 // PCM_CRUISE_2 SET_SPEED: whole km/h, 0..255 (NaN: 0).
@@ -187,4 +187,4 @@ CruiseOutputs CruiseControl::outputs(const CruiseInputs& in, CruiseEvent event) 
   return o;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -98,4 +98,4 @@ DriverOutputs HumanDriver::step(const DriverInputs& in, double dt) {
   return o;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -1,11 +1,11 @@
-#include "sail/vehicle_model/dynamics.hpp"
+#include "sail/vehicle_model/internal/dynamics.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
-namespace dyn_detail {
+namespace internal {
 
 int clamp_crossings(double a0, double a_end, double g0, double r, double len, double tau, double m0,
                     double m1, double out[2], bool& first_below) {
@@ -92,11 +92,13 @@ int clamp_crossings(double a0, double a_end, double g0, double r, double len, do
   return n;
 }
 
-}  // namespace dyn_detail
+}  // namespace internal
 
 template DynamicsState<double> make_state<double>(const VehicleParams&, double, double, double, double, bool);
+template double pcm_compensation<double>(const VehicleParams&, const double&);
+template double pcm_gain<double>(const VehicleParams&, const double&);
 template double max_accel<double>(const VehicleParams&, const double&);
 template double road_load_accel<double>(const VehicleParams&, const double&, const double&);
 template void advance<double>(DynamicsState<double>&, const DynamicsInput<double>&, const VehicleParams&, double);
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -4,7 +4,7 @@
 #include <sstream>
 #include <string>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 // Ten significant digits: "0.05", "1e+99", "nan", what a user typed back at them.
 inline std::string error_number(double x) {
@@ -14,4 +14,4 @@ inline std::string error_number(double x) {
   return os.str();
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

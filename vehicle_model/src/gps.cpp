@@ -1,5 +1,5 @@
 #include "sail/vehicle_model/gps.hpp"
-#include "sail/vehicle_model/round_half_away.hpp"
+#include "round_half_away.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <string>
 #include <utility>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -141,4 +141,4 @@ void GpsSensor::step(const GpsInput& input, double dt, std::vector<GpsFix>& out)
   t_s_ = t_end_s;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -429,4 +429,4 @@ std::unique_ptr<GpsOutput> open_gps_output(std::string_view uri) {
   bad_uri(uri, "unsupported");
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

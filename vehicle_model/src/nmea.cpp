@@ -1,38 +1,15 @@
 #include "sail/vehicle_model/nmea.hpp"
 
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ratio>
 #include <stdexcept>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
-
-struct Civil {
-  int year;
-  unsigned month, day;
-};
-
-// Inverse of nmea_detail::days_from_civil (H. Hinnant's algorithm).
-Civil civil_from_days(std::int64_t z) {
-  z += 719468;
-  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const unsigned doe = static_cast<unsigned>(z - era * 146097);
-  const unsigned yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const std::int64_t y = static_cast<std::int64_t>(yoe) + era * 400;
-  const unsigned doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const unsigned mp = (5 * doy + 2) / 153;
-  const unsigned d = doy - (153 * mp + 2) / 5 + 1;
-  const unsigned m = mp < 10 ? mp + 3 : mp - 9;
-  return {static_cast<int>(y + (m <= 2)), m, d};
-}
-
-std::int64_t floor_div(std::int64_t a, std::int64_t b) {
-  std::int64_t q = a / b;
-  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
-  return q;
-}
 
 // Number formatting without printf (GPS output runs 10 times a second per receiver, and
 // snprintf's %f was most of its cost): zero-padded integers, and fixed decimals through
@@ -67,13 +44,15 @@ struct Buf {
 // hhmmss.ss and ddmmyy of a UTC instant rounded to 0.01 s (a carry reaches the date too).
 struct UtcFields {
   std::int64_t cs_of_day;
-  Civil date;
+  std::chrono::year_month_day date;
 };
 
 UtcFields utc_fields(std::int64_t utc_ns) {
-  const std::int64_t cs = floor_div(utc_ns + 5000000, 10000000);
-  const std::int64_t days = floor_div(cs, 8640000);
-  return {cs - days * 8640000, civil_from_days(days)};
+  using namespace std::chrono;
+  using centiseconds = duration<std::int64_t, std::centi>;
+  const centiseconds t = floor<centiseconds>(nanoseconds{utc_ns} + milliseconds{5});
+  const days day = floor<days>(t);
+  return {(t - day).count(), year_month_day{sys_days{day}}};
 }
 
 void put_time(Buf& b, const UtcFields& u) {
@@ -95,9 +74,9 @@ UtcFields open_sentence(Buf& b, const NmeaFormat& format, const char* type, std:
 }
 
 void put_date(Buf& b, const UtcFields& u) {
-  b.put_uint(u.date.day, 2);
-  b.put_uint(u.date.month, 2);
-  b.put_uint(static_cast<std::uint64_t>(((u.date.year % 100) + 100) % 100), 2);
+  b.put_uint(static_cast<unsigned>(u.date.day()), 2);
+  b.put_uint(static_cast<unsigned>(u.date.month()), 2);
+  b.put_uint(static_cast<std::uint64_t>(((static_cast<int>(u.date.year()) % 100) + 100) % 100), 2);
 }
 
 // '$' is in b.c[0]: appends "*hh\r\n" (XOR of what lies between '$' and '*') and the
@@ -293,4 +272,4 @@ std::string format_epoch(const GpsFix& fix, const NmeaFormat& format) {
   return s;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

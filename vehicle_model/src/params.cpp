@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -337,4 +337,4 @@ void save_params(const VehicleParams& params, const std::string& path, std::stri
 
 std::string default_params_path() { return std::string(SAIL_PARAMS_DIR) + "/rav4_2020_default.json"; }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 std::string_view to_string(PlantEnd e) {
   switch (e) {
@@ -413,4 +413,4 @@ const PlantStep& Plant::step() {
   return out_;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -1,8 +1,8 @@
 #include "sail/vehicle_model/radar.hpp"
 
 #include "error_text.hpp"
-#include "sail/vehicle_model/round_half_away.hpp"
-#include "sail/vehicle_model/small_sort.hpp"
+#include "round_half_away.hpp"
+#include "small_sort.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -188,4 +188,4 @@ void Radar::step(double t, double dt, const RadarScene& scene, RadarOutput& out)
   }
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -2,75 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
-using nlohmann::json;
-
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kMetersPerDegree = kEarthRadiusM * kDegToRad;
-
-[[noreturn]] void fail(std::string_view origin, const std::string& key, const std::string& what) {
-  throw std::runtime_error(std::string(origin) + ": " + key + ": " + what);
-}
-
-const json& member(const json& obj, std::string_view origin, const std::string& path,
-                   const char* name) {
-  const std::string key = path.empty() ? std::string(name) : path + "." + name;
-  if (!obj.is_object()) fail(origin, path.empty() ? "(top level)" : path, "expected an object");
-  auto it = obj.find(name);
-  if (it == obj.end()) fail(origin, key, "missing");
-  return *it;
-}
-
-double number(const json& v, std::string_view origin, const std::string& key) {
-  if (!v.is_number()) fail(origin, key, "expected a number, got " + v.dump());
-  const double d = v.get<double>();
-  if (!std::isfinite(d)) fail(origin, key, "expected a finite number");
-  return d;
-}
-
-double member_number(const json& obj, std::string_view origin, const std::string& path,
-                     const char* name) {
-  return number(member(obj, origin, path, name), origin, path + "." + name);
-}
-
-int member_int(const json& obj, std::string_view origin, const std::string& path,
-               const char* name) {
-  const json& v = member(obj, origin, path, name);
-  if (!v.is_number_integer()) fail(origin, path + "." + name, "expected an integer, got " + v.dump());
-  return v.get<int>();
-}
-
-Direction member_direction(const json& obj, std::string_view origin, const std::string& path,
-                           const char* name) {
-  const json& v = member(obj, origin, path, name);
-  if (!v.is_string() || (v != "w" && v != "e"))
-    fail(origin, path + "." + name, "expected \"w\" or \"e\", got " + v.dump());
-  return v == "w" ? Direction::westbound : Direction::eastbound;
-}
-
-LatLon checked_lat_lon(double lat, double lon, std::string_view origin, const std::string& key) {
-  if (lat < -90.0 || lat > 90.0) fail(origin, key, "latitude " + std::to_string(lat) + " outside -90..90");
-  if (lon < -180.0 || lon > 180.0)
-    fail(origin, key, "longitude " + std::to_string(lon) + " outside -180..180");
-  return {lat, lon};
-}
-
-const json& member_array(const json& obj, std::string_view origin, const char* name) {
-  const json& v = member(obj, origin, "", name);
-  if (!v.is_array()) fail(origin, name, "expected an array");
-  return v;
-}
 
 // Local equirectangular offsets (east, north) in metres of b from a.
 struct Xy {
@@ -102,103 +44,11 @@ Direction parse_direction(std::string_view text) {
                               std::string(text) + "\"");
 }
 
-Corridor parse_corridor(std::string_view json_text, std::string_view origin) {
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw std::runtime_error(std::string(origin) + ": not JSON: " + e.what());
-  }
-  if (!doc.is_object()) fail(origin, "(top level)", "expected an object");
-  Corridor c;
-  if (auto it = doc.find("source"); it != doc.end() && it->is_string()) c.source = it->get<std::string>();
-
-  const json& line = member_array(doc, origin, "centre_line");
-  c.centre_line.reserve(line.size());
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const std::string key = "centre_line[" + std::to_string(i) + "]";
-    const json& p = line[i];
-    if (!p.is_array() || p.size() != 3) fail(origin, key, "expected [mile_marker, lat, lon]");
-    const double mm = number(p[0], origin, key + "[0]");
-    const LatLon ll = checked_lat_lon(number(p[1], origin, key + "[1]"), number(p[2], origin, key + "[2]"),
-                                      origin, key);
-    if (!c.centre_line.empty() && !(mm > c.centre_line.back().mile_marker))
-      fail(origin, key, "mile marker " + std::to_string(mm) + " not above the previous point's " +
-                            std::to_string(c.centre_line.back().mile_marker) +
-                            " (expected sorted by mile marker)");
-    c.centre_line.push_back({mm, ll.lat_deg, ll.lon_deg});
-  }
-  if (c.centre_line.size() < 2) fail(origin, "centre_line", "expected at least 2 points");
-  const double mm_lo = c.centre_line.front().mile_marker;
-  const double mm_hi = c.centre_line.back().mile_marker;
-  auto check_mm = [&](double mm, const std::string& key) {
-    if (mm < mm_lo || mm > mm_hi)
-      fail(origin, key, "mile marker " + std::to_string(mm) + " outside the centre line " +
-                            std::to_string(mm_lo) + ".." + std::to_string(mm_hi));
-  };
-
-  const json& gantries = member_array(doc, origin, "gantries");
-  for (std::size_t i = 0; i < gantries.size(); ++i) {
-    const std::string key = "gantries[" + std::to_string(i) + "]";
-    const json& g = gantries[i];
-    Gantry out;
-    out.id = member_int(g, origin, key, "id");
-    out.direction = member_direction(g, origin, key, "direction");
-    out.mile_marker = member_number(g, origin, key, "mile_marker");
-    check_mm(out.mile_marker, key + ".mile_marker");
-    out.rounded_mile_marker = g.contains("rounded_mile_marker")
-                                  ? member_number(g, origin, key, "rounded_mile_marker")
-                                  : out.mile_marker;
-    out.position = checked_lat_lon(member_number(g, origin, key, "lat"),
-                                   member_number(g, origin, key, "lon"), origin, key);
-    out.listed_lon_deg =
-        g.contains("listed_lon") ? member_number(g, origin, key, "listed_lon") : out.position.lon_deg;
-    for (const Gantry& other : c.gantries)
-      if (other.id == out.id) fail(origin, key + ".id", "id " + std::to_string(out.id) + " listed twice");
-    c.gantries.push_back(out);
-  }
-
-  const json& detectors = member_array(doc, origin, "detectors");
-  for (std::size_t i = 0; i < detectors.size(); ++i) {
-    const std::string key = "detectors[" + std::to_string(i) + "]";
-    const json& d = detectors[i];
-    DetectorStation out;
-    out.id = member_int(d, origin, key, "id");
-    out.detector_id = d.contains("detector_id") ? member_int(d, origin, key, "detector_id") : out.id;
-    out.road_side = member_direction(d, origin, key, "road_side");
-    out.mile_marker = member_number(d, origin, key, "mile_marker");
-    check_mm(out.mile_marker, key + ".mile_marker");
-    out.position = checked_lat_lon(member_number(d, origin, key, "lat"),
-                                   member_number(d, origin, key, "lon"), origin, key);
-    c.detectors.push_back(out);
-  }
-
-  const json& poly = member_array(doc, origin, "corridor_polygon");
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const std::string key = "corridor_polygon[" + std::to_string(i) + "]";
-    const json& p = poly[i];
-    if (!p.is_array() || p.size() != 2) fail(origin, key, "expected [lat, lon]");
-    c.polygon.push_back(checked_lat_lon(number(p[0], origin, key + "[0]"),
-                                        number(p[1], origin, key + "[1]"), origin, key));
-  }
-  if (c.polygon.size() > 1 && c.polygon.front().lat_deg == c.polygon.back().lat_deg &&
-      c.polygon.front().lon_deg == c.polygon.back().lon_deg)
-    c.polygon.pop_back();
-  if (c.polygon.size() < 3) fail(origin, "corridor_polygon", "expected at least 3 vertices");
-  return c;
+corridor::Direction carriageway(Direction d) {
+  return d == Direction::westbound ? corridor::Direction::west : corridor::Direction::east;
 }
 
-Corridor load_corridor(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open the corridor table");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_corridor(text.str(), path);
-}
-
-std::string default_corridor_path() { return std::string(SAIL_VEHICLE_MODEL_DATA_DIR) + "/i24_corridor.json"; }
-
-Route default_route(Direction direction) { return Route(load_corridor(default_corridor_path()), direction); }
+Route default_route(Direction direction) { return Route(corridor::embedded(), direction); }
 
 Route::Route(Corridor corridor, Direction direction)
     : Route(std::move(corridor), direction,
@@ -248,13 +98,14 @@ Route::Route(Corridor corridor, Direction direction, double start_mm, double end
     path_length_m_ += std::hypot(d.x, d.y);
   }
 
+  const corridor::Direction side = carriageway(direction);
   for (const Gantry& g : corridor_.gantries)
-    if (g.direction == direction && g.mile_marker >= mm_min && g.mile_marker <= mm_max)
+    if (g.direction == side && g.mile_marker >= mm_min && g.mile_marker <= mm_max)
       gantries_.push_back({g, s_of_mile_marker(g.mile_marker)});
   std::stable_sort(gantries_.begin(), gantries_.end(),
                    [](const RouteGantry& a, const RouteGantry& b) { return a.s < b.s; });
   for (const DetectorStation& d : corridor_.detectors)
-    if (d.road_side == direction && d.mile_marker >= mm_min && d.mile_marker <= mm_max)
+    if (d.road_side == side && d.mile_marker >= mm_min && d.mile_marker <= mm_max)
       detectors_.push_back({d, s_of_mile_marker(d.mile_marker)});
   std::stable_sort(detectors_.begin(), detectors_.end(),
                    [](const RouteDetector& a, const RouteDetector& b) { return a.s < b.s; });
@@ -362,4 +213,4 @@ bool Route::in_corridor(double lat_deg, double lon_deg) const {
   return inside;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

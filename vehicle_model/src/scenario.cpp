@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -291,4 +291,4 @@ Scenario load_scenario(const std::string& path) {
 
 std::string scenarios_dir() { return SAIL_VEHICLE_MODEL_SCENARIOS_DIR; }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string_view>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -603,4 +603,4 @@ const Vehicle* Traffic::pilot() const {
   return nullptr;
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -1,5 +1,5 @@
 #include "sail/vehicle_model/traffic_ops.hpp"
-#include "sail/vehicle_model/small_sort.hpp"
+#include "small_sort.hpp"
 #include "error_text.hpp"
 
 #include <algorithm>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 namespace {
 
@@ -223,4 +223,4 @@ void TrafficOps::close_window(std::int64_t window, PostingSink& sink) {
   }
 }
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

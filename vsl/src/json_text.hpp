@@ -2,9 +2,10 @@
 #pragma once
 
 #include <charconv>
-#include <cstdio>
 #include <string>
 #include <string_view>
+
+#include "sail/text/json.hpp"
 
 namespace sail::vsl::detail {
 
@@ -21,22 +22,6 @@ inline std::string number_text(double d) {
   return s;
 }
 
-inline void append_string(std::string& out, std::string_view s) {
-  out += '"';
-  for (char c : s) {
-    auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", u);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  out += '"';
-}
+inline void append_string(std::string& out, std::string_view s) { text::append_json_string(out, s); }
 
 }  // namespace sail::vsl::detail

@@ -1,9 +1,8 @@
 // Postings: validation, the POST body, the in-memory log, and the text formats around
-// them (corridor table, scenario schedule, CSV).
+// them (the feed's gantries from the corridor table, scenario schedule, CSV).
 #include <algorithm>
 #include <charconv>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "json_text.hpp"
 #include "sail/vsl/snapshot.hpp"
@@ -162,34 +161,19 @@ int int_field(const json& obj, const char* key, const std::string& where) {
 
 }  // namespace
 
-std::vector<Gantry> parse_corridor_json(std::string_view text, int default_mph) {
-  const std::string what = "corridor";
-  json j = parse_document(text, what);
-  if (!j.is_object()) throw std::invalid_argument(what + ": expected an object, got " + describe(j));
-  const json& format = field(j, "format", what);
-  if (format != "sail.i24_corridor/1")
-    throw std::invalid_argument(what + ": expected format \"sail.i24_corridor/1\", got " + format.dump());
-  const json& list = field(j, "gantries", what);
-  if (!list.is_array() || list.empty()) throw std::invalid_argument(what + ": \"gantries\" must be a non-empty list");
+Gantry feed_gantry(const corridor::Gantry& g, int default_mph) {
+  return Gantry{g.id, corridor::code(g.direction), g.mile_marker, g.lat_deg, g.lon_deg, default_mph};
+}
+
+std::vector<Gantry> feed_gantries(const corridor::Table& table, int default_mph) {
   std::vector<Gantry> out;
-  std::set<int> seen;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string where = what + ": gantries[" + std::to_string(i) + "]";
-    const json& g = list[i];
-    if (!g.is_object()) throw std::invalid_argument(where + ": expected an object, got " + describe(g));
-    Gantry out_g;
-    out_g.id = int_field(g, "id", where);
-    const json& dir = field(g, "direction", where);
-    if (dir != "e" && dir != "w") throw std::invalid_argument(where + ": \"direction\" must be \"e\" or \"w\", got " + dir.dump());
-    out_g.direction = dir.get<std::string>()[0];
-    out_g.mile_marker = number_field(g, "mile_marker", where);
-    out_g.lat = number_field(g, "lat", where);
-    out_g.lon = number_field(g, "lon", where);
-    out_g.default_mph = default_mph;
-    if (!seen.insert(out_g.id).second) throw std::invalid_argument(where + ": duplicate gantry id " + std::to_string(out_g.id));
-    out.push_back(out_g);
-  }
+  out.reserve(table.gantries.size());
+  for (const auto& g : table.gantries) out.push_back(feed_gantry(g, default_mph));
   return out;
+}
+
+std::vector<Gantry> parse_corridor_json(std::string_view text, int default_mph, std::string_view origin) {
+  return feed_gantries(corridor::parse(text, origin), default_mph);
 }
 
 std::vector<ScheduledPosting> parse_schedule_json(std::string_view text) {

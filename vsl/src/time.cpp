@@ -1,5 +1,6 @@
-// ISO-8601 UTC text <-> integer nanoseconds, with the civil-calendar arithmetic done by
-// hand (Howard Hinnant's days_from_civil) so no time zone or locale can leak in.
+// ISO-8601 UTC text <-> integer nanoseconds, with the civil calendar of <chrono>'s
+// sys_days: proleptic Gregorian and UTC, so no time zone or locale can leak in.
+#include <chrono>
 #include <cstdio>
 
 #include "sail/vsl/snapshot.hpp"
@@ -7,28 +8,6 @@
 namespace sail::vsl {
 
 namespace {
-
-std::int64_t days_from_civil(std::int64_t y, unsigned m, unsigned d) {
-  y -= m <= 2;
-  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
-  const auto yoe = static_cast<unsigned>(y - era * 400);
-  const unsigned doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
-  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
-}
-
-void civil_from_days(std::int64_t z, std::int64_t& y, unsigned& m, unsigned& d) {
-  z += 719468;
-  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const auto doe = static_cast<unsigned>(z - era * 146097);
-  const unsigned yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  y = static_cast<std::int64_t>(yoe) + era * 400;
-  const unsigned doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const unsigned mp = (5 * doy + 2) / 153;
-  d = doy - (153 * mp + 2) / 5 + 1;
-  m = mp < 10 ? mp + 3 : mp - 9;
-  y += m <= 2;
-}
 
 [[noreturn]] void bad_time(std::string_view text) {
   throw std::invalid_argument("bad time \"" + std::string(text) + "\" (expected ISO-8601 UTC like 2026-12-12T09:00:00Z)");
@@ -39,14 +18,15 @@ void civil_from_days(std::int64_t z, std::int64_t& y, unsigned& m, unsigned& d) 
 std::string format_iso8601(std::int64_t t_ns) {
   std::int64_t secs = t_ns / kNsPerSecond, frac = t_ns % kNsPerSecond;
   if (frac < 0) frac += kNsPerSecond, --secs;
-  std::int64_t days = secs / 86400, sod = secs % 86400;
-  if (sod < 0) sod += 86400, --days;
-  std::int64_t y;
-  unsigned m, d;
-  civil_from_days(days, y, m, d);
+  // In seconds, not nanoseconds: the day's start of the earliest times is below int64's range in ns.
+  const std::chrono::sys_seconds t{std::chrono::seconds{secs}};
+  const auto day = std::chrono::floor<std::chrono::days>(t);
+  const std::chrono::year_month_day ymd{day};
+  const std::chrono::hh_mm_ss hms{t - day};
   char buf[64];
-  int n = std::snprintf(buf, sizeof buf, "%04lld-%02u-%02uT%02d:%02d:%02d", static_cast<long long>(y), m, d,
-                        static_cast<int>(sod / 3600), static_cast<int>(sod / 60 % 60), static_cast<int>(sod % 60));
+  int n = std::snprintf(buf, sizeof buf, "%04lld-%02u-%02uT%02d:%02d:%02d", static_cast<long long>(int{ymd.year()}),
+                        unsigned{ymd.month()}, unsigned{ymd.day()}, static_cast<int>(hms.hours().count()),
+                        static_cast<int>(hms.minutes().count()), static_cast<int>(hms.seconds().count()));
   if (frac % 1'000'000 == 0 && frac) n += std::snprintf(buf + n, sizeof buf - n, ".%03d", static_cast<int>(frac / 1'000'000));
   else if (frac % 1'000 == 0 && frac) n += std::snprintf(buf + n, sizeof buf - n, ".%06d", static_cast<int>(frac / 1'000));
   else if (frac) n += std::snprintf(buf + n, sizeof buf - n, ".%09d", static_cast<int>(frac));
@@ -93,11 +73,10 @@ std::int64_t parse_iso8601(std::string_view text) {
   }
   std::string_view zone = text.substr(pos);
   if (zone != "Z" && zone != "z" && zone != "+00:00") bad_time(text);
-  static constexpr unsigned kDays[] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  if (mo < 1 || mo > 12 || d < 1 || static_cast<unsigned>(d) > kDays[mo - 1] || h > 23 || mi > 59 || s > 59) bad_time(text);
-  bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
-  if (mo == 2 && d == 29 && !leap) bad_time(text);
-  std::int64_t days = days_from_civil(y, static_cast<unsigned>(mo), static_cast<unsigned>(d));
+  const std::chrono::year_month_day date{std::chrono::year{y}, std::chrono::month{static_cast<unsigned>(mo)},
+                                         std::chrono::day{static_cast<unsigned>(d)}};
+  if (!date.ok() || h > 23 || mi > 59 || s > 59) bad_time(text);
+  const std::int64_t days = std::chrono::sys_days{date}.time_since_epoch().count();
   return ((days * 86400 + h * 3600 + mi * 60 + s) * kNsPerSecond) + frac;
 }
 

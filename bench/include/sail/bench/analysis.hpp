@@ -29,7 +29,7 @@ struct FeedPosting {
 
 struct AnalysisConfig {
   // An event ends when the speed first comes within this of the new v_gr (the paper's
-  // rise/fall time). Default: the 0.5 m/s. A user's own bands may be defined at
+  // rise/fall time). Default: 0.5 m/s. A user's own bands may be defined at
   // another one (`--settle-tolerance`, a bands file's "settle_tolerance_mps"); report.json
   // records the one used, so a report says what its durations mean.
   double tolerance_mps = 0.5;

@@ -39,7 +39,7 @@ struct LockstepOptions {
   std::optional<std::uint64_t> seed;   // overrides the scenario's
   std::optional<double> duration_s;    // overrides the scenario's
   std::string params_path;             // "" = the scenario's params file
-  // Coefficients set over that file, in order (vm::set_param: model domain checked).
+  // Coefficients set over that file, in order (vehicle_model::set_param: model domain checked).
   std::vector<std::pair<std::string, double>> set_params;
   std::string firmware_config_path;    // "" = the firmware's defaults
   std::string firmware_config_text;    // JSON, applied when no path is given (sweeps)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sail/bench/analysis.hpp"
+#include "sail/corridor/corridor.hpp"
 #include "sail/bench/timeseries.hpp"
 
 namespace sail::bench {
@@ -20,11 +21,9 @@ struct RunInfo {
   double wall_s = 0;  // the only figure that varies between runs of one seed
 };
 
-// A VSL gantry for the figures (and, through gantry_mile_markers, the analysis).
-struct Gantry {
-  int id = 0;
-  double mile_marker = 0;
-};
+// The corridor's gantries are drawn in the figures and, through gantry_mile_markers, give
+// the analysis each gantry's mile marker; only id and mile_marker are read.
+using corridor::Gantry;
 std::map<int, double> gantry_mile_markers(const std::vector<Gantry>& gantries);
 
 // report.json, keys exactly: scenario, seed, mode, simulated_s, wall_s, events, rise,

@@ -30,7 +30,7 @@ struct SweepVariation {
   std::string name = "default";
   std::string firmware_config_text;  // JSON, "" = defaults
   std::string params_path;           // "" = the scenario's
-  std::vector<std::pair<std::string, double>> set_params;  // over that file (vm::set_param)
+  std::vector<std::pair<std::string, double>> set_params;  // over that file (vehicle_model::set_param)
 };
 
 struct SweepJob {

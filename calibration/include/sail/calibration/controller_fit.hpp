@@ -1,6 +1,6 @@
 // Fits the gains of the controller that produced a log's ACC_CONTROL. Two controllers:
 //
-// 1. The SAIL firmware's own chain (firmware_shim: ramp -> NominalP -> CbfFilter -> min ->
+// 1. The SAIL firmware's own chain (firmware: ramp -> NominalP -> CbfFilter -> min ->
 //    AccelLimits), from its telemetry frames on the bus (SAIL_FW_STATE/SPEED/ACCEL, 10 Hz,
 //    dbc/sail_firmware.dbc), which carry what the controller saw (V, RAMP, LEAD_GAP,
 //    LEAD_SPEED) and what it sent (U_CMD, and U_NOM/U_SAFE, which say which samples the
@@ -12,7 +12,7 @@
 //    squares, one intercept per stretch); the accel limits from U_CMD held flat while
 //    min(U_NOM, U_SAFE) lies beyond it.
 // 2. A stock ACC's car following, from ACC_CONTROL, SPEED, DSU_CRUISE and the radar tracks:
-//    the traffic's linear model for ACC drivers (vm::LinearParams, Gunter et al.):
+//    the traffic's linear model for ACC drivers (vehicle_model::LinearParams, Gunter et al.):
 //      a = k1 (s - min_gap - tau v) + k2 (v_l - v),
 //    linear least squares with the gains' covariance.
 //
@@ -31,7 +31,7 @@
 
 #include "sail/can/frame.hpp"
 
-namespace sail::cal {
+namespace sail::calibration {
 
 // One fitted gain. `key` is the firmware config key (section.name) or the traffic's
 // LinearParams field name.
@@ -134,7 +134,7 @@ struct AccSample {
 struct AccLogOptions {
   double no_lead_distance_m = 252.0;  // LEAD_DISTANCE at or above: no lead
   double match_tolerance_m = 1.0;     // the track within this of LEAD_DISTANCE ...
-  double max_lateral_m = 0.5;         // ... and this laterally (can_to_ros, fw::LeadSelector)
+  double max_lateral_m = 0.5;         // ... and this laterally (can_to_ros, firmware::LeadSelector)
   // The logger's gaps: SPEED ~10 Hz, DSU_CRUISE ~2 Hz, a track ~5 Hz. Held values older
   // than these are not used.
   double max_speed_age_s = 0.5;
@@ -180,7 +180,7 @@ struct AccFitOptions {
 };
 
 struct AccFitResult {
-  // k1, k2, tau_s, min_gap_m (vm::LinearParams' names).
+  // k1, k2, tau_s, min_gap_m (vehicle_model::LinearParams' names).
   std::vector<FittedGain> gains;
   std::size_t samples = 0;
   double rms_mps2 = NAN;  // acceleration residual RMS
@@ -194,7 +194,7 @@ struct AccFitResult {
 AccFitResult fit_stock_acc(const std::vector<AccSample>& samples, const AccFitOptions& options = {});
 
 // The gains file the traffic's ACC drivers take (scenario key traffic.acc_gains_file,
-// vm::load_acc_gains): the gains, their sd, the fit's figures and `source`.
+// vehicle_model::load_acc_gains): the gains, their sd, the fit's figures and `source`.
 std::string acc_gains_json(const AccFitResult& r, const std::string& source, const AccSkips& skips);
 
 // ---------------------------------------------------------------------------------------
@@ -217,4 +217,4 @@ enum class ControllerModel { firmware, stock_acc };
 // std::invalid_argument naming what the log lacks.
 ControllerModel detect_model(const ControllerLog& log);
 
-}  // namespace sail::cal
+}  // namespace sail::calibration

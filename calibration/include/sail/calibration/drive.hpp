@@ -16,7 +16,7 @@
 
 #include "sail/can/frame.hpp"
 
-namespace sail::cal {
+namespace sail::calibration {
 
 struct CommandPoint {
   double t_s = 0;
@@ -100,4 +100,4 @@ Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& o
 // no ACC_CONTROL frame.
 Drive read_drive(const std::string& path, const DriveOptions& options = {});
 
-}  // namespace sail::cal
+}  // namespace sail::calibration

@@ -1,6 +1,6 @@
 // Fits the plant's longitudinal coefficients to a recorded drive: the ACCEL_CMD the car
 // received in, the speed it reported out, through exactly the dynamics the bench runs
-// (vm::advance on Ceres Jets).
+// (vehicle_model::advance on Ceres Jets).
 //
 // Method: simulation error with multiple shooting. Each engaged stretch is cut into
 // windows; each window is simulated on the recorded commands alone from warmup_s before
@@ -25,7 +25,7 @@
 #include "sail/calibration/drive.hpp"
 #include "sail/vehicle_model/params.hpp"
 
-namespace sail::cal {
+namespace sail::calibration {
 
 // The coefficients a fit may free (params-file keys), in this order. The last, the
 // standstill release delay, only moves when a command edge is held: it is profiled on a
@@ -76,7 +76,7 @@ struct FittedCoefficient {
 };
 
 struct PlantFitResult {
-  vm::VehicleParams params{};  // the initial params with the fitted coefficients set
+  vehicle_model::VehicleParams params{};  // the initial params with the fitted coefficients set
   std::vector<FittedCoefficient> coefficients;  // the fitted ones, in kFittableCoefficients order
   std::size_t windows = 0;
   std::size_t residuals = 0;
@@ -106,7 +106,7 @@ struct WindowTrace {
 };
 
 // Each window simulated from its own fitted starting speed (the coefficients held).
-std::vector<WindowTrace> trace_windows(const Drive& drive, const vm::VehicleParams& params,
+std::vector<WindowTrace> trace_windows(const Drive& drive, const vehicle_model::VehicleParams& params,
                                        const PlantFitOptions& options = {});
 
 // k-fold cross-validation by window: the drive's windows dealt into `folds` groups (window
@@ -126,20 +126,20 @@ struct CrossValidation {
 };
 // Throws std::invalid_argument for fewer than 2 folds or fewer windows than folds. progress
 // (may be null) is called before each fold with (fold, folds).
-CrossValidation cross_validate(const Drive& drive, const vm::VehicleParams& initial, int folds,
-                               const PlantFitOptions& options = {}, const vm::ParamsDocument* initial_document = nullptr,
+CrossValidation cross_validate(const Drive& drive, const vehicle_model::VehicleParams& initial, int folds,
+                               const PlantFitOptions& options = {}, const vehicle_model::ParamsDocument* initial_document = nullptr,
                                void (*progress)(int, int) = nullptr);
 
 // Throws std::invalid_argument for an unknown or repeated key in options.fit, an empty
 // fit list, non-positive window or sample period, a negative warm-up, or a drive with no window to fit
 // ("no engaged stretch of at least ..."), naming the problem.
-PlantFitResult fit_plant(const Drive& drive, const vm::VehicleParams& initial, const PlantFitOptions& options = {},
-                         const vm::ParamsDocument* initial_document = nullptr);
+PlantFitResult fit_plant(const Drive& drive, const vehicle_model::VehicleParams& initial, const PlantFitOptions& options = {},
+                         const vehicle_model::ParamsDocument* initial_document = nullptr);
 
 // The speed residual RMS of params over the drive's windows, the coefficients held and
 // only each window's own starting speed fitted: how well a params file explains a drive.
 // A fit's rms_initial_mps is this figure for its initial params; speed_rms of the fitted
 // params may come out a hair below rms_fitted_mps (its own solve of the windows' starts).
-double speed_rms(const Drive& drive, const vm::VehicleParams& params, const PlantFitOptions& options = {});
+double speed_rms(const Drive& drive, const vehicle_model::VehicleParams& params, const PlantFitOptions& options = {});
 
-}  // namespace sail::cal
+}  // namespace sail::calibration

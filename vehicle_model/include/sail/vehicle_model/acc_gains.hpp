@@ -15,7 +15,7 @@
 
 #include "sail/vehicle_model/traffic.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 struct AccGains {
   double k1 = 0.10;        // 1/s^2
@@ -33,4 +33,4 @@ AccGains load_acc_gains(const std::string& path);
 // The gains set into an ACC driver's parameters (the others kept).
 void apply(const AccGains& g, LinearParams& p);
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

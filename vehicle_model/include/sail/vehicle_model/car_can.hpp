@@ -14,7 +14,7 @@
 #include "sail/can/frame.hpp"
 #include "sail/can/integrity.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 // The project DBC (dbc/toyota_rav4_tss2.dbc, compiled in), parsed once.
 std::shared_ptr<const can::Codec> project_codec();
@@ -140,4 +140,4 @@ class AccControlReader {
   AccControlStatus status_;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -41,7 +41,7 @@
 #include "sail/vehicle_model/car_can.hpp"
 #include "sail/vehicle_model/params.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 enum class CruiseMode { off, main_on, engaged, faulted };
 std::string_view to_string(CruiseMode m);
@@ -143,4 +143,4 @@ class CruiseControl {
   std::string fault_reason_;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

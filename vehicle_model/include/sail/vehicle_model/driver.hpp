@@ -17,7 +17,7 @@
 #include <optional>
 #include <random>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 struct DriverParams {
   double desired_speed_mps = 29.0576;  // v0 (65 mph)
@@ -79,4 +79,4 @@ class HumanDriver {
   double decay_dt_ = -1.0, decay_ = 0.0;  // exp(-dt / pedal_tau_s) for the last dt
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -13,7 +13,7 @@
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/route.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 enum class GpsOutageKind {
   no_fix,  // sentences keep coming with RMC status V / GGA quality 0 (a receiver in a tunnel)
@@ -93,4 +93,4 @@ class GpsSensor {
   bool first_epoch_ = true;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

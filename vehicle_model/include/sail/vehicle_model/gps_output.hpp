@@ -22,7 +22,7 @@
 #include <string>
 #include <string_view>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 struct GpsOutputStats {
   std::uint64_t writes = 0;          // write() calls
@@ -66,4 +66,4 @@ GpsOutputUri parse_gps_output_uri(std::string_view uri);
 // path and errno text) when the device, file or socket cannot be opened.
 std::unique_ptr<GpsOutput> open_gps_output(std::string_view uri);
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

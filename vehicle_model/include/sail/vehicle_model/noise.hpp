@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <random>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 // xoshiro256++ (Blackman and Vigna, 2019), seeded through splitmix64: the radar, the GPS
 // and the speed sensor draw several numbers every 10-50 ms, and Mersenne Twister's block
@@ -118,4 +118,4 @@ class ZigguratNormal {
   const Tables* t_;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -31,7 +31,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 template <typename T>
 struct VehicleParamsT {
@@ -178,4 +178,4 @@ void save_params(const VehicleParams& params, const std::string& path,
 // calibration/params/rav4_2020_default.json in the source tree.
 std::string default_params_path();
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -28,7 +28,7 @@
 #include "sail/vehicle_model/traffic.hpp"
 #include "sail/vehicle_model/traffic_ops.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 // What the plant shows of itself each step (logged at 10 Hz by sail-plant).
 struct PlantState {
@@ -137,4 +137,4 @@ VehicleParams params_for(const Scenario& scenario, const std::string& override_p
 // ScenarioError naming the scenario and the key when the file is missing or bad.
 AccGains acc_gains_for(const Scenario& scenario);
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -19,7 +19,7 @@
 #include "sail/vehicle_model/noise.hpp"
 #include "sail/vehicle_model/traffic.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 inline constexpr int kRadarNoLeadDistance = 252;  // DSU_CRUISE LEAD_DISTANCE when there is no lead
 inline constexpr int kRadarTracks = 16;           // TRACK_A_0 .. TRACK_A_15
@@ -128,4 +128,4 @@ class Radar {
   std::vector<Measurement> visible_;  // scratch
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

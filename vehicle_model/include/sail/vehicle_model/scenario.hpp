@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 class ScenarioError : public std::runtime_error {
  public:
@@ -37,7 +37,7 @@ struct TrafficSpec {
   double cut_in_rate_per_min = 0.0;  // upper bound on cut-ins ahead of the ego
   bool pilot = true;                 // a human-driven pilot car directly ahead of the ego
   double initial_gap_s = 2.0;        // time gap vehicles start with
-  // A gains file (vm::load_acc_gains, e.g. fitted by sail-calibrate fit-controller) for the
+  // A gains file (vehicle_model::load_acc_gains, e.g. fitted by sail-calibrate fit-controller) for the
   // ACC drivers of model "gunter": beside the scenario, else from the repository root,
   // else in calibration/params/. "" = LinearParams' defaults.
   std::string acc_gains_file;
@@ -102,4 +102,4 @@ Scenario parse_scenario(const std::string& json_text, const std::string& source)
 // Where the shipped scenarios are (vehicle_model/scenarios).
 std::string scenarios_dir();
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

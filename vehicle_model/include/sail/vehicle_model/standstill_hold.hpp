@@ -9,7 +9,7 @@
 
 #include <algorithm>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 class StandstillHold {
  public:
@@ -47,4 +47,4 @@ class StandstillHold {
   double since_ = 0.0;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 inline constexpr int kEgoVehicleId = 0;  // traffic vehicle ids start at 1
 
@@ -294,4 +294,4 @@ class Traffic {
   std::vector<CutInEvent> cut_ins_;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

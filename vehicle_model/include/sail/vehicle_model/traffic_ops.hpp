@@ -16,7 +16,7 @@
 
 #include "sail/vehicle_model/traffic.hpp"
 
-namespace sail::vm {
+namespace sail::vehicle_model {
 
 struct Site {
   int id = 0;
@@ -153,4 +153,4 @@ class TrafficOps {
   bool started_ = false;
 };
 
-}  // namespace sail::vm
+}  // namespace sail::vehicle_model

@@ -13,12 +13,16 @@
 #include <unordered_map>
 #include <vector>
 
+#include "sail/corridor/corridor.hpp"
+
 namespace sail::vsl {
 
 inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 inline constexpr std::int64_t kDefaultWindowNs = 86'400 * kNsPerSecond;  // the paper's T = 24 h
 inline constexpr int kDefaultMph = 70;  // I-24's normal limit, shown when nothing is posted
 
+// A gantry as the feed publishes and stores it: the corridor table's gantry (its id,
+// carriageway and position) with the limit it shows when nothing is posted.
 struct Gantry {
   int id = 0;
   char direction = 'w';     // 'e' eastbound, 'w' westbound
@@ -187,10 +191,14 @@ class PostingLog {
   PostingIndex index_;
 };
 
-// The project's corridor table (vehicle_model/data/i24_corridor.json, format
-// sail.i24_corridor/1): its "gantries" list of {id, direction, mile_marker, lat, lon},
-// each given `default_mph`. Throws std::invalid_argument naming what is wrong.
-std::vector<Gantry> parse_corridor_json(std::string_view text, int default_mph = kDefaultMph);
+// The feed's gantries of a corridor table (corridor/data/i24_corridor.json, format
+// sail.i24_corridor/1, read by corridor::parse), each given `default_mph`, in the table's
+// order. parse_corridor_json throws std::invalid_argument naming `origin` and what is wrong
+// ("corridor table: corridor: gantries[0].lat: missing").
+Gantry feed_gantry(const corridor::Gantry& g, int default_mph = kDefaultMph);
+std::vector<Gantry> feed_gantries(const corridor::Table& table, int default_mph = kDefaultMph);
+std::vector<Gantry> parse_corridor_json(std::string_view text, int default_mph = kDefaultMph,
+                                        std::string_view origin = "corridor table");
 
 // A scenario's posting schedule (vehicle_model/scenarios/*.json, its "vsl" section:
 // {"mode": "schedule", "schedule": [{"t_s": 60, "gantry": 71, "mph": 65}, ...]}), or a

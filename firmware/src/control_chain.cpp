@@ -1,0 +1,76 @@
+#include "sail/firmware/control_chain.hpp"
+
+namespace sail::firmware {
+
+std::string_view to_string(ControlMode m) noexcept {
+  switch (m) {
+    case ControlMode::nominal: return "nominal";
+    case ControlMode::cbf: return "cbf";
+  }
+  return "unknown";
+}
+
+ControlChain::ControlChain(ControlChainConfig cfg)
+    : cfg_(cfg),
+      mux_(cfg.mux),
+      ramp_(cfg.ramp),
+      nominal_(cfg.nominal),
+      cbf_(cfg.cbf),
+      limits_(cfg.limits),
+      engagement_(cfg.engagement) {}
+
+ChainOutputs ControlChain::step(const ChainInputs& in, double dt_s) {
+  ChainOutputs out;
+
+  EngagementInputs eng_in;
+  eng_in.cruise_state = in.cruise_state;
+  eng_in.gas_released = in.gas_released;
+  eng_in.brake_pressed = in.brake_pressed;
+  eng_in.speed_age_s = in.speed_age_s;
+  eng_in.lead_age_s = in.lead_age_s;
+  eng_in.cruise_age_s = in.cruise_age_s;
+  eng_in.cancel_request = in.cancel_request;
+
+  // Switch 1 needs libpanda's controls_allowed of this very step.
+  SetpointMuxInputs mux_in;
+  mux_in.controls_allowed = engagement_.controls_allowed(eng_in);
+  mux_in.measured_speed_mps = in.v_mps;
+  mux_in.driver_set_speed_mps = in.driver_set_speed_mps;
+  mux_in.in_corridor = in.in_corridor;
+  mux_in.vsl_speed_mps = in.vsl_speed_mps;
+  mux_in.vsl_fresh = in.vsl_fresh;
+  const SetpointMuxOutputs mux = mux_.step(mux_in, dt_s);
+  out.v_gr_mps = mux.v_gr_mps;
+  out.source = mux.source;
+  out.mux_why = mux.why;
+
+  // Switch 1: while controls are not allowed the ramp sits on the measured speed itself
+  // (not rate-limited towards it), so engaging starts from the car's speed, never from a
+  // stale or initial value.
+  if (!mux_in.controls_allowed) ramp_.reset(in.v_mps);
+  out.ramp_mps = ramp_.step(RampInputs{mux.v_gr_mps}, dt_s).value_mps;
+  out.u_nom_mps2 = nominal_.step(NominalPInputs{out.ramp_mps, in.v_mps}, dt_s).u_nom_mps2;
+
+  const CbfFilterOutputs cbf = cbf_.step(CbfFilterInputs{in.v_mps, in.lead, out.u_nom_mps2}, dt_s);
+  out.u_safe_mps2 = cbf.u_safe_mps2;
+  out.mode = cbf.active ? ControlMode::cbf : ControlMode::nominal;
+
+  const AccelLimitsOutputs lim = limits_.step(AccelLimitsInputs{out.u_nom_mps2, out.u_safe_mps2}, dt_s);
+  out.u_min_mps2 = lim.u_min_of_mps2;
+  out.u_limited_mps2 = lim.u_mps2;
+
+  eng_in.u_cmd_mps2 = lim.u_mps2;
+  const EngagementOutputs eng = engagement_.step(eng_in, dt_s);
+  out.u_cmd_mps2 = eng.u_send_mps2;
+  out.allowed = eng.allowed;
+  out.cancel = eng.cancel;
+  out.why = eng.why;
+  // While the engagement rules force zero, the jerk limit starts again from what was sent,
+  // so the first real command after the hold rises from zero at the jerk limit.
+  if (eng.zeroed) {
+    limits_.reset(0.0);
+  }
+  return out;
+}
+
+}  // namespace sail::firmware

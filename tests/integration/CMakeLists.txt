@@ -1,0 +1,26 @@
+# Across the parts: the built programs (sail-can, sail-plant, sail-bench, sail-firmware,
+# sail-vsl, sail-calibrate) and the peers our logs must interoperate with (can-utils,
+# python-can); every test here is labelled integration.
+sail_test_binary(sail_integration_tests NO_PCH
+  LIBS sail_can nlohmann_json::nlohmann_json
+  DEPENDS sail-can sail-plant sail-bench sail-firmware sail-vsl sail-calibrate)
+
+# CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json, and
+# i24_morning twice: with the default firmware (rise and fall in regression bands around
+# the bench's own figures, which miss the paper's) and with the paper's deployed timing
+# (rise in the paper's band, fall in a regression band); both files say why.
+add_test(NAME bench_check_standard_scenarios
+  COMMAND sail-bench check step_up step_down lead_brake cut_in fault_acc_timeout)
+add_test(NAME bench_check_i24_morning
+  COMMAND sail-bench check i24_morning)
+add_test(NAME bench_check_i24_morning_paper_deployment
+  COMMAND sail-bench check i24_morning
+    --firmware-config ${CMAKE_SOURCE_DIR}/firmware/configs/paper_deployment.json
+    --bands ${CMAKE_SOURCE_DIR}/bench/bands_paper_deployment.json)
+set_tests_properties(bench_check_standard_scenarios bench_check_i24_morning bench_check_i24_morning_paper_deployment
+  PROPERTIES LABELS closed-loop TIMEOUT 300)
+
+# The install rules: every program and the data its users read, and nothing of the tests.
+add_test(NAME install_layout
+  COMMAND ${CMAKE_COMMAND} -E env CMAKE=${CMAKE_COMMAND} bash ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install_layout PROPERTIES LABELS integration TIMEOUT 120)

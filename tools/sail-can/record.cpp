@@ -1,0 +1,50 @@
+// sail-can record: a bus to a log until Ctrl-C, a count or a duration.
+#include <cstdio>
+
+#include "sail/can/bus.hpp"
+#include "sail/can/clock.hpp"
+#include "sail/cli/signals.hpp"
+
+#include "sail_can.hpp"
+
+namespace sail::can_tool {
+
+int run_record(const RecordArgs& a) {
+  LogFormat format = LogFormat::candump;
+  if (!a.format.empty()) format = parse_log_format(a.format);
+  else if (auto f = format_from_extension(a.output); f && a.output != "-") format = *f;
+  if (format == LogFormat::csv) throw UsageError("record writes raw logs (candump, libpanda, asc); decode them afterwards");
+  std::vector<IdFilter> filters;
+  for (const auto& f : a.filters) filters.push_back(parse_filter(f));
+  BusOptions bo;
+  bo.fd = a.fd;
+  auto bus = open_bus(a.bus, bo);
+  if (!filters.empty()) bus->set_filters(filters);
+  auto writer = open_log_writer(a.output, format);
+  sail::cli::stop_on_signals();
+  Clock& clock = bus->clock();
+  std::int64_t end = a.duration > 0 ? clock.now_ns() + static_cast<std::int64_t>(a.duration * 1e9) : 0;
+  std::uint64_t n = 0;
+  std::int64_t last_flush = clock.now_ns();
+  while (!sail::cli::stop_requested() && (a.count == 0 || n < a.count)) {
+    std::int64_t now = clock.now_ns();
+    if (end && now >= end) break;
+    std::int64_t deadline = now + 100'000'000;  // wake to check for signals and the end
+    if (end && deadline > end) deadline = end;
+    auto f = bus->receive(deadline);
+    if (f) {
+      writer->write(*f);
+      ++n;
+    }
+    // Flush often enough that a killed recorder loses at most about a second.
+    if (clock.now_ns() - last_flush > 1'000'000'000) {
+      writer->flush();
+      last_flush = clock.now_ns();
+    }
+  }
+  writer->close();
+  std::fprintf(stderr, "sail-can: recorded %llu frames from %s\n", static_cast<unsigned long long>(n), a.bus.c_str());
+  return 0;
+}
+
+}  // namespace sail::can_tool

@@ -1,0 +1,102 @@
+// sail-can's parts: each subcommand's arguments and run_* (one file each), and the
+// helpers they share (common.cpp).
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "sail/can/dbc.hpp"
+#include "sail/can/log.hpp"
+#include "sail/cli/usage_error.hpp"
+
+namespace sail::can_tool {
+
+using namespace sail::can;
+using sail::cli::UsageError;
+
+// Progress on long work, only when stderr is a terminal: a frame count every 2^20 frames.
+class Progress {
+ public:
+  explicit Progress(const char* what) : what_(what), tty_(isatty(STDERR_FILENO) == 1) {}
+  ~Progress() {
+    if (shown_) std::fputc('\n', stderr);
+  }
+  void tick() {
+    if (++n_ & 0xFFFFF || !tty_) return;
+    std::fprintf(stderr, "\rsail-can: %s %llu frames...", what_, static_cast<unsigned long long>(n_));
+    shown_ = true;
+  }
+
+ private:
+  const char* what_;
+  bool tty_;
+  bool shown_ = false;
+  std::uint64_t n_ = 0;
+};
+
+Database load_dbc(const std::string& path, bool strict);
+LogReadOptions read_options(bool strict, const std::string& format);
+void report_read_stats(const LogReader& r, const std::string& path);
+
+// ---- decode -------------------------------------------------------------------------
+struct DecodeArgs {
+  std::string dbc, format = "jsonl", input = "-", input_format, output = "-";
+  bool no_choices = false, strict = false, fill = false;
+  std::vector<std::string> messages;
+};
+int run_decode(const DecodeArgs& a);
+
+// ---- convert ------------------------------------------------------------------------
+struct ConvertArgs {
+  std::string in, out, from, to, dbc;
+  bool strict = false;
+};
+int run_convert(const ConvertArgs& a);
+
+// ---- info ---------------------------------------------------------------------------
+int run_info(const std::string& dbc, bool strict);
+
+// ---- check --------------------------------------------------------------------------
+struct CheckArgs {
+  std::string dbc, log, input_format, checksum;
+  bool strict = false;
+};
+int run_check(const CheckArgs& a);
+
+// ---- record -------------------------------------------------------------------------
+struct RecordArgs {
+  std::string bus, output = "-", format;
+  std::vector<std::string> filters;
+  std::uint64_t count = 0;
+  double duration = 0;
+  bool fd = false;
+};
+int run_record(const RecordArgs& a);
+
+// ---- replay -------------------------------------------------------------------------
+struct ReplayArgs {
+  std::string bus, input, input_format;
+  double speed = 1.0;
+  int loop = 1;
+  bool fd = false, strict = false;
+};
+int run_replay(const ReplayArgs& a);
+
+// ---- send ---------------------------------------------------------------------------
+int run_send(const std::string& bus_uri, const std::vector<std::string>& frames, bool fd);
+
+// ---- gen ----------------------------------------------------------------------------
+struct GenArgs {
+  std::string dbc, bus, checksum, output, output_bus = "vcan0";
+  std::vector<std::string> messages, sets;
+  double duration = 0, default_cycle_ms = 100;
+  std::uint64_t count = 0, seed = 1;
+  bool strict = false;
+};
+int run_gen(const GenArgs& a);
+
+}  // namespace sail::can_tool
