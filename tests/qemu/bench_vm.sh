@@ -59,8 +59,12 @@ check "the guest ran on vcan0 with candump" grep -q "running step_up_short in re
 speed=$(grep -c ' vcan0 0B4#' "$out/bus.log" 2>/dev/null)
 acc=$(grep -c ' vcan0 343#' "$out/bus.log" 2>/dev/null)
 tel=$(grep -c ' vcan0 6F0#' "$out/bus.log" 2>/dev/null)
-check "candump saw SPEED ($speed > 2000), ACC_CONTROL ($acc > 1000), telemetry ($tel > 350)" \
-  test "${speed:-0}" -gt 2000 -a "${acc:-0}" -gt 1000 -a "${tel:-0}" -gt 350
+# Nominal: SPEED 2250 (50 Hz), telemetry 450 (10 Hz). A starved guest loses frames when the
+# late plant catches up in bursts (ENOBUFS, counted by the plant): seen 1963 SPEED frames
+# with two builds beside the VM. The bands below are the check of the behaviour; this one
+# only says that the recorder heard each sender through the run.
+check "candump saw SPEED ($speed > 1500), ACC_CONTROL ($acc > 700), telemetry ($tel > 250)" \
+  test "${speed:-0}" -gt 1500 -a "${acc:-0}" -gt 700 -a "${tel:-0}" -gt 250
 check "the postings reached sail-vsl" grep -q "VSL postings: 2 POSTs accepted, 0 failed, 0 not sent" "$out/logs/sail-plant.stderr"
 check "report.json says mode vm, seed 5" python3 -c "
 import json,sys; r=json.load(open('$out/report.json')); sys.exit(0 if r['mode']=='vm' and r['seed']==5 and r['scenario']=='step_up_short' else 1)"
