@@ -3,7 +3,7 @@
 // Bands file (bench/bands.json):
 //   "settle_tolerance_mps": X   the rise/fall tolerance the durations were written for
 //       (default 0.5 m/s); a report measured to another one fails every scenario
-//   "loosened":  {"modes": ["processes", "vm"], "duration_factor": F}
+//   "loosened":  {"modes": ["processes", "vm", "hil"], "duration_factor": F}
 //       for reports whose "mode" is listed, duration ranges [lo, hi] become [lo/F, hi*F]
 //       and mean tolerances are multiplied by F: real-time runs add scheduling noise.
 //   "scenarios": {NAME: {...}}, each with any of

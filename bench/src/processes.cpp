@@ -41,6 +41,15 @@ std::string signal_name(int sig) {
 
 milliseconds ms(double seconds) { return milliseconds(static_cast<long long>(seconds * 1000.0)); }
 
+std::string fmt_seconds(double s) {
+  std::ostringstream o;
+  o << s;
+  return o.str();
+}
+
+// sail-plant's exit status when --wait-for-controller ran out.
+constexpr int kPlantNoController = 4;
+
 }  // namespace
 
 // ---- ChildProcess -------------------------------------------------------------------
@@ -315,11 +324,20 @@ bool wait_for_can_listener(const std::string& iface, ChildProcess& owner, millis
 ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& dir) {
   const auto t_start = Clock::now();
   const fs::path bin = o.bin_dir.empty() ? own_bin_dir() : fs::path(o.bin_dir);
+  const bool external = o.external_controller;
   for (const char* p : {"sail-vsl", "sail-plant", "sail-firmware"})
-    if (!fs::exists(bin / p)) throw std::runtime_error("no " + (bin / p).string() + " (build it first)");
+    if ((!external || std::string_view(p) != "sail-firmware") && !fs::exists(bin / p))
+      throw std::runtime_error("no " + (bin / p).string() + " (build it first)");
   const bool socketcan = o.bus.starts_with("socketcan:");
-  if (!socketcan && o.bus != "udp")
-    throw std::invalid_argument("bus must be udp or socketcan:IFACE, not " + o.bus);
+  const bool udp_uri = external && o.bus.starts_with("udp://");
+  if (!socketcan && o.bus != "udp" && !udp_uri)
+    throw std::invalid_argument(external ? "bus must be socketcan:IFACE or udp://LOCAL?peer=REMOTE, not " + o.bus
+                                         : "bus must be udp or socketcan:IFACE, not " + o.bus);
+  if (external && o.bus == "udp")
+    throw std::invalid_argument("hil: a loopback udp pair has no room for the controller; give socketcan:IFACE or udp://LOCAL?peer=REMOTE");
+  if (external && o.gps_out.empty()) throw std::invalid_argument("hil: no GPS output for the controller (gps_out)");
+  if (external && !(o.controller_timeout_s > 0))
+    throw std::invalid_argument("hil: the controller timeout must be > 0 s");
   const std::string iface = socketcan ? o.bus.substr(10) : "";
 
   vehicle_model::Scenario scenario = vehicle_model::load_scenario(o.scenario_path);
@@ -386,7 +404,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   period << o.snapshot_period_s;
   children.push_back(std::make_unique<ChildProcess>(
       "sail-vsl", std::vector<std::string>{(bin / "sail-vsl").string(), "serve", "--db", db.string(), "--listen",
-                                           "127.0.0.1:0", "--token-file", token.string(), "--snapshot-period",
+                                           o.vsl_listen, "--token-file", token.string(), "--snapshot-period",
                                            period.str()},
       dir / "logs" / "sail-vsl.stderr"));
   ChildProcess& vsl = *children.back();
@@ -394,8 +412,11 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   const int http_port = serving ? port_of_serving_line(*serving) : -1;
   std::string problem;
   if (http_port <= 0) problem = fail_result("sail-vsl serve did not start (" + vsl.status_text() + ")");
-  const std::string vsl_base = "http://127.0.0.1:" + std::to_string(http_port);
-  if (problem.empty()) say("sail-vsl serving " + vsl_base);
+  // The plant posts to the server on this machine: a wildcard listen is reached on loopback.
+  std::string vsl_host = o.vsl_listen.substr(0, o.vsl_listen.rfind(':'));
+  if (vsl_host.empty() || vsl_host == "0.0.0.0" || vsl_host == "*") vsl_host = "127.0.0.1";
+  const std::string vsl_base = "http://" + vsl_host + ":" + std::to_string(http_port);
+  if (problem.empty()) say("sail-vsl serving " + vsl_base + (external ? " (listening on " + o.vsl_listen + ")" : ""));
 
   // 2. The bus (and its recorder on a real bus).
   std::string plant_bus, firmware_bus;
@@ -409,6 +430,8 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
       recorder = children.back().get();
       if (!wait_for_can_listener(iface, *recorder, ms(o.startup_timeout_s)))
         problem = fail_result("candump -L " + iface + " did not start listening (" + recorder->status_text() + ")");
+    } else if (udp_uri) {
+      plant_bus = o.bus;
     } else {
       const int a = free_udp_port();
       int b = free_udp_port();
@@ -425,7 +448,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   ChildProcess* firmware = nullptr;
   if (problem.empty()) {
     std::vector<std::string> args{(bin / "sail-plant").string(), "--realtime", "--bus", plant_bus, "--gps",
-                                  "pty:" + gps_link.string(), "--scenario", scenario_file, "--log",
+                                  external ? o.gps_out : "pty:" + gps_link.string(), "--scenario", scenario_file, "--log",
                                   (dir / "plant.csv").string(), "--gps-log", (dir / "gps.nmea").string(),
                                   "--postings", (dir / "postings.jsonl").string(), "--vsl-url", vsl_base,
                                   "--vsl-token-file", token.string()};
@@ -436,12 +459,25 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
       args.insert(args.end(), {"--duration", d.str()});
     }
     if (!o.params_path.empty()) args.insert(args.end(), {"--params", o.params_path});
+    if (external) {
+      std::ostringstream t;
+      t << o.controller_timeout_s;
+      args.insert(args.end(), {"--wait-for-controller", t.str()});
+    }
     children.push_back(std::make_unique<ChildProcess>("sail-plant", args, dir / "logs" / "sail-plant.stderr"));
     plant = children.back().get();
-    if (!wait_for_path(gps_link, *plant, ms(o.startup_timeout_s)))
+    if (external) {
+      // The plant has its bus and GPS open once it says what it waits for.
+      if (!plant->wait_for_line("waiting up to", ms(o.startup_timeout_s)))
+        problem = fail_result("sail-plant did not start (" + plant->status_text() + ")");
+      else
+        say("waiting up to " + fmt_seconds(o.controller_timeout_s) + " s for the controller's ACC_CONTROL on " + o.bus +
+            " (GPS out on " + o.gps_out + "; its VSL URL: http://<this machine>:" + std::to_string(http_port) +
+            "/vsl/current.json)");
+    } else if (!wait_for_path(gps_link, *plant, ms(o.startup_timeout_s)))
       problem = fail_result("sail-plant made no GPS pty at " + gps_link.string() + " (" + plant->status_text() + ")");
   }
-  if (problem.empty()) {
+  if (problem.empty() && !external) {
     std::vector<std::string> args{(bin / "sail-firmware").string(), "--bus", firmware_bus, "--gps",
                                   "pty:" + gps_link.string(), "--vsl-url", vsl_base + "/vsl/current.json",
                                   "--telemetry-log", (dir / "telemetry.log").string(), "--vsl-log",
@@ -457,8 +493,18 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   std::vector<bool> early(children.size(), false);
   if (problem.empty()) {
     const double duration = o.duration_s.value_or(scenario.duration_s);
-    const auto deadline = Clock::now() + ms(duration + 30.0 + o.startup_timeout_s);
+    const auto deadline =
+        Clock::now() + ms(duration + 30.0 + o.startup_timeout_s + (external ? o.controller_timeout_s : 0.0));
+    bool clock_started = !external;
     while (problem.empty()) {
+      if (!clock_started) {
+        if (auto line = plant->wait_for_line("the scenario clock starts", milliseconds(0))) {
+          clock_started = true;
+          const auto at = line->find("sail-plant: ");
+          say("running " + scenario.name + " in real time against the controller on " + o.bus + ": " +
+              (at == std::string::npos ? *line : line->substr(at + 12)));
+        }
+      }
       if (plant->poll()) break;
       for (std::size_t i = 0; i < children.size(); ++i)
         if (children[i].get() != plant && children[i]->poll()) {
@@ -503,6 +549,12 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     out.stderr_tail = c.last_lines();
     if (!out.ok) {
       result.all_ok = false;
+      if (result.problem.empty() && is_plant && external && c.exit_code() == kPlantNoController)
+        result.problem = "no ACC_CONTROL from the controller on " + o.bus + " within " +
+                         fmt_seconds(o.controller_timeout_s) +
+                         " s: is sail-firmware running on the Pi (systemctl status sail-firmware), " +
+                         (socketcan ? "on this bus, at its bit rate? (candump " + iface + " here shows what arrives)"
+                                    : "sending to this machine's end of the udp:// pair?");
       if (result.problem.empty()) result.problem = c.name() + " " + out.status + (killed[i] ? " (needed SIGKILL)" : "");
     }
     result.processes.push_back(std::move(out));

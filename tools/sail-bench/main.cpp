@@ -106,6 +106,10 @@ struct RunArgs {
   double duration = 0;
   std::optional<double> settle_tolerance;  // m/s; default the analysis' 0.5
   bool quiet = false;
+  // hil: the bench PC's side of a bench with the controller on another machine.
+  std::string bus = "socketcan:can0", gps = "serial:/dev/ttyUSB0?baud=9600", vsl_listen = "0.0.0.0:8080";
+  double controller_timeout = 60;
+  std::string hil_flag_given;  // the first hil-only option on the command line, "" if none
 };
 
 // What every mode takes from the run's arguments (LockstepOptions, ProcessesOptions).
@@ -248,6 +252,15 @@ int cmd_run_real_time(const RunArgs& a) {
   const std::string name = fs::path(scenario_path(a.scenario)).stem().string();
   const fs::path dir = a.out.empty() ? fs::path("bench-out") / name : fs::path(a.out);
   if (a.mode == "vm") return run_vm(a, dir);
+  if (a.mode == "hil") {
+    bench::ProcessesOptions o = processes_options(a, "hil");
+    o.external_controller = true;
+    o.bus = a.bus;
+    o.gps_out = a.gps;
+    o.vsl_listen = a.vsl_listen;
+    o.controller_timeout_s = a.controller_timeout;
+    return finish_processes(bench::run_processes_to_dir(o, dir), a, dir);
+  }
   return finish_processes(bench::run_processes_to_dir(processes_options(a, "processes"), dir), a, dir);
 }
 
@@ -304,6 +317,8 @@ int cmd_report(const ReportArgs& a) {
 
 int cmd_run(const RunArgs& a) {
   if (a.settle_tolerance) bench::check_settle_tolerance(*a.settle_tolerance, "--settle-tolerance");
+  if (a.mode != "hil" && !a.hil_flag_given.empty())
+    throw std::invalid_argument(a.hil_flag_given + ": hil mode only (--mode hil)");
   if (a.mode != "lockstep" && !a.set_params.empty())
     throw std::invalid_argument("--set-param: lockstep mode only (for --mode " + a.mode +
                                 ", write the coefficients into a params file and pass --params)");
@@ -531,8 +546,23 @@ int main(int argc, char** argv) {
   run->add_option("--mode", ra.mode,
                   "lockstep (default): plant, firmware core and VSL feed in one process on a simulated clock,\n"
                   "deterministic for a seed; processes: sail-vsl, sail-plant and sail-firmware as separate\n"
-                  "programs in real time over udp:// loopback; vm: the processes on a real vcan0 in the VM harness")
-      ->check(CLI::IsMember({"lockstep", "processes", "vm"}));
+                  "programs in real time over udp:// loopback; vm: the processes on a real vcan0 in the VM harness;\n"
+                  "hil: the bench PC's side against a controller on another machine (a Raspberry Pi running\n"
+                  "sail-firmware on the same CAN bus): sail-plant on --bus, GPS out on --gps, sail-vsl serve on\n"
+                  "--vsl-listen; the scenario clock starts at the controller's first ACC_CONTROL (docs/bench.md)")
+      ->check(CLI::IsMember({"lockstep", "processes", "vm", "hil"}));
+  run->add_option("--bus", ra.bus, "hil: the bench PC's CAN interface (socketcan:IFACE, recorded by candump -L), or\n"
+                                   "udp://LOCAL?peer=REMOTE for a controller bridged over UDP")
+      ->capture_default_str();
+  run->add_option("--gps", ra.gps, "hil: where the plant writes its GPS NMEA for the controller: serial:DEV?baud=N\n"
+                                   "(a USB-serial cable to the Pi), pty:LINK, tcp://IP:PORT")
+      ->capture_default_str();
+  run->add_option("--vsl-listen", ra.vsl_listen, "hil: sail-vsl serve's address, where the Pi fetches /vsl/current.json")
+      ->capture_default_str();
+  run->add_option("--controller-timeout", ra.controller_timeout,
+                  "hil: seconds to wait for the controller's first ACC_CONTROL before the run fails")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   run->add_option("--seed", ra.seed, "seed (default: the scenario's)");
   run->add_option("--params", ra.params, "vehicle params file (default: the scenario's)");
   run->add_option("--set-param", ra.set_params,
@@ -611,6 +641,8 @@ int main(int argc, char** argv) {
   merge->add_option("-o,--out", merge_out, "write the merged sweep.csv here");
 
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
+  for (const char* flag : {"--bus", "--gps", "--vsl-listen", "--controller-timeout"})
+    if (ra.hil_flag_given.empty() && run->count(flag)) ra.hil_flag_given = flag;
   return sail::cli::run(
       "sail-bench",
       [&] {

@@ -32,7 +32,30 @@ struct Args {
   std::string bus, gps, scenario, params, log, record, postings, vsl_url, vsl_token_file, gps_log;
   bool realtime = false;
   double duration = 0;
+  double wait_for_controller = 0;  // s; 0: start at once
 };
+
+// Exit status when --wait-for-controller ran out with no ACC_CONTROL on the bus.
+constexpr int kNoController = 4;
+
+// Holds the scenario clock at zero until the controller's first ACC_CONTROL (0x343) is on
+// the bus, or `timeout_s` passes: on a bench the controller is another machine (a Pi
+// with sail-firmware) that may start before or after the plant, and a scenario that ran
+// while nobody drove would measure nothing. The car sends nothing while it waits (the
+// firmware sends ACC_CONTROL at its rate from its first step, whatever it hears).
+// Returns the seconds waited, or nullopt on timeout or a stop signal.
+std::optional<double> wait_for_acc_control(can::Bus& bus, can::Clock& clock, double timeout_s) {
+  const std::int64_t start = clock.now_ns();
+  const std::int64_t until = start + static_cast<std::int64_t>(timeout_s * 1e9);
+  while (!sail::cli::stop_requested()) {
+    const std::int64_t now = clock.now_ns();
+    if (now >= until) return std::nullopt;
+    // Short slices, so a Ctrl-C is seen within 100 ms.
+    if (auto f = bus.receive(std::min(until, now + 100'000'000)); f && f->id == 0x343 && !f->extended)
+      return static_cast<double>(clock.now_ns() - start) * 1e-9;
+  }
+  return std::nullopt;
+}
 
 std::string opt(const std::optional<double>& v) {
   if (!v) return "";
@@ -212,6 +235,24 @@ int run(const Args& a) {
   }
 
   sail::cli::stop_on_signals({.restart_calls = true});
+  if (a.wait_for_controller > 0) {
+    if (!bus || !a.realtime) throw std::invalid_argument("--wait-for-controller needs --bus and --realtime");
+    std::fprintf(stderr, "sail-plant: waiting up to %.0f s for the controller's ACC_CONTROL (0x343) on %s before starting the scenario clock\n",
+                 a.wait_for_controller, bus->uri().c_str());
+    const auto waited = wait_for_acc_control(*bus, clock, a.wait_for_controller);
+    if (!waited) {
+      if (sail::cli::stop_requested()) {
+        std::fprintf(stderr, "sail-plant: stopped by a signal while waiting for the controller\n");
+        return 0;
+      }
+      std::fprintf(stderr,
+                   "sail-plant: no ACC_CONTROL (0x343) on %s within %.0f s: is the controller running, on this bus, at "
+                   "its bit rate? (candump shows what is on the bus)\n",
+                   bus->uri().c_str(), a.wait_for_controller);
+      return kNoController;
+    }
+    std::fprintf(stderr, "sail-plant: ACC_CONTROL after %.1f s: the scenario clock starts\n", *waited);
+  }
   const std::int64_t t0 = clock.now_ns();
   vehicle_model::Plant plant(scenario, params, route, t0);
   std::fprintf(stderr, "sail-plant: %s, %.0f s from mile marker %.2f%s\n", scenario.name.c_str(), scenario.duration_s,
@@ -285,7 +326,8 @@ int main(int argc, char** argv) {
       "  sail-plant --scenario vehicle_model/scenarios/step_up.json --duration 60 --record plant.log --log state.csv\n"
       "  sail-plant --bus udp://127.0.0.1:20000?peer=127.0.0.1:20001 --gps pty:/tmp/gps --realtime \\\n"
       "      --scenario step_up.json --vsl-url http://127.0.0.1:8080 --vsl-token-file token   # postings to sail-vsl\n"
-      "Exit status: 0 when the scenario or route ends, 3 after a collision, 1 on errors, 2 on usage errors.",
+      "Exit status: 0 when the scenario or route ends (or a signal stopped it), 3 after a collision, 4 when\n"
+      "--wait-for-controller ran out with no ACC_CONTROL, 1 on errors, 2 on usage errors.",
       "sail-plant"};
   app.set_version_flag("--version", std::string("sail-plant ") + SAIL_VERSION);
   Args a;
@@ -302,6 +344,10 @@ int main(int argc, char** argv) {
                  "Also POST each step's postings to sail-vsl at this base URL (http://HOST:PORT; POST /vsl/postings,\n"
                  "a JSON list, source sail-plant), from a thread of their own so the car's timing never waits");
   app.add_option("--vsl-token-file", a.vsl_token_file, "File holding sail-vsl serve's bearer token (with --vsl-url)");
+  app.add_option("--wait-for-controller", a.wait_for_controller,
+                 "SECONDS: hold the scenario clock (the car silent) until the controller's first ACC_CONTROL is on the\n"
+                 "bus; exit 4 when none comes within SECONDS (bench HIL: the controller is another machine)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--gps-log", a.gps_log, "Write every NMEA sentence as \"(seconds) sentence\" lines (bench gps.nmea)");
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
   return sail::cli::run("sail-plant", [&] { return run(a); });

@@ -27,6 +27,16 @@
 // before it was told to (other than the plant finishing), or that did not exit 0 (the plant:
 // 0, or 3 after a collision), is reported with its status and its last stderr lines.
 //
+// hil (external_controller): the controller is not started here: it is whatever runs on
+// the other end of the bus (a Raspberry Pi with sail-firmware). The bench PC side is the
+// same but for the firmware: sail-vsl serve listens where the Pi can reach it (vsl_listen),
+// sail-plant sends the GPS to the Pi (gps_out, e.g. serial:/dev/ttyUSB0?baud=9600) and
+// holds its scenario clock until the controller's first ACC_CONTROL is on the bus
+// (sail-plant --wait-for-controller controller_timeout_s; none in time: the run fails
+// with that reason). bus: socketcan:IFACE (candump -L records) or a udp:// URI of the
+// plant's end of a cannelloni-style pair (the plant records, as the pair is the bus).
+// telemetry.log stays on the Pi; the report reads the firmware's telemetry frames.
+//
 // Outputs in DIR: bus.log, plant.csv (sail-plant --log), gps.nmea, postings.jsonl,
 // telemetry.log (sail-firmware's state lines), logs/<program>.stderr, then timeseries.csv,
 // report.json, report.html rebuilt from bus.log and plant.csv (from_log.hpp). vsl.jsonl is
@@ -106,8 +116,13 @@ struct ProcessesOptions {
   std::string params_path;              // sail-plant --params
   std::string firmware_config_path;     // sail-firmware --config
   std::string bin_dir;                  // sail-plant, sail-firmware, sail-vsl; "" = next to this program
-  std::string bus = "udp";              // "udp" (loopback pair) or "socketcan:IFACE" (candump records)
+  std::string bus = "udp";              // "udp" (loopback pair) or "socketcan:IFACE" (candump records);
+                                        // hil: also udp://LOCAL?peer=REMOTE (the plant's end)
   std::string mode = "processes";       // report.json's mode
+  bool external_controller = false;     // hil: start no firmware, wait for the one on the bus
+  std::string gps_out;                  // hil: sail-plant --gps (serial:DEV?baud=N, pty:LINK, tcp://...)
+  std::string vsl_listen = "127.0.0.1:0";  // sail-vsl serve --listen (hil: where the Pi reaches it)
+  double controller_timeout_s = 60.0;   // hil: how long the plant waits for ACC_CONTROL
   double snapshot_period_s = 15.0;      // sail-vsl serve --snapshot-period (the feed's 15 s)
   double startup_timeout_s = 15.0;      // for the server's URL and the GPS link
   double stop_grace_s = 5.0;            // SIGINT to SIGKILL
