@@ -26,15 +26,17 @@ target_include_directories(sail_firmware_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_features(sail_firmware_core PUBLIC cxx_std_20)
 target_link_libraries(sail_firmware_core PUBLIC sail_can sail_corridor nlohmann_json::nlohmann_json PRIVATE sail_project_dbc sail_firmware_dbc)
 
-# The shell (sail_firmware): CAN buses, the GPS reader, the VSL client (libcurl on its
-# own thread), telemetry sinks and the real-time loop around the core.
+# The shell (sail_firmware): CAN buses, the GPS reader (libgps for gpsd://), the VSL
+# client (libcurl on its own thread), telemetry sinks and the real-time loop around the core.
 find_package(CURL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GPS REQUIRED IMPORTED_TARGET libgps)
 add_library(sail_firmware
   src/shell/gps_reader.cpp
   src/shell/run.cpp
   src/shell/telemetry_sink.cpp
   src/shell/vsl_client.cpp)
 target_include_directories(sail_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
-target_link_libraries(sail_firmware PUBLIC sail_firmware_core sail_can Threads::Threads PRIVATE CURL::libcurl)
+target_link_libraries(sail_firmware PUBLIC sail_firmware_core sail_can Threads::Threads PRIVATE CURL::libcurl PkgConfig::GPS)
 
 install(DIRECTORY configs/ DESTINATION ${SAIL_INSTALL_DATADIR}/firmware FILES_MATCHING PATTERN "*.json")

@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   bool print_config = false;
   app.add_option("--bus", o.bus_uri, "CAN bus URI: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT, sim:NAME");
   app.add_option("--gps", o.gps_uri,
-                 "GPS: serial:/dev/ttyX?baud=N (9600-115200), a tty/pty path or pty:PATH, tcp://HOST:PORT, file:PATH, none")
+                 "GPS: serial:/dev/ttyX?baud=N (9600-115200), a tty/pty path or pty:PATH, tcp://HOST:PORT, "
+                 "gpsd://HOST[:PORT] (a gpsd's NMEA; port 2947, gpsd:// alone is 127.0.0.1), file:PATH, none")
       ->default_val("none");
   app.add_option("--vsl-url", o.vsl_url, "VSL snapshot URL (sail-vsl: http://HOST:PORT/vsl/current.json), or none");
   app.add_option("--config", config_path, "JSON config file (any subset of --print-config's keys)");

@@ -1,7 +1,10 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <gps.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
@@ -17,6 +20,8 @@ namespace sail::firmware {
 namespace {
 
 constexpr std::size_t kMaxLine = 164;  // twice NMEA's 82: anything longer is garbage
+constexpr std::int64_t kReconnectNs = 1000000000LL;  // tcp, gpsd: one connect attempt a second
+constexpr int kGpsdDefaultPort = 2947;
 
 speed_t baud_constant(int baud) {
   switch (baud) {
@@ -32,10 +37,53 @@ speed_t baud_constant(int baud) {
 }
 
 std::string accepted() {
-  return "expected serial:/dev/ttyX[?baud=N], a tty or pty path (/dev/..., pty:PATH), tcp://HOST:PORT, file:PATH or none";
+  return "expected serial:/dev/ttyX[?baud=N], a tty or pty path (/dev/..., pty:PATH), tcp://HOST:PORT, "
+         "gpsd://HOST[:PORT], file:PATH or none";
+}
+
+// gpsd://HOST[:PORT]: HOST a name or an IPv4 address (empty or localhost: 127.0.0.1),
+// PORT 1-65535 (default 2947).
+void parse_gpsd(const std::string& uri, std::string& host, int& port) {
+  const std::string rest = uri.substr(7);
+  const auto colon = rest.rfind(':');
+  host = rest.substr(0, colon);
+  port = kGpsdDefaultPort;
+  if (colon != std::string::npos) {
+    const std::string digits = rest.substr(colon + 1);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
+      throw std::invalid_argument("gps: " + uri + ": the port must be a number (1-65535)");
+    port = digits.size() > 5 ? 65536 : std::stoi(digits);
+    if (port < 1 || port > 65535) throw std::invalid_argument("gps: " + uri + ": port out of range (1-65535)");
+  }
+  if (host.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-") != std::string::npos)
+    throw std::invalid_argument("gps: " + uri + ": HOST must be a host name or an IPv4 address");
+  if (host.empty() || host == "localhost") host = "127.0.0.1";
+}
+
+// gps_stream() with SIGPIPE held back: libgps writes the WATCH command with write(2), and a
+// gpsd that has just gone away must be a failed connect, not the end of the program.
+int stream_without_sigpipe(gps_data_t* data) {
+  sigset_t pipe, old, pending;
+  sigemptyset(&pipe);
+  sigaddset(&pipe, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe, &old);
+  sigpending(&pending);
+  const bool was_pending = sigismember(&pending, SIGPIPE) == 1;
+  const int rc = gps_stream(data, WATCH_ENABLE | WATCH_NMEA, nullptr);
+  if (rc != 0 && !was_pending) {
+    const timespec zero{};
+    sigtimedwait(&pipe, nullptr, &zero);  // ours, if the write raised one
+  }
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  return rc;
 }
 
 }  // namespace
+
+struct GpsReader::Gpsd {
+  gps_data_t data{};
+  bool open = false;
+};
 
 GpsReader::GpsReader(const std::string& uri, int default_baud) : baud_(default_baud) {
   if (uri.empty() || uri == "none") {
@@ -80,6 +128,11 @@ GpsReader::GpsReader(const std::string& uri, int default_baud) : baud_(default_b
       throw std::invalid_argument("gps: " + uri + ": the port must be a number");
     }
     if (port_ <= 0 || port_ > 65535) throw std::invalid_argument("gps: " + uri + ": port out of range");
+  } else if (uri.rfind("gpsd://", 0) == 0) {
+    kind_ = Kind::gpsd;
+    parse_gpsd(uri, host_, port_);
+    gpsd_ = std::make_unique<Gpsd>();
+    return;  // poll() connects
   } else if (uri.rfind("file:", 0) == 0) {
     kind_ = Kind::file;
     path_ = uri.substr(5);
@@ -91,7 +144,8 @@ GpsReader::GpsReader(const std::string& uri, int default_baud) : baud_(default_b
 }
 
 GpsReader::~GpsReader() {
-  if (fd_ >= 0) ::close(fd_);
+  if (kind_ == Kind::gpsd) close_gpsd();
+  else if (fd_ >= 0) ::close(fd_);
 }
 
 void GpsReader::open_source() {
@@ -123,9 +177,13 @@ void GpsReader::open_source() {
 
 void GpsReader::poll(std::int64_t now_ns, std::vector<std::string>& out) {
   if (kind_ == Kind::none) return;
+  if (kind_ == Kind::gpsd) {
+    poll_gpsd(now_ns, out);
+    return;
+  }
   if (kind_ == Kind::tcp && fd_ < 0) {
     if (now_ns < next_connect_ns_) return;
-    next_connect_ns_ = now_ns + 1000000000LL;
+    next_connect_ns_ = now_ns + kReconnectNs;
     const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
@@ -201,6 +259,74 @@ void GpsReader::split(std::vector<std::string>& out) {
     ++stats_.overlong_lines;
     buf_.clear();
     skipping_ = true;
+  }
+}
+
+bool GpsReader::connect_gpsd() {
+  Gpsd& g = *gpsd_;
+  std::memset(&g.data, 0, sizeof g.data);
+  // Resolves HOST and connects, blocking (quick on loopback and the LAN; refused at once
+  // when no gpsd listens).
+  if (gps_open(host_.c_str(), std::to_string(port_).c_str(), &g.data) != 0) return false;
+  g.open = true;
+  if (stream_without_sigpipe(&g.data) != 0) {
+    close_gpsd();
+    return false;
+  }
+  // gps_read() calls recv() whenever its buffer holds no whole line, also after
+  // gps_waiting() said yes for a partial one: non-blocking, that recv() cannot stall the loop.
+  const int fd = g.data.gps_fd;
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  ::fcntl(fd, F_SETFD, FD_CLOEXEC);
+  fd_ = fd;
+  return true;
+}
+
+void GpsReader::close_gpsd() {
+  if (gpsd_ && gpsd_->open) gps_close(&gpsd_->data);
+  if (gpsd_) gpsd_->open = false;
+  fd_ = -1;
+}
+
+void GpsReader::poll_gpsd(std::int64_t now_ns, std::vector<std::string>& out) {
+  if (fd_ < 0) {
+    if (now_ns < next_connect_ns_) return;
+    next_connect_ns_ = now_ns + kReconnectNs;
+    if (!connect_gpsd()) {
+      ++stats_.reconnects;
+      return;
+    }
+  }
+  // gpsd's lines, one per gps_read(): its JSON (VERSION on connect, DEVICES and WATCH
+  // answering the WATCH, ...) and, with WATCH_NMEA, the receiver's sentences with CR LF.
+  char line[512];  // a longer line is overlong anyway (or JSON, skipped either way)
+  while (gps_waiting(&gpsd_->data, 0)) {
+    line[0] = '\0';
+    const int n = gps_read(&gpsd_->data, line, static_cast<int>(sizeof line));
+    if (n == 0) return;  // no whole line yet
+    if (n < 0 && line[0] == '\0') {
+      // gpsd went away (or sent a line longer than libgps' buffer): reconnect, at most
+      // once a second.
+      close_gpsd();
+      ++stats_.reconnects;
+      return;
+    }
+    // (n < 0 with a line: libgps could not unpack it; the line itself is what counts.)
+    std::size_t len = ::strnlen(line, sizeof line);
+    const bool truncated = len == sizeof line - 1;
+    stats_.bytes += n > 0 ? static_cast<std::uint64_t>(n) : len + 1;
+    if (!truncated && len > 0 && line[len - 1] == '\r') --len;
+    if (len == 0) continue;
+    if (line[0] == '{') {
+      ++stats_.json_lines;
+    } else if (truncated || len > kMaxLine) {
+      ++stats_.overlong_lines;
+    } else if (line[0] != '$' && line[0] != '!') {
+      ++stats_.other_lines;
+    } else {
+      out.emplace_back(line, len);
+      ++stats_.lines;
+    }
   }
 }
 

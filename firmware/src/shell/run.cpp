@@ -128,6 +128,7 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
   for (const auto& [name, value] : fw.counters().items()) log << " " << name << "=" << value;
   const GpsReaderStats& g = gps.stats();
   log << " gps_bytes=" << g.bytes << " gps_overlong=" << g.overlong_lines << " gps_read_errors=" << g.read_errors
+      << " gps_reconnects=" << g.reconnects << " gps_json=" << g.json_lines
       << " send_errors=" << send_errors << " telemetry_udp_errors=" << sink.udp_errors()
       << " vsl_log_errors=" << vsl_log_errors << "\n";
   return 0;

@@ -3,7 +3,8 @@
 // The imperative shell of sail-firmware (library sail_firmware): the adapters around the
 // pure Firmware core and the real-time loop that drives it.
 //   GpsReader     NMEA from a serial device (termios raw 8N1, 9600-115200 baud), a pty,
-//                 TCP or a file; non-blocking; lines split, overlong ones dropped (counted)
+//                 TCP, gpsd (libgps) or a file; non-blocking; lines split, overlong ones
+//                 dropped (counted)
 //   VslClient     libcurl on its own thread (connect timeout 1 s, total 2 s, keep-alive,
 //                 gzip, ETag / If-None-Match); submit() and poll() never block
 //   TelemetrySink the 10 Hz state line to a log file and optionally a UDP port
@@ -31,7 +32,9 @@ struct GpsReaderStats {
   std::uint64_t lines = 0;
   std::uint64_t overlong_lines = 0;  // longer than 164 characters: garbage, dropped
   std::uint64_t read_errors = 0;
-  std::uint64_t reconnects = 0;      // tcp
+  std::uint64_t reconnects = 0;      // tcp, gpsd: failed connects and lost connections
+  std::uint64_t json_lines = 0;      // gpsd: its JSON reports (VERSION, DEVICES, WATCH, ...), skipped
+  std::uint64_t other_lines = 0;     // gpsd: lines that are neither JSON nor a '$'/'!' sentence, skipped
 };
 
 // GPS sources by URI:
@@ -39,26 +42,41 @@ struct GpsReaderStats {
 //                                   57600 or 115200; default shell.gps_baud)
 //   /dev/ttyUSB0, /dev/pts/7, pty:/dev/pts/7, pty:/tmp/gps   a tty or pty slave (raw, no echo)
 //   tcp://HOST:PORT                 connects (and reconnects) to a TCP NMEA server
+//   gpsd://HOST[:PORT]              a gpsd through libgps (port 2947; gpsd:// alone is
+//                                   127.0.0.1:2947), watched with NMEA: gpsd relays an NMEA
+//                                   receiver's sentences byte for byte (and drops those with
+//                                   a bad checksum), makes NMEA for a binary one; its JSON
+//                                   lines are skipped (counted); connects and reconnects
+//                                   like tcp://
 //   file:PATH                       reads the file's lines once (replay, tests)
 //   none                            no GPS (the controller stays out of VSL mode)
 class GpsReader {
  public:
   // Throws std::invalid_argument for a bad URI and std::runtime_error when a device
-  // cannot be opened (tcp: the first connect may fail; it is retried every second).
+  // cannot be opened (tcp, gpsd: no connection here; poll() connects, at most once a second).
   explicit GpsReader(const std::string& uri, int default_baud = 9600);
   ~GpsReader();
   GpsReader(const GpsReader&) = delete;
   GpsReader& operator=(const GpsReader&) = delete;
 
-  // Reads what is available (never blocks) and appends the complete lines to `out`.
+  // Reads what is available (never waits for data) and appends the complete lines to `out`.
+  // tcp, gpsd: when not connected, connects if the last attempt is a second old by `now_ns`
+  // (the caller's clock). The connect itself blocks, which on loopback or the LAN is quick,
+  // and is refused at once when nothing listens (gpsd: HOST may be a name, resolved at each
+  // attempt).
   void poll(std::int64_t now_ns, std::vector<std::string>& out);
   [[nodiscard]] const GpsReaderStats& stats() const noexcept { return stats_; }
+  // The descriptor to wait on, -1 while tcp or gpsd is not connected.
   [[nodiscard]] int fd() const noexcept { return fd_; }
 
  private:
+  struct Gpsd;  // the libgps connection (gps.h stays out of this header)
   void open_source();
   void split(std::vector<std::string>& out);
-  enum class Kind { tty, tcp, file, none };
+  bool connect_gpsd();
+  void close_gpsd();
+  void poll_gpsd(std::int64_t now_ns, std::vector<std::string>& out);
+  enum class Kind { tty, tcp, gpsd, file, none };
   Kind kind_ = Kind::none;
   std::string path_, host_;
   int port_ = 0;
@@ -68,6 +86,7 @@ class GpsReader {
   std::string buf_;
   bool skipping_ = false;
   GpsReaderStats stats_;
+  std::unique_ptr<Gpsd> gpsd_;
 };
 
 struct VslClientOptions {
