@@ -1,6 +1,6 @@
 // The built sail-firmware program: its dynamic dependencies, its command line, a real run
-// over udp:// loopback against a local VSL server, stopped with SIGTERM, and its record of
-// the VSL responses (--vsl-log).
+// over udp:// loopback against a local VSL server, stopped with SIGTERM, its record of
+// the VSL responses (--vsl-log), and its GPS through a real gpsd (--gps gpsd://).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fw_test_util.hpp"
+#include "gpsd_test_util.hpp"
 #include "test_support.hpp"
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -230,6 +231,46 @@ TEST(FwIntegrationProgram, VslLogRecordsEveryResponseTheFirmwareGets) {
     EXPECT_GE(r.t_ns, t_start);
     EXPECT_LE(r.t_ns, t_end);
   }
+}
+
+// --gps gpsd://: the start-up line names the source, the fixes a real gpsd relays reach
+// the core (telemetry gps=1) and the exit counters show them and gpsd's JSON lines.
+TEST(FwIntegrationProgram, ReadsItsGpsThroughGpsd) {
+  if (!test::have_gpsd()) GTEST_SKIP() << test::kGpsdPath << " is not installed (Debian package gpsd)";
+  test::GpsdFeed gpsd;
+  gpsd.start();
+  auto car = can::open_bus("udp://127.0.0.1:0");
+  const std::string peer = car->uri().substr(6);
+  sail::test::TempDir d;
+  const pid_t pid = spawn({sail::test::bin_path("sail-firmware"), "--bus", "udp://127.0.0.1:0?peer=" + peer, "--gps",
+                           gpsd.uri(), "--vsl-url", "none", "--telemetry-log", d / "telemetry.log"},
+                          d / "stderr");
+  ASSERT_GT(pid, 0);
+  // RMC and GGA at 5 Hz until the firmware has a fresh fix (generous: CI is loaded).
+  const auto start = std::chrono::steady_clock::now();
+  bool fresh = false;
+  for (int k = 0; !fresh && std::chrono::steady_clock::now() - start < std::chrono::seconds(20); ++k) {
+    const double lat = 36.05 + 1e-4 * k, lon = -86.60 - 2e-4 * k;
+    gpsd.write(test::rmc(lat, lon) + "\r\n" + test::gga(lat, lon) + "\r\n");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    fresh = sail::test::slurp(d / "telemetry.log").find(" gps=1 ") != std::string::npos;
+  }
+  kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const std::string err = sail::test::slurp(d / "stderr");
+  ASSERT_TRUE(WIFEXITED(status)) << err;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << err;
+  EXPECT_TRUE(fresh) << err << "\ngpsd: " << gpsd.log();
+  EXPECT_NE(err.find(", gps " + gpsd.uri() + ", vsl none"), std::string::npos) << err;
+  auto counter = [&](const std::string& name) -> long {
+    const auto at = err.find(" " + name + "=");
+    return at == std::string::npos ? -1 : std::stol(err.substr(at + name.size() + 2));
+  };
+  EXPECT_GT(counter("nmea_fixes"), 0) << err;
+  EXPECT_EQ(counter("nmea_bad_checksum"), 0) << err;
+  EXPECT_EQ(counter("nmea_malformed"), 0) << err;
+  EXPECT_GE(counter("gps_json"), 3) << err;  // VERSION, DEVICES, WATCH
 }
 
 }  // namespace
