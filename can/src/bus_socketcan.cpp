@@ -182,6 +182,7 @@ class SocketCanBus final : public Bus {
       f.bus = bus_name_;
       std::lock_guard lk(mu_);
       ++stats_.received;
+      if (!stamped && !sim) ++stats_.user_stamped;
       return f;
     }
   }
@@ -226,7 +227,11 @@ class SocketCanBus final : public Bus {
         throw std::runtime_error(prefix_ + ": setsockopt(CAN_RAW_ERR_FILTER): " + std::strerror(errno));
     }
     int on = 1;
-    if (::setsockopt(sock_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0)
+    // Every kernel since 2.6.22 has SO_TIMESTAMPNS; qemu-user (Debian's 7.2) does not
+    // translate it and answers ENOPROTOOPT, which is how the aarch64 build runs on this
+    // bench's VM harness. There the bus's clock stamps each frame at receive instead
+    // (BusStats::user_stamped counts them); any other failure is an error.
+    if (::setsockopt(sock_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0 && errno != ENOPROTOOPT)
       throw std::runtime_error(prefix_ + ": setsockopt(SO_TIMESTAMPNS): " + std::strerror(errno));
     sockaddr_can addr{};
     addr.can_family = AF_CAN;

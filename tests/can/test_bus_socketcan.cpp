@@ -204,6 +204,8 @@ TEST(SocketCanVcan, ExchangeWithKernelTimestamps) {
   EXPECT_TRUE(got->rtr);
   EXPECT_EQ(got->len, 2);
   EXPECT_GE(b->stats().received, 4u);
+  // A real kernel stamps every frame (qemu-user would not: tests/qemu/bench_hil.sh).
+  EXPECT_EQ(b->stats().user_stamped, 0u);
 }
 
 TEST(SocketCanVcan, KernelFiltersAndReceiveOwn) {

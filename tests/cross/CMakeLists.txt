@@ -28,10 +28,10 @@ set_tests_properties(cross_bench_check cross_replay_matches_host cross_dependenc
 
 # sail-bench run step_up --mode hil in the VM harness (tests/qemu): the host build's bench PC
 # side (sail-bench, sail-plant, sail-vsl) and this build's sail-firmware under qemu-aarch64
-# as the Pi, both on the guest's real vcan0, the GPS over a pty. Step_up cut to 90 s (its
-# first step); about 2 min of wall time, most of it the real-time run.
+# as the Pi, both on the guest's real vcan0, the GPS over a pty. The whole step_up, in real
+# time: about 8 min of wall time, most of it waiting on the scenario's clock.
 add_test(NAME qemu_bench_hil
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/qemu/run ${CMAKE_SOURCE_DIR}/tests/qemu/bench_hil.sh ${SAIL_HOST_BIN_DIR} ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(qemu_bench_hil PROPERTIES
-  LABELS "cross;qemu" TIMEOUT 420 SKIP_RETURN_CODE 77
-  ENVIRONMENT "SAIL_QEMU_TIMEOUT=360")
+  LABELS "cross;qemu" TIMEOUT 780 SKIP_RETURN_CODE 77
+  ENVIRONMENT "SAIL_QEMU_TIMEOUT=660")

@@ -29,7 +29,9 @@ dpkg-deb -f "$deb" Architecture | grep -qx "$arch" || { echo "FAIL: package arch
 file -b "$root/usr/bin/sail-firmware" | grep -q "$( [ "$arch" = arm64 ] && echo aarch64 || echo x86-64)" ||
   { echo "FAIL: /usr/bin/sail-firmware is $(file -b "$root/usr/bin/sail-firmware")"; fail=1; }
 depends=$(dpkg-deb -f "$deb" Depends)
-grep -q libcurl4 <<<"$depends" || { echo "FAIL: Depends misses libcurl4: $depends"; fail=1; }
+for dep in libcurl4 libgps28; do
+  grep -q "$dep" <<<"$depends" || { echo "FAIL: Depends misses $dep: $depends"; fail=1; }
+done
 # systemd-analyze verify resolves the unit's dependencies (multi-user.target, ...) in --root.
 for u in /usr/lib/systemd/system/*; do
   [ -e "$root/usr/lib/systemd/system/$(basename "$u")" ] || cp -a "$u" "$root/usr/lib/systemd/system/"

@@ -216,7 +216,8 @@ TEST(FwIntegrationProgram, VslLogRecordsEveryResponseTheFirmwareGets) {
   const std::string err = sail::test::slurp(d / "stderr");
   ASSERT_TRUE(WIFEXITED(status)) << err;
   EXPECT_EQ(WEXITSTATUS(status), 0) << err;
-  EXPECT_NE(err.find(" vsl_log_errors=0\n"), std::string::npos) << err;
+  EXPECT_NE(err.find(" vsl_log_errors=0 bus_received="), std::string::npos) << err;
+  EXPECT_NE(err.find(" bus_dropped=0 bus_user_stamped=0\n"), std::string::npos) << err;
   ASSERT_GE(server.requests(), 1) << err;
 
   std::ifstream in(d / "vsl.jsonl");

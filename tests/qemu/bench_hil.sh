@@ -9,9 +9,10 @@
 #              fetching the VSL feed over HTTP: nothing faked but the hardware
 # sail-bench starts no firmware in this mode: the test starts the "Pi" itself, after the
 # bench, as an operator would; the plant holds the scenario clock until the Pi's first
-# ACC_CONTROL. The scenario is step_up cut to HIL_DURATION s (default 90: the 40 -> 45 mph
-# step at t = 60 s and its rise), checked against bench/bands.json's step_up band for that
-# step, loosened for real time (report mode "hil").
+# ACC_CONTROL. The scenario is the shipped step_up (420 s, three steps up), checked against
+# bench/bands.json's step_up bands, loosened for real time (report mode "hil").
+# HIL_DURATION=S cuts it to S seconds for a quicker run by hand, checked against the bands
+# of the steps it keeps (90: the 40 -> 45 mph step at t = 60 s).
 #   bench_hil.sh HOST_BIN_DIR PI_BIN_DIR
 here=$(cd "$(dirname "$0")" && pwd)
 source_dir=$(cd "$here/../.." && pwd)
@@ -19,7 +20,7 @@ source "$here/lib.sh"
 need_vcan
 host_bin=${1:?usage: bench_hil.sh HOST_BIN_DIR PI_BIN_DIR}
 pi_bin=${2:?usage: bench_hil.sh HOST_BIN_DIR PI_BIN_DIR}
-duration=${HIL_DURATION:-90}
+duration=${HIL_DURATION:-}
 for p in "$host_bin/sail-bench" "$host_bin/sail-plant" "$host_bin/sail-vsl" "$pi_bin/sail-firmware"; do
   [ -x "$p" ] || { echo "skip: $p is not built"; exit 77; }
 done
@@ -31,7 +32,12 @@ out=$work/out
 machine=$(LC_ALL=C readelf -h "$pi_bin/sail-firmware" | sed -n 's/^ *Machine: *//p')
 check_eq "the Pi's sail-firmware is an aarch64 binary" "AArch64" "$machine"
 
-python3 - "$source_dir" "$work" "$duration" <<'PY'
+if [ -z "$duration" ]; then
+  scenario=$source_dir/vehicle_model/scenarios/step_up.json name=step_up bands=$source_dir/bench/bands.json
+  duration=$(python3 -c "import json,sys; print(int(json.load(open(sys.argv[1]))['duration_s']))" "$scenario")
+else
+  scenario=$work/step_up_hil.json name=step_up_hil bands=$work/bands.json
+  python3 - "$source_dir" "$work" "$duration" <<'PY'
 import json, sys
 src, work, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
 s = json.load(open(f"{src}/vehicle_model/scenarios/step_up.json"))
@@ -47,9 +53,10 @@ band["rise"]["count_min"] = len(band["rise"]["steps"])
 assert band["rise"]["steps"], "no step of the band in the cut scenario"
 json.dump({"loosened": bands["loosened"], "scenarios": {"step_up_hil": band}}, open(f"{work}/bands.json", "w"), indent=1)
 PY
+fi
 
 port=18080
-"$host_bin/sail-bench" run "$work/step_up_hil.json" --mode hil --seed 5 --bus socketcan:vcan0 --gps "pty:$work/gps" \
+"$host_bin/sail-bench" run "$scenario" --mode hil --seed 5 --bus socketcan:vcan0 --gps "pty:$work/gps" \
   --vsl-listen "127.0.0.1:$port" --controller-timeout 120 --out "$out" >"$work/bench.out" 2>"$work/bench.err" &
 bench=$!
 # The operator starts the Pi once the bench is up: here, once the plant's GPS pty exists.
@@ -63,6 +70,15 @@ check "the plant made its GPS pty" test -e "$work/gps"
   --vsl-url "http://127.0.0.1:$port/vsl/current.json" --telemetry-log "$work/pi-telemetry.log" \
   >"$work/pi.out" 2>"$work/pi.err" &
 pi=$!
+# A Pi that dies ends the run at once rather than after the bench's controller timeout.
+while kill -0 $bench 2>/dev/null; do
+  if ! kill -0 $pi 2>/dev/null; then
+    log "the emulated Pi ended during the run: stopping the bench"
+    kill -INT $bench 2>/dev/null || true
+    break
+  fi
+  nap 0.5
+done
 rc=0
 wait $bench || rc=$?
 kill -INT $pi 2>/dev/null || true
@@ -84,10 +100,14 @@ speed=$(grep -c ' vcan0 0B4#' "$out/bus.log" || true)
 check "candump saw the Pi's ACC_CONTROL ($acc) and telemetry ($tel), the plant's SPEED ($speed)" \
   test "$acc" -gt $((duration * 20)) -a "$tel" -gt $((duration * 5)) -a "$speed" -gt $((duration * 30))
 check "the Pi engaged on the feed's limit" grep -q "state: active vsl fresh" "$work/pi.err"
+# qemu-user (7.2) does not translate SO_TIMESTAMPNS (setsockopt answers ENOPROTOOPT): the
+# emulated Pi's bus stamps frames at receive with its clock; a real Pi's kernel stamps them.
+check "the emulated Pi's frames were stamped at receive (qemu-user has no SO_TIMESTAMPNS)" \
+  grep -Eq "bus_received=[1-9][0-9]* bus_dropped=0 bus_user_stamped=[1-9]" "$work/pi.err"
 check "report.json says mode hil" python3 -c "
-import json,sys; r=json.load(open('$out/report.json')); sys.exit(0 if r['mode']=='hil' and r['scenario']=='step_up_hil' else 1)"
+import json,sys; r=json.load(open('$out/report.json')); sys.exit(0 if r['mode']=='hil' and r['scenario']=='$name' else 1)"
 brc=0
-"$host_bin/sail-bench" report --quiet --bands "$work/bands.json" "$out" >"$work/bands.out" 2>&1 || brc=$?
+"$host_bin/sail-bench" report --quiet --bands "$bands" "$out" >"$work/bands.out" 2>&1 || brc=$?
 cat "$work/bands.out"
 check "the loosened step_up bands hold for the hil run" test "$brc" = 0
 finish

@@ -130,7 +130,8 @@ int run_firmware(const ShellOptions& options, const FirmwareConfig& config, cons
   log << " gps_bytes=" << g.bytes << " gps_overlong=" << g.overlong_lines << " gps_read_errors=" << g.read_errors
       << " gps_reconnects=" << g.reconnects << " gps_json=" << g.json_lines
       << " send_errors=" << send_errors << " telemetry_udp_errors=" << sink.udp_errors()
-      << " vsl_log_errors=" << vsl_log_errors << "\n";
+      << " vsl_log_errors=" << vsl_log_errors << " bus_received=" << bus->stats().received
+      << " bus_dropped=" << bus->stats().dropped << " bus_user_stamped=" << bus->stats().user_stamped << "\n";
   return 0;
 }
 

@@ -52,6 +52,9 @@ struct BusStats {
   std::uint64_t received = 0;
   std::uint64_t dropped = 0;     // lost in the transport (sim drop, UDP sequence gap)
   std::uint64_t malformed = 0;   // wire data that could not be parsed
+  // Received on a real clock but stamped by the bus's clock at receive, as the kernel gave
+  // no time stamp: socketcan: under qemu-user, which does not translate SO_TIMESTAMPNS.
+  std::uint64_t user_stamped = 0;
 };
 
 class Bus {
