@@ -62,13 +62,15 @@ TEST(BenchHil, TheScenarioClockStartsAtTheControllersFirstAccControl) {
   TempDir d;
   const int port = base_port() + 2;
   const int http = base_port() + 3;
-  // The bench first; the "Pi" 3 s later, once the plant's GPS pty is there.
+  // The bench first; the "Pi" 2 s after the plant's GPS pty is there (the plant opens it
+  // just before it starts waiting), so the plant has waited at least that long.
   const std::string bench = bin("sail-bench") + " run step_up --mode hil --seed 4 --bus '" + bench_end(port) +
                             "' --gps pty:" + (d / "gps") + " --vsl-listen 127.0.0.1:" + std::to_string(http) +
                             " --controller-timeout 30 --duration 12 --out " + (d / "out");
   const std::string pi = bin("sail-firmware") + " --bus '" + pi_end(port) + "' --gps pty:" + (d / "gps") +
                          " --vsl-url http://127.0.0.1:" + std::to_string(http) + "/vsl/current.json";
-  const auto r = run("{ " + bench + " & b=$!; sleep 3; " + pi + " 2>" + (d / "pi.err") +
+  const auto r = run("{ " + bench + " & b=$!; for i in $(seq 300); do [ -e " + (d / "gps") +
+                     " ] && break; sleep 0.1; done; sleep 2; " + pi + " 2>" + (d / "pi.err") +
                      " & p=$!; wait $b; rc=$?; kill -INT $p; wait $p; exit $rc; }");
   ASSERT_EQ(r.status, 0) << r.out << r.err << slurp(d.path / "pi.err");
   std::smatch m;
@@ -77,7 +79,7 @@ TEST(BenchHil, TheScenarioClockStartsAtTheControllersFirstAccControl) {
                                                      R"(: ACC_CONTROL after ([0-9.]+) s: the scenario clock starts\n)")))
       << r.err;
   const double waited = std::stod(m[1]);
-  EXPECT_GE(waited, 2.5);
+  EXPECT_GE(waited, 1.8);
   EXPECT_LT(waited, 15.0);
   const json rep = json::parse(slurp(d.path / "out/report.json"));
   EXPECT_EQ(rep["mode"], "hil");
