@@ -9,6 +9,10 @@
 //   BM_ParseDbcProject       parse_dbc_file on dbc/toyota_rav4_tss2.dbc
 //   BM_ParseDbc              parse_dbc_file on ../shared/data/dbc/opendbc/toyota_2017_ref_pt.dbc
 //                            (registered only when the file is there)
+//   BM_ParseDbcLongBU/N      parse_dbc_text on a BU_ line of N node names (time per name
+//                            must stay flat from 10k to 200k: the parser is linear)
+//   BM_ParseDbcManySignals/N parse_dbc_text on one multiplexed message of N signals, each
+//                            with a CM_, a VAL_ and an SG_MUL_VAL_ line (linear likewise)
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
@@ -229,6 +233,38 @@ void parse_dbc(benchmark::State& state, const std::string& path) {
 
 void BM_ParseDbcProject(benchmark::State& state) { parse_dbc(state, kProjectDbc); }
 BENCHMARK(BM_ParseDbcProject)->Unit(benchmark::kMicrosecond);
+
+void parse_dbc_text_items(benchmark::State& state, const std::string& text, std::int64_t items) {
+  for (auto _ : state) {
+    can::Database db = can::parse_dbc_text(text, "bench.dbc");
+    benchmark::DoNotOptimize(db.nodes.data());
+    benchmark::DoNotOptimize(db.messages.data());
+  }
+  state.SetItemsProcessed(items * state.iterations());
+  state.SetBytesProcessed(static_cast<std::int64_t>(text.size()) * state.iterations());
+}
+
+void BM_ParseDbcLongBU(benchmark::State& state) {
+  const auto n = state.range(0);
+  std::string text = "BU_:";
+  for (std::int64_t i = 0; i < n; ++i) text += " NODE_" + std::to_string(i);
+  text += "\n";
+  parse_dbc_text_items(state, text, n);
+}
+BENCHMARK(BM_ParseDbcLongBU)->Arg(10'000)->Arg(40'000)->Arg(200'000)->Unit(benchmark::kMillisecond);
+
+void BM_ParseDbcManySignals(benchmark::State& state) {
+  const auto n = state.range(0);
+  std::string text = "BU_: X\nBO_ 100 M: 64 X\n SG_ S M : 0|8@1+ (1,0) [0|0] \"\" X\n";
+  for (std::int64_t i = 0; i < n; ++i)
+    text += " SG_ SIG_" + std::to_string(i) + " m" + std::to_string(i % 256) + " : 8|16@1+ (1,0) [0|0] \"\" X\n";
+  for (std::int64_t i = 0; i < n; ++i) text += "CM_ SG_ 100 SIG_" + std::to_string(i) + " \"c\";\n";
+  for (std::int64_t i = 0; i < n; ++i) text += "VAL_ 100 SIG_" + std::to_string(i) + " 1 \"one\" 0 \"zero\";\n";
+  for (std::int64_t i = 0; i < n; ++i)
+    text += "SG_MUL_VAL_ 100 SIG_" + std::to_string(i) + " S " + std::to_string(i % 256) + "-" + std::to_string(i % 256) + ";\n";
+  parse_dbc_text_items(state, text, n);
+}
+BENCHMARK(BM_ParseDbcManySignals)->Arg(2'000)->Arg(8'000)->Arg(40'000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
