@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -246,45 +247,115 @@ class Parser {
     return text_.substr(b, pos_ - b);
   }
 
-  double real(const std::string& what) {
-    auto where = next_token();
-    auto t = number_text(what);
+  // A token as error messages show it: a huge token is cut short.
+  static std::string shown(std::string_view t) {
+    if (t.size() <= 40) return std::string(t);
+    return std::string(t.substr(0, 32)) + "... (" + std::to_string(t.size()) + " characters)";
+  }
+  static bool is_hex(std::string_view t) {
+    if (!t.empty() && (t[0] == '-' || t[0] == '+')) t.remove_prefix(1);
+    return t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'X');
+  }
+
+  static constexpr const char* kInt64Range = "-9223372036854775808..9223372036854775807";
+  static constexpr const char* kUint64Range = "0..18446744073709551615";
+
+  [[noreturn]] void out_of_range(const std::string& what, std::string_view t, const std::string& range,
+                                 const SourceLocation& where) {
+    fail("expected " + what + ", found '" + shown(t) + "' (out of range " + range + ")", where);
+  }
+
+  // An integer as number_text() lexed it: sign and magnitude. Decimal or 0x-hex digits,
+  // or an exact integral real such as 1.0 (some files write integers so).
+  enum class IntStatus { ok, not_integer, out_of_range };
+  static IntStatus integer_value(std::string_view t, bool& neg, std::uint64_t& mag) {
+    std::string_view s = t;
+    neg = false;
+    if (!s.empty() && (s[0] == '-' || s[0] == '+')) neg = s[0] == '-', s.remove_prefix(1);
+    int base = 10;
+    if (is_hex(s)) base = 16, s.remove_prefix(2);
+    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), mag, base);
+    if (p == s.data() + s.size() && !s.empty()) {
+      if (ec == std::errc()) return IntStatus::ok;
+      if (ec == std::errc::result_out_of_range) return IntStatus::out_of_range;
+    }
+    if (base == 16) return IntStatus::not_integer;
+    std::string full(t);
+    char* end = nullptr;
+    double d = std::strtod(full.c_str(), &end);
+    if (end != full.c_str() + full.size() || !std::isfinite(d) || d != std::floor(d)) {
+      // 1e999 is integral but overflows a double: out of range, not malformed.
+      if (end == full.c_str() + full.size() && std::isinf(d)) return IntStatus::out_of_range;
+      return IntStatus::not_integer;
+    }
+    neg = d < 0;
+    double a = std::fabs(d);
+    if (a >= 0x1p64) return IntStatus::out_of_range;
+    mag = static_cast<std::uint64_t>(a);
+    return IntStatus::ok;
+  }
+
+  double real_value(std::string_view t, const std::string& what, const SourceLocation& where) {
+    if (is_hex(t)) {
+      bool neg = false;
+      std::uint64_t mag = 0;
+      auto st = integer_value(t, neg, mag);
+      if (st == IntStatus::out_of_range) out_of_range(what, t, "-0xFFFFFFFFFFFFFFFF..0xFFFFFFFFFFFFFFFF", where);
+      if (st != IntStatus::ok) fail("expected " + what + ", found '" + shown(t) + "'", where);
+      return neg ? -static_cast<double>(mag) : static_cast<double>(mag);
+    }
     std::string s(t);
-    if (s.size() > 2 && (s[1] == 'x' || s[2] == 'x')) return static_cast<double>(std::stoll(s, nullptr, 16));
     char* end = nullptr;
     double v = std::strtod(s.c_str(), &end);
-    if (end != s.c_str() + s.size()) fail("expected " + what + ", found '" + s + "'", where);
+    if (end != s.c_str() + s.size()) fail("expected " + what + ", found '" + shown(t) + "'", where);
+    if (std::isinf(v)) out_of_range(what, t, "-1.8e308..1.8e308", where);
     return v;
+  }
+
+  double real(const std::string& what) {
+    auto where = next_token();
+    return real_value(number_text(what), what, where);
+  }
+
+  std::int64_t integer_from(std::string_view t, const std::string& what, const SourceLocation& where) {
+    bool neg = false;
+    std::uint64_t u = 0;
+    auto st = integer_value(t, neg, u);
+    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", where);
+    constexpr std::uint64_t kMaxPos = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    if (st == IntStatus::out_of_range || u > kMaxPos + (neg ? 1 : 0)) out_of_range(what, t, kInt64Range, where);
+    if (!neg) return static_cast<std::int64_t>(u);
+    return u == kMaxPos + 1 ? std::numeric_limits<std::int64_t>::min() : -static_cast<std::int64_t>(u);
   }
 
   std::int64_t integer(const std::string& what) {
     auto where = next_token();
-    auto t = number_text(what);
-    std::string_view s = t;
-    bool neg = false;
-    if (!s.empty() && (s[0] == '-' || s[0] == '+')) neg = s[0] == '-', s.remove_prefix(1);
-    int base = 10;
-    if (s.size() > 2 && s[0] == '0' && (s[1] == 'x' || s[1] == 'X')) base = 16, s.remove_prefix(2);
-    std::uint64_t u = 0;
-    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), u, base);
-    if (ec != std::errc() || p != s.data() + s.size()) {
-      // Some files write integers as 1.0; accept exact integral reals.
-      double d = 0;
-      std::string full(t);
-      char* end = nullptr;
-      d = std::strtod(full.c_str(), &end);
-      if (end == full.c_str() + full.size() && d == std::floor(d) && std::fabs(d) < 9.2e18)
-        return static_cast<std::int64_t>(d);
-      fail("expected " + what + ", found '" + std::string(t) + "'", where);
-    }
-    return neg ? -static_cast<std::int64_t>(u) : static_cast<std::int64_t>(u);
+    return integer_from(number_text(what), what, where);
   }
 
   std::uint64_t unsigned_integer(const std::string& what) {
     auto where = next_token();
-    std::int64_t v = integer(what);
-    if (v < 0) fail("expected " + what + " (not negative), found " + std::to_string(v), where);
-    return static_cast<std::uint64_t>(v);
+    auto t = number_text(what);
+    bool neg = false;
+    std::uint64_t u = 0;
+    auto st = integer_value(t, neg, u);
+    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", where);
+    if (st == IntStatus::out_of_range) out_of_range(what, t, kUint64Range, where);
+    if (neg && u != 0) fail("expected " + what + " (not negative), found " + shown(t), where);
+    return u;
+  }
+
+  // Unsigned decimal digits at the cursor (a multiplexer value in mN or SG_MUL_VAL_'s
+  // LOW-HIGH, where '-' is a separator): false when there are none; out of range is an error.
+  bool mux_digits(std::uint64_t& v, const std::string& what) {
+    auto where = here();
+    std::size_t b = pos_;
+    while (std::isdigit(static_cast<unsigned char>(peek()))) advance();
+    if (pos_ == b) return false;
+    std::string_view t = text_.substr(b, pos_ - b);
+    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || p != t.data() + t.size()) out_of_range(what, t, kUint64Range, where);
+    return true;
   }
 
   std::string quoted(const std::string& what) {
@@ -495,7 +566,7 @@ class Parser {
     } else if (peek() == 'm' && std::isdigit(static_cast<unsigned char>(peek(1)))) {
       advance();
       std::uint64_t v = 0;
-      while (std::isdigit(static_cast<unsigned char>(peek()))) v = v * 10 + static_cast<std::uint64_t>(peek() - '0'), advance();
+      mux_digits(v, "the multiplexer value of " + s.name);
       s.mux_ranges.push_back({v, v});
       s.multiplexer_signal = "\x01";  // placeholder: resolved to the message's M signal later
       if (peek() == 'M') advance(), s.is_multiplexer = true;
@@ -708,12 +779,12 @@ class Parser {
       std::string s = quoted("the value of attribute " + name);
       return s;
     }
-    auto t = number_text("the value of attribute " + name);
-    std::string s(t);
-    if (def && def->kind == AttributeDefinition::Kind::floating) return std::strtod(s.c_str(), nullptr);
-    if (s.find_first_of(".eE") != std::string::npos && s.find("0x") == std::string::npos)
-      return std::strtod(s.c_str(), nullptr);
-    return static_cast<std::int64_t>(std::stoll(s, nullptr, 0));
+    auto where = here();
+    std::string what = "the value of attribute " + name;
+    auto t = number_text(what);
+    if (def && def->kind == AttributeDefinition::Kind::floating) return real_value(t, what, where);
+    if (!is_hex(t) && t.find_first_of(".eE") != std::string_view::npos) return real_value(t, what, where);
+    return integer_from(t, what, where);
   }
 
   void attribute_default(const SourceLocation& start) {
@@ -803,12 +874,10 @@ class Parser {
       // "lo-hi" is lexed by hand: the '-' is a separator, not a sign.
       auto where = here();
       std::uint64_t lo = 0, hi = 0;
-      bool any = false;
-      while (std::isdigit(static_cast<unsigned char>(peek()))) lo = lo * 10 + static_cast<std::uint64_t>(peek() - '0'), advance(), any = true;
+      bool any = mux_digits(lo, "the LOW of a range LOW-HIGH in SG_MUL_VAL_");
       if (!any || peek() != '-') fail("expected a range LOW-HIGH in SG_MUL_VAL_, found " + found(), where);
       advance();
-      any = false;
-      while (std::isdigit(static_cast<unsigned char>(peek()))) hi = hi * 10 + static_cast<std::uint64_t>(peek() - '0'), advance(), any = true;
+      any = mux_digits(hi, "the HIGH of a range LOW-HIGH in SG_MUL_VAL_");
       if (!any || hi < lo) fail("expected a range LOW-HIGH with LOW <= HIGH in SG_MUL_VAL_", where);
       ranges.push_back({lo, hi});
     }

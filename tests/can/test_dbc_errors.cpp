@@ -1,6 +1,7 @@
 // Malformed DBC input: a clear error naming file:line:column, never a crash or a hang.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <random>
 
 #include "sail/can/dbc.hpp"
@@ -70,4 +71,89 @@ TEST(DbcErrors, HugeLinesAndGarbageNeverCrash) {
       EXPECT_EQ(std::string(e.what()).rfind("fuzz.dbc:", 0), 0u) << e.what();
     }
   }
+}
+
+namespace {
+const std::string kMsg = "BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\n";
+const std::string kCycleTime = "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;\n";
+}  // namespace
+
+// Every integer is range-checked before use: past 64 bits is an error naming the place,
+// what was expected and the range (it was an uncaught `stoll`, or a silent wrap).
+TEST(DbcErrors, NumbersPast64BitsAreOutOfRange) {
+  EXPECT_EQ(error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 99999999999999999999999;\n"),
+            "in.dbc:4:31: expected the value of attribute GenMsgCycleTime, found '99999999999999999999999' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+  EXPECT_EQ(error_of(kCycleTime + "BA_DEF_DEF_ \"GenMsgCycleTime\" 99999999999999999999999;\n"),
+            "in.dbc:2:31: expected the value of attribute GenMsgCycleTime, found '99999999999999999999999' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+  EXPECT_EQ(error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 0x10000000000000000;\n"),
+            "in.dbc:4:31: expected the value of attribute GenMsgCycleTime, found '0x10000000000000000' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+  EXPECT_EQ(error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 -9223372036854775809;\n"),
+            "in.dbc:4:31: expected the value of attribute GenMsgCycleTime, found '-9223372036854775809' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+  EXPECT_EQ(error_of("BA_DEF_ BO_ \"H\" HEX 0 0x1FFFFFFFFFFFFFFFFF;\n"),
+            "in.dbc:1:23: expected the maximum of attribute H, found '0x1FFFFFFFFFFFFFFFFF' "
+            "(out of range -0xFFFFFFFFFFFFFFFF..0xFFFFFFFFFFFFFFFF)");
+  EXPECT_EQ(error_of("BA_DEF_ BO_ \"F\" FLOAT 0 1e999;\n"),
+            "in.dbc:1:25: expected the maximum of attribute F, found '1e999' (out of range -1.8e308..1.8e308)");
+  EXPECT_EQ(error_of("BO_ 99999999999999999999 M: 8 X\n"),
+            "in.dbc:1:5: expected a message id after BO_, found '99999999999999999999' (out of range 0..18446744073709551615)");
+  // 2^64-1 fits the 64 bits, then is not a CAN id (it was read as -1: "not negative").
+  EXPECT_EQ(error_of("BO_ 18446744073709551615 M: 8 X\n"),
+            "in.dbc:1:5: message id 18446744073709551615 is out of range (11-bit ids up to 2047, 29-bit ids with bit 31 set)");
+  // 2^64+1 wrapped to start bit 1 and was accepted.
+  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A : 18446744073709551617|8@1+ (1,0) [0|0] \"\" X\n"),
+            "in.dbc:2:10: expected the start bit of A, found '18446744073709551617' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+  EXPECT_EQ(error_of(kMsg + "VAL_ 100 A 99999999999999999999 \"x\";\n"),
+            "in.dbc:3:12: expected a value or ';' in VAL_, found '99999999999999999999' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1e999,0) [0|0] \"\" X\n"),
+            "in.dbc:2:18: expected the factor of A, found '1e999' (out of range -1.8e308..1.8e308)");
+  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|1e400] \"\" X\n"),
+            "in.dbc:2:26: expected the maximum of A, found '1e400' (out of range -1.8e308..1.8e308)");
+  // A huge token is cut short in the message.
+  EXPECT_EQ(error_of(kMsg + "VAL_ 100 A " + std::string(100, '9') + " \"x\";\n"),
+            "in.dbc:3:12: expected a value or ';' in VAL_, found '99999999999999999999999999999999... (100 characters)' "
+            "(out of range -9223372036854775808..9223372036854775807)");
+}
+
+TEST(DbcErrors, NumbersAtTheEdgesOf64BitsAreRead) {
+  Database db = parse_dbc_text(kCycleTime + "BA_DEF_ BO_ \"H\" HEX 0 0xFFFFFFFFFFFFFFFF;\n" + kMsg +
+                                   "BA_ \"GenMsgCycleTime\" BO_ 100 010;\n"
+                                   "BA_ \"H\" BO_ 100 0x7FFFFFFFFFFFFFFF;\n"
+                                   "VAL_ 100 A -9223372036854775808 \"min\" 9223372036854775807 \"max\";\n",
+                               "in.dbc");
+  ASSERT_EQ(db.messages.size(), 1u);
+  const Message& m = db.messages[0];
+  EXPECT_EQ(std::get<std::int64_t>(m.attributes.at("GenMsgCycleTime")), 10);  // decimal, not octal
+  EXPECT_EQ(std::get<std::int64_t>(m.attributes.at("H")), INT64_MAX);
+  EXPECT_EQ(db.attribute_definitions.at("H").maximum, 18446744073709551615.0);
+  EXPECT_EQ(*m.signals[0].choice(INT64_MIN), "min");
+  EXPECT_EQ(*m.signals[0].choice(INT64_MAX), "max");
+}
+
+TEST(DbcErrors, MultiplexerValuesPast64BitsAreOutOfRange) {
+  const std::string mux = "BO_ 100 M: 8 X\n SG_ S M : 0|8@1+ (1,0) [0|0] \"\" X\n";
+  EXPECT_EQ(error_of(mux + " SG_ A m99999999999999999999 : 8|8@1+ (1,0) [0|0] \"\" X\n"),
+            "in.dbc:3:9: expected the multiplexer value of A, found '99999999999999999999' (out of range 0..18446744073709551615)");
+  const std::string a = mux + " SG_ A m1 : 8|8@1+ (1,0) [0|0] \"\" X\n";
+  EXPECT_EQ(error_of(a + "SG_MUL_VAL_ 100 A S 0-99999999999999999999;\n"),
+            "in.dbc:4:23: expected the HIGH of a range LOW-HIGH in SG_MUL_VAL_, found '99999999999999999999' "
+            "(out of range 0..18446744073709551615)");
+  EXPECT_EQ(error_of(a + "SG_MUL_VAL_ 100 A S 99999999999999999999-99999999999999999999;\n"),
+            "in.dbc:4:21: expected the LOW of a range LOW-HIGH in SG_MUL_VAL_, found '99999999999999999999' "
+            "(out of range 0..18446744073709551615)");
+  Database db = parse_dbc_text(mux + " SG_ A m18446744073709551615 : 8|8@1+ (1,0) [0|0] \"\" X\n"
+                                     " SG_ B m0 : 8|8@1+ (1,0) [0|0] \"\" X\n"
+                                     "SG_MUL_VAL_ 100 B S 1-18446744073709551615;\n",
+                               "in.dbc");
+  const auto& sigs = db.messages.at(0).signals;
+  ASSERT_EQ(sigs.size(), 3u);
+  EXPECT_EQ(sigs[1].mux_ranges.at(0).low, UINT64_MAX);
+  ASSERT_EQ(sigs[2].mux_ranges.size(), 1u);
+  EXPECT_EQ(sigs[2].mux_ranges[0].low, 1u);
+  EXPECT_EQ(sigs[2].mux_ranges[0].high, UINT64_MAX);
 }
