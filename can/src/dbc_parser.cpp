@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 #include <unordered_map>
+#include <utility>
 
 #include "sail/can/dbc.hpp"
 
@@ -109,11 +110,65 @@ const std::set<std::string_view> kSkippedKeywords = {
     "CAT_DEF_",     "CAT_",         "FILTER",         "NS_DESC_",   "EV_DATA_",
     "ENVVAR_DATA_", "SIG_GROUP_"};
 
+// The names of a list kept as a vector (BU_'s nodes), hashed for the duplicate check: open
+// addressing over indices into the vector, so one probe is one flat slot and a long list
+// does not pay a node-based table's allocation and cache miss per name.
+class NameSet {
+ public:
+  // True when `name` is new; it is then recorded as names[index] (the caller appends it).
+  bool insert(const std::vector<std::string>& names, std::string_view name, std::size_t index) {
+    if ((count_ + 1) * 2 > slots_.size()) grow();
+    const std::uint64_t tag = std::hash<std::string_view>{}(name) >> 32;
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = tag & mask;; i = (i + 1) & mask) {
+      const std::uint64_t e = slots_[i];
+      if (e == 0) {
+        slots_[i] = tag << 32 | (static_cast<std::uint64_t>(index) + 1);
+        ++count_;
+        return true;
+      }
+      if ((e >> 32) == tag && names[(e & 0xFFFFFFFFu) - 1] == name) return false;
+    }
+  }
+
+ private:
+  void grow() {
+    std::vector<std::uint64_t> old(std::max<std::size_t>(64, slots_.size() * 2), 0);
+    old.swap(slots_);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::uint64_t e : old) {
+      if (e == 0) continue;
+      std::size_t i = (e >> 32) & mask;
+      while (slots_[i] != 0) i = (i + 1) & mask;
+      slots_[i] = e;
+    }
+  }
+  std::vector<std::uint64_t> slots_;  // 0: empty; else the hash's high 32 bits << 32 | index + 1
+  std::size_t count_ = 0;
+};
+
+// What the parser of a file and the parsers of the files it imports share. Every lookup
+// is hashed, so a file's size, not its longest list squared, bounds the parse.
+struct ParseState {
+  std::unordered_map<std::uint64_t, std::size_t> messages;  // message key -> index in Database::messages
+  // message key -> signal name -> index in Message::signals, for messages of many signals
+  // (Parser::signal_index keeps it up to date; a few signals are searched in place).
+  std::unordered_map<std::uint64_t, std::unordered_map<std::string, std::size_t>> signals;
+  NameSet nodes;  // over Database::nodes
+  // The SG_MUL_VAL_ that last gave a signal its switch, and when (statement order).
+  struct MuxSource {
+    SourceLocation where;
+    std::uint64_t order = 0;
+  };
+  std::map<std::pair<std::uint64_t, std::string>, MuxSource> mux_sources;
+  std::uint64_t mux_statements = 0;
+};
+
 class Parser {
  public:
   Parser(std::string_view text, std::string file, const DbcParseOptions& opts, Database& db,
-         std::vector<std::string>& import_stack)
-      : text_(text), file_(std::move(file)), opts_(opts), db_(db), import_stack_(import_stack) {}
+         std::vector<std::string>& import_stack, ParseState& state)
+      : text_(text), file_(std::move(file)), opts_(opts), db_(db), import_stack_(import_stack), st_(state) {}
 
   void run() {
     // A UTF-8 byte order mark is not part of the first keyword.
@@ -430,8 +485,11 @@ class Parser {
     } else if (kw == "BU_") {
       expect(':', "after BU_");
       while (!at_line_end()) {
+        std::uint32_t line = line_, col = col_;
         std::string n = identifier("a node name in BU_");
-        if (std::find(db_.nodes.begin(), db_.nodes.end(), n) == db_.nodes.end()) db_.nodes.push_back(n);
+        if (db_.nodes.size() >= 0xFFFFFFFFu) fail("more than 4294967294 nodes in BU_", SourceLocation{file_, line, col});
+        if (st_.nodes.insert(db_.nodes, n, db_.nodes.size())) db_.nodes.push_back(std::move(n));
+        else warn("duplicate node " + n + " in BU_; listed once", SourceLocation{file_, line, col});
       }
     } else if (kw == "VAL_TABLE_") {
       std::string name = identifier("a value table name after VAL_TABLE_");
@@ -494,11 +552,17 @@ class Parser {
     }
   }
 
-  Message* message_by_dbc_id(std::uint64_t dbc_id) {
+  // The key of ParseState's tables for a message id as the DBC writes it (bit 31: extended).
+  static std::uint64_t key_of(std::uint64_t dbc_id) {
     bool ext = dbc_id & 0x80000000u;
     auto id = static_cast<std::uint32_t>(dbc_id & 0x1FFFFFFFu);
-    auto it = index_.find(static_cast<std::uint64_t>(id) | (ext ? 1ull << 32 : 0));
-    return it == index_.end() ? nullptr : &db_.messages[it->second];
+    return static_cast<std::uint64_t>(id) | (ext ? 1ull << 32 : 0);
+  }
+  static constexpr std::uint64_t kScratchKey = ~0ull;  // VECTOR__INDEPENDENT_SIG_MSG
+
+  Message* message_by_dbc_id(std::uint64_t dbc_id) {
+    auto it = st_.messages.find(key_of(dbc_id));
+    return it == st_.messages.end() ? nullptr : &db_.messages[it->second];
   }
 
   void message(const SourceLocation& start) {
@@ -513,6 +577,8 @@ class Parser {
       scratch_ = Message{};
       scratch_.length = 64;
       current_ = &scratch_;
+      current_key_ = kScratchKey;
+      st_.signals[kScratchKey].clear();
       identifier("a message name");
       expect(':', "after the message name");
       integer("the message length");
@@ -542,14 +608,18 @@ class Parser {
     if (!at_line_end()) m.sender = identifier("the sending node of " + m.name);
     m.fd = m.length > 8;
     std::uint64_t key = static_cast<std::uint64_t>(m.id) | (m.extended ? 1ull << 32 : 0);
-    if (index_.count(key)) {
+    current_key_ = key;
+    if (auto it = st_.messages.find(key); it != st_.messages.end()) {
       warn("duplicate message id " + std::to_string(m.dbc_id()) + " (" + m.name + "); the later definition wins", start);
-      db_.messages[index_[key]] = std::move(m);
-      current_ = &db_.messages[index_[key]];
+      db_.messages[it->second] = std::move(m);
+      current_ = &db_.messages[it->second];
       current_->signals.clear();
+      st_.signals[key].clear();
+      st_.mux_sources.erase(st_.mux_sources.lower_bound({key, std::string()}),
+                            st_.mux_sources.lower_bound({key + 1, std::string()}));
       return;
     }
-    index_[key] = db_.messages.size();
+    st_.messages.emplace(key, db_.messages.size());
     db_.messages.push_back(std::move(m));
     current_ = &db_.messages.back();
   }
@@ -611,7 +681,7 @@ class Parser {
     }
     if (s.factor == 0) warn("signal " + s.name + ": factor 0 makes every value equal its offset", bits_where);
     check_fits(*current_, s, bits_where);
-    if (current_->find_signal(s.name)) {
+    if (signal_index(current_key_, *current_, s.name) != kNoSignal) {
       warn("duplicate signal " + s.name + " in message " + current_->name + "; the later definition is ignored", start);
       return;
     }
@@ -701,10 +771,8 @@ class Parser {
     import_stack_.push_back(t);
     db_.files.push_back(t);
     Database& db = db_;
-    Parser sub(body, t, opts_, db, import_stack_);
-    sub.index_ = index_;
+    Parser sub(body, t, opts_, db, import_stack_, st_);
     sub.run_without_finish();
-    index_ = sub.index_;
     import_stack_.pop_back();
   }
 
@@ -724,9 +792,27 @@ class Parser {
   Signal* find_signal(std::uint64_t id, const std::string& name) {
     Message* m = message_by_dbc_id(id);
     if (!m) return nullptr;
-    for (auto& s : m->signals)
-      if (s.name == name) return &s;
-    return nullptr;
+    std::size_t i = signal_index(key_of(id), *m, name);
+    return i == kNoSignal ? nullptr : &m->signals[i];
+  }
+
+  // The index of signal `name` in m (whose key is `key`), or kNoSignal. Messages of a few
+  // signals are searched in place; past that a hash index, brought up to date here with
+  // the signals added since (names are unique: signal() refuses duplicates), keeps long
+  // messages linear to read.
+  static constexpr std::size_t kNoSignal = std::numeric_limits<std::size_t>::max();
+  std::size_t signal_index(std::uint64_t key, const Message& m, const std::string& name) {
+    constexpr std::size_t kSearched = 32;
+    const std::size_t n = m.signals.size();
+    if (n <= kSearched) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (m.signals[i].name == name) return i;
+      return kNoSignal;
+    }
+    auto& index = st_.signals[key];
+    for (std::size_t i = index.size(); i < n; ++i) index.emplace(m.signals[i].name, i);
+    auto it = index.find(name);
+    return it == index.end() ? kNoSignal : it->second;
   }
 
   void attribute_definition() {
@@ -884,9 +970,11 @@ class Parser {
     Signal* s = find_signal(id, sig);
     if (!s) return warn("SG_MUL_VAL_ names unknown signal " + std::to_string(id) + " " + sig, start);
     Message* m = message_by_dbc_id(id);
-    if (!m->find_signal(sw)) return warn("SG_MUL_VAL_ names unknown multiplexer " + sw + " in " + m->name, start);
-    if (!explicit_mux_[s]) s->mux_ranges.clear();
-    explicit_mux_[s] = true;
+    if (!find_signal(id, sw)) return warn("SG_MUL_VAL_ names unknown multiplexer " + sw + " in " + m->name, start);
+    // The first SG_MUL_VAL_ for a signal replaces what its mN said; later ones add ranges.
+    auto [source, first] = st_.mux_sources.try_emplace(std::pair<std::uint64_t, std::string>(key_of(id), sig));
+    if (first) s->mux_ranges.clear();
+    source->second = {start, ++st_.mux_statements};
     s->multiplexer_signal = sw;
     s->mux_ranges.insert(s->mux_ranges.end(), ranges.begin(), ranges.end());
   }
@@ -960,8 +1048,8 @@ class Parser {
   std::vector<std::string>& import_stack_;
   Message* current_ = nullptr;
   Message scratch_;
-  std::unordered_map<std::uint64_t, std::size_t> index_;
-  std::map<const Signal*, bool> explicit_mux_;
+  ParseState& st_;
+  std::uint64_t current_key_ = 0;
   std::map<std::string, AttributeValue> node_attrs_;
 };
 
@@ -971,7 +1059,8 @@ Database parse_dbc_text(std::string_view text, const std::string& source_name, c
   Database db;
   db.files.push_back(source_name);
   std::vector<std::string> stack{source_name};
-  Parser p(text, source_name, options, db, stack);
+  ParseState state;
+  Parser p(text, source_name, options, db, stack, state);
   p.run();
   return db;
 }

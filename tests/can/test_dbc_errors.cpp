@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <random>
+#include <sstream>
 
 #include "sail/can/dbc.hpp"
 
@@ -156,4 +157,51 @@ TEST(DbcErrors, MultiplexerValuesPast64BitsAreOutOfRange) {
   ASSERT_EQ(sigs[2].mux_ranges.size(), 1u);
   EXPECT_EQ(sigs[2].mux_ranges[0].low, 1u);
   EXPECT_EQ(sigs[2].mux_ranges[0].high, UINT64_MAX);
+}
+
+
+// Long lists are read whole (the parser is linear; speed is BM_ParseDbcLongBU's business).
+TEST(DbcErrors, LongListsAreReadWhole) {
+  std::string bu = "BU_:";
+  for (int i = 0; i < 200'000; ++i) bu += " N" + std::to_string(i);
+  Database db = parse_dbc_text(bu + " N7\n", "in.dbc");
+  ASSERT_EQ(db.nodes.size(), 200'000u);
+  EXPECT_EQ(db.nodes.front(), "N0");
+  EXPECT_EQ(db.nodes.back(), "N199999");
+  ASSERT_EQ(db.warnings.size(), 1u);
+  EXPECT_EQ(db.warnings[0].str(), "in.dbc:1:1488896: duplicate node N7 in BU_; listed once");
+  EXPECT_EQ(error_of("BU_: X Y X\n", true), "in.dbc:1:10: duplicate node X in BU_; listed once (strict mode)");
+
+  const int n = 20'000;
+  std::ostringstream text, val, tx, rx;
+  text << "BO_ 100 M: 64 X\n SG_ S M : 0|8@1+ (1,0) [0|0] \"\" X\n";
+  for (int i = 0; i < n; ++i) text << " SG_ G" << i << " m" << i << " : 8|8@1+ (1,0) [0|0] \"\" X\n";
+  val << "VAL_ 100 S";
+  tx << "BO_TX_BU_ 100 :";
+  rx << "BO_ 200 R: 8 X\n SG_ R : 0|8@1+ (1,0) [0|0] \"\"";
+  for (int i = 0; i < n; ++i) {
+    text << "CM_ SG_ 100 G" << i << " \"c" << i << "\";\n";
+    text << "SG_MUL_VAL_ 100 G" << i << " S " << i << "-" << i + 1 << ";\n";
+    val << " " << i << " \"v" << i << "\"";
+    tx << (i ? "," : " ") << "T" << i;
+    rx << (i ? "," : " ") << "R" << i;
+  }
+  db = parse_dbc_text(text.str() + val.str() + ";\n" + tx.str() + ";\n" + rx.str() + "\n", "in.dbc");
+  EXPECT_TRUE(db.warnings.empty());
+  ASSERT_EQ(db.messages.size(), 2u);
+  const Message& m = db.messages[0];
+  ASSERT_EQ(m.signals.size(), static_cast<std::size_t>(n) + 1);
+  EXPECT_EQ(m.signals[n].comment, "c19999");
+  EXPECT_EQ(m.signals[n].multiplexer_signal, "S");
+  ASSERT_EQ(m.signals[n].mux_ranges.size(), 1u);
+  EXPECT_EQ(m.signals[n].mux_ranges[0].high, static_cast<std::uint64_t>(n));
+  EXPECT_EQ(m.signals[0].choices.size(), static_cast<std::size_t>(n));
+  EXPECT_EQ(m.extra_senders.size(), static_cast<std::size_t>(n));
+  EXPECT_EQ(m.extra_senders.back(), "T19999");
+  EXPECT_EQ(db.messages[1].signals.at(0).receivers.size(), static_cast<std::size_t>(n));
+  // Past the few signals searched in place, duplicates are still found.
+  std::string dup = "BO_ 1 D: 8 X\n";
+  for (int i = 0; i < 40; ++i) dup += " SG_ D" + std::to_string(i) + " : 0|8@1+ (1,0) [0|0] \"\" X\n";
+  EXPECT_EQ(error_of(dup + " SG_ D3 : 0|8@1+ (1,0) [0|0] \"\" X\n", true),
+            "in.dbc:42:2: duplicate signal D3 in message D; the later definition is ignored (strict mode)");
 }
