@@ -982,27 +982,41 @@ class Parser {
   // Resolves what depends on the whole file: simple multiplexing, cycle times, FD.
   void finish() {
     for (auto& m : db_.messages) {
+      const std::uint64_t key = static_cast<std::uint64_t>(m.id) | (m.extended ? 1ull << 32 : 0);
       std::vector<const Signal*> switches;
       for (const auto& s : m.signals)
         if (s.is_multiplexer) switches.push_back(&s);
       for (auto& s : m.signals) {
         if (s.multiplexer_signal != "\x01") continue;
-        if (switches.size() == 1) {
-          s.multiplexer_signal = switches.front()->name;
-        } else if (switches.empty()) {
+        // An mNM signal is a switch itself but is selected by another one.
+        const Signal* first = nullptr;
+        const Signal* root = nullptr;  // the first switch not itself multiplexed (an M)
+        std::size_t others = 0;
+        for (const Signal* w : switches) {
+          if (w == &s) continue;
+          ++others;
+          if (!first) first = w;
+          if (!root && w->multiplexer_signal.empty()) root = w;
+        }
+        if (others == 1) {
+          s.multiplexer_signal = first->name;
+        } else if (others == 0) {
           warn("signal " + s.name + " of " + m.name + " is multiplexed (m" + std::to_string(s.mux_ranges.front().low) +
                    ") but the message has no multiplexer (M) signal; treated as always present",
                s.where);
           s.multiplexer_signal.clear();
           s.mux_ranges.clear();
         } else {
-          // Extended multiplexing without SG_MUL_VAL_ for this signal: ambiguous.
+          // Extended multiplexing without SG_MUL_VAL_ for this signal: ambiguous. The
+          // top-level switch (M, not itself multiplexed), if there is one, is the likely one.
+          const Signal* pick = root ? root : first;
           warn("signal " + s.name + " of " + m.name + " has several possible multiplexers and no SG_MUL_VAL_; using " +
-                   switches.front()->name,
+                   pick->name,
                s.where);
-          s.multiplexer_signal = switches.front()->name;
+          s.multiplexer_signal = pick->name;
         }
       }
+      check_mux_cycles(key, m);
       m.cycle_time_s.reset();
       if (auto v = attr(m, "GenMsgCycleTime")) {
         double ms = std::holds_alternative<std::int64_t>(*v) ? static_cast<double>(std::get<std::int64_t>(*v))
@@ -1024,6 +1038,47 @@ class Parser {
         if (name.find("FD") != std::string::npos) m.fd = true;
       }
     }
+  }
+
+  // A signal selected, through its switches, by itself can never be decoded: an error at
+  // the SG_MUL_VAL_ (or the SG_ line's mN) read last among the cycle's links.
+  void check_mux_cycles(std::uint64_t key, const Message& m) {
+    const std::size_t n = m.signals.size();
+    if (std::none_of(m.signals.begin(), m.signals.end(), [](const Signal& s) { return !s.multiplexer_signal.empty(); }))
+      return;
+    constexpr std::size_t kNone = kNoSignal;
+    std::vector<std::size_t> next(n, kNone);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!m.signals[i].multiplexer_signal.empty()) next[i] = signal_index(key, m, m.signals[i].multiplexer_signal);
+    // Each signal is visited once: 0 unseen, 1 on the current path, 2 done.
+    std::vector<std::uint8_t> state(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t j = i;
+      while (j != kNone && state[j] == 0) state[j] = 1, j = next[j];
+      if (j != kNone && state[j] == 1) report_mux_cycle(key, m, next, j);
+      for (std::size_t k = i; k != kNone && state[k] == 1; k = next[k]) state[k] = 2;
+    }
+  }
+  [[noreturn]] void report_mux_cycle(std::uint64_t key, const Message& m, const std::vector<std::size_t>& next,
+                                     std::size_t on_cycle) {
+    // The link read last closes the cycle; mN links (SG_ lines) come before any SG_MUL_VAL_.
+    std::size_t closing = on_cycle;
+    std::uint64_t latest = 0;
+    SourceLocation where = m.signals[on_cycle].where;
+    std::size_t k = on_cycle;
+    do {
+      auto it = st_.mux_sources.find(std::pair<std::uint64_t, std::string>(key, m.signals[k].name));
+      std::uint64_t order = it == st_.mux_sources.end() ? 0 : it->second.order;
+      if (order > latest || (latest == 0 && order == 0 && k > closing)) {
+        latest = order;
+        closing = k;
+        where = it == st_.mux_sources.end() ? m.signals[k].where : it->second.where;
+      }
+      k = next[k];
+    } while (k != on_cycle);
+    std::string chain = m.signals[closing].name + " is multiplexed by " + m.signals[next[closing]].name;
+    for (k = next[closing]; k != closing; k = next[k]) chain += ", " + m.signals[k].name + " by " + m.signals[next[k]].name;
+    fail("multiplexer cycle in message " + m.name + ": " + chain + "; none of these signals can ever be decoded", where);
   }
 
   // A message's attribute value, falling back to the definition's default.

@@ -2,8 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "sail/can/dbc.hpp"
 
@@ -159,6 +163,56 @@ TEST(DbcErrors, MultiplexerValuesPast64BitsAreOutOfRange) {
   EXPECT_EQ(sigs[2].mux_ranges[0].high, UINT64_MAX);
 }
 
+// A signal selected, through its switches, by itself could never be decoded: an error at
+// the SG_MUL_VAL_ that closes the cycle, in lenient mode too.
+TEST(DbcErrors, MultiplexerCyclesAreRefused) {
+  const std::string ab = "BO_ 100 M: 8 X\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ B m2M : 8|8@1+ (1,0) [0|0] \"\" X\n";
+  EXPECT_EQ(error_of(ab + "SG_MUL_VAL_ 100 A B 1-1;\nSG_MUL_VAL_ 100 B A 2-2;\n"),
+            "in.dbc:5:1: multiplexer cycle in message M: B is multiplexed by A, A by B; none of these signals can ever be decoded");
+  EXPECT_EQ(error_of(ab + "SG_MUL_VAL_ 100 B A 2-2;\nSG_MUL_VAL_ 100 A B 1-1;\n"),
+            "in.dbc:5:1: multiplexer cycle in message M: A is multiplexed by B, B by A; none of these signals can ever be decoded");
+  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" X\nSG_MUL_VAL_ 100 A A 1-1;\n"),
+            "in.dbc:3:1: multiplexer cycle in message M: A is multiplexed by A; none of these signals can ever be decoded");
+  // A longer cycle below a good top-level switch; the other signals do not matter.
+  const std::string abc = "BO_ 7 N: 8 X\n SG_ S M : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ T m0 : 8|8@1+ (1,0) [0|0] \"\" X\n" +
+                          ab + " SG_ C m3M : 16|8@1+ (1,0) [0|0] \"\" X\n SG_ D m4 : 24|8@1+ (1,0) [0|0] \"\" X\n"
+                          " SG_ S M : 32|8@1+ (1,0) [0|0] \"\" X\n";
+  EXPECT_EQ(error_of(abc + "SG_MUL_VAL_ 100 D C 4-4;\nSG_MUL_VAL_ 100 A C 1-1;\nSG_MUL_VAL_ 100 C B 3-3;\n"
+                           "SG_MUL_VAL_ 100 B A 2-2;\n"),
+            "in.dbc:13:1: multiplexer cycle in message M: B is multiplexed by A, A by C, C by B; none of these signals can ever be decoded");
+  // Two mNM switches and no M: each can only be selected by the other.
+  EXPECT_EQ(error_of(ab), "in.dbc:3:2: multiplexer cycle in message M: B is multiplexed by A, A by B; none of these signals can ever be decoded");
+  // A chain is not a cycle: D by C, C by B, B by A, A (m1M, no SG_MUL_VAL_) by the top-level S.
+  Database chain = parse_dbc_text(abc + "SG_MUL_VAL_ 100 D C 4-4;\nSG_MUL_VAL_ 100 C B 3-3;\nSG_MUL_VAL_ 100 B A 2-2;\n", "in.dbc");
+  EXPECT_EQ(chain.messages.at(1).signals.at(0).multiplexer_signal, "S");
+  ASSERT_EQ(chain.warnings.size(), 1u);
+  EXPECT_EQ(chain.warnings[0].str(), "in.dbc:5:2: signal A of M has several possible multiplexers and no SG_MUL_VAL_; using S");
+  // An mNM signal is selected by the message's one M, never by itself (it was when it came
+  // first: A "m1M" before S "M" made A multiplexed by A, with a warning).
+  Database db = parse_dbc_text("BO_ 100 M: 8 X\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ S M : 8|8@1+ (1,0) [0|0] \"\" X\n"
+                               " SG_ B m2 : 16|8@1+ (1,0) [0|0] \"\" X\nSG_MUL_VAL_ 100 B A 2-2;\n",
+                               "in.dbc");
+  EXPECT_EQ(db.messages.at(0).signals.at(0).multiplexer_signal, "S");
+  EXPECT_TRUE(db.warnings.empty());
+  // Across an IMPORT: the cycle is closed in the importing file.
+  auto dir = std::filesystem::temp_directory_path() / ("sail_dbc_mux_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "sub.dbc") << ab << "SG_MUL_VAL_ 100 A B 1-1;\n";
+  std::ofstream(dir / "main.dbc") << "CM_ \"IMPORT sub.dbc\";\nSG_MUL_VAL_ 100 B A 2-2;\n";
+  try {
+    parse_dbc_file((dir / "main.dbc").string());
+    ADD_FAILURE() << "no error";
+  } catch (const DbcError& e) {
+    EXPECT_EQ(e.what(), (dir / "main.dbc").string() +
+                            ":2:1: multiplexer cycle in message M: B is multiplexed by A, A by B; none of these signals can ever be decoded");
+  }
+  std::filesystem::remove_all(dir);
+  // Several candidates and no SG_MUL_VAL_: still a warning; the top-level M is preferred.
+  db = parse_dbc_text(ab + " SG_ S M : 16|8@1+ (1,0) [0|0] \"\" X\nSG_MUL_VAL_ 100 B S 2-2;\n", "in.dbc");
+  EXPECT_EQ(db.messages.at(0).signals.at(0).multiplexer_signal, "S");
+  ASSERT_EQ(db.warnings.size(), 1u);
+  EXPECT_EQ(db.warnings[0].str(), "in.dbc:2:2: signal A of M has several possible multiplexers and no SG_MUL_VAL_; using S");
+}
 
 // Long lists are read whole (the parser is linear; speed is BM_ParseDbcLongBU's business).
 TEST(DbcErrors, LongListsAreReadWhole) {
