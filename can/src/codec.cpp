@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string_view>
+#include <unordered_map>
 
 namespace sail::can {
 
@@ -202,10 +204,19 @@ void Codec::compile() {
     CompiledMessage cm;
     cm.message = &m;
     for (const auto& s : m.signals) cm.plans.push_back(plan_for(s));
+    // Switches by name: hashed in a message of many signals, so compiling stays linear.
+    std::unordered_map<std::string_view, int> by_name;
+    if (m.signals.size() > 32)
+      for (std::size_t i = 0; i < m.signals.size(); ++i) by_name.emplace(m.signals[i].name, static_cast<int>(i));
     for (std::size_t i = 0; i < m.signals.size(); ++i) {
       const auto& s = m.signals[i];
       if (s.multiplexer_signal.empty()) continue;
-      int sw = cm.index_of(s.multiplexer_signal);
+      int sw = -1;
+      if (by_name.empty()) {
+        sw = cm.index_of(s.multiplexer_signal);
+      } else if (auto it = by_name.find(s.multiplexer_signal); it != by_name.end()) {
+        sw = it->second;
+      }
       if (sw < 0 || static_cast<std::size_t>(sw) == i) continue;
       cm.multiplexed = true;
       auto& p = cm.plans[i];

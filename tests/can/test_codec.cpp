@@ -204,6 +204,24 @@ SG_MUL_VAL_ 2147483948 SUB SW 2-2;
   EXPECT_EQ(r.ignored[0], "A");
 }
 
+// A message of many signals (switches found by a hashed name index, not a scan per
+// signal) decodes as a short one: the switch written last still selects.
+TEST(Codec, ManyMultiplexedSignalsSwitchLast) {
+  std::string dbc = "BO_ 100 MANY: 8 X\n";
+  for (int i = 0; i < 1000; ++i) dbc += " SG_ S" + std::to_string(i) + " m" + std::to_string(i) + " : 8|8@1+ (1,0) [0|255] \"\" X\n";
+  dbc += " SG_ SW M : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ SUB m7M : 16|8@1+ (1,0) [0|0] \"\" X\n SG_ T : 24|8@1+ (1,0) [0|0] \"\" X\n";
+  dbc += "SG_MUL_VAL_ 100 S999 SUB 5-5;\n";
+  Codec codec(parse_dbc_text(dbc, "many.dbc"));
+  auto names = [&](const std::string& hex) {
+    std::string out;
+    for (const auto& v : codec.decode(make_frame(100, hex))) out += v.signal->name + "=" + std::to_string(v.raw) + " ";
+    return out;
+  };
+  EXPECT_EQ(names("2A11050900000000"), "S42=17 SW=42 T=9 ");
+  EXPECT_EQ(names("0711050900000000"), "S7=17 S999=17 SW=7 SUB=5 T=9 ");
+  EXPECT_EQ(names("0711060900000000"), "S7=17 SW=7 SUB=6 T=9 ");
+}
+
 TEST(Codec, FloatsAndWideSignals) {
   const char* dbc = R"(VERSION ""
 BO_ 10 F: 24 X
