@@ -197,6 +197,12 @@ class Parser {
     ++pos_;
   }
   SourceLocation here() const { return {file_, line_, col_}; }
+  // A place as two numbers, made a SourceLocation (which copies the file name) only for a message.
+  struct Pos {
+    std::uint32_t line, column;
+  };
+  Pos pos() const { return {line_, col_}; }
+  SourceLocation at(Pos p) const { return {file_, p.line, p.column}; }
   // Where the next token starts.
   SourceLocation next_token() {
     skip_ws();
@@ -316,8 +322,8 @@ class Parser {
   static constexpr const char* kUint64Range = "0..18446744073709551615";
 
   [[noreturn]] void out_of_range(const std::string& what, std::string_view t, const std::string& range,
-                                 const SourceLocation& where) {
-    fail("expected " + what + ", found '" + shown(t) + "' (out of range " + range + ")", where);
+                                 Pos where) {
+    fail("expected " + what + ", found '" + shown(t) + "' (out of range " + range + ")", at(where));
   }
 
   // An integer as number_text() lexed it: sign and magnitude. Decimal or 0x-hex digits,
@@ -350,33 +356,34 @@ class Parser {
     return IntStatus::ok;
   }
 
-  double real_value(std::string_view t, const std::string& what, const SourceLocation& where) {
+  double real_value(std::string_view t, const std::string& what, Pos where) {
     if (is_hex(t)) {
       bool neg = false;
       std::uint64_t mag = 0;
       auto st = integer_value(t, neg, mag);
       if (st == IntStatus::out_of_range) out_of_range(what, t, "-0xFFFFFFFFFFFFFFFF..0xFFFFFFFFFFFFFFFF", where);
-      if (st != IntStatus::ok) fail("expected " + what + ", found '" + shown(t) + "'", where);
+      if (st != IntStatus::ok) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
       return neg ? -static_cast<double>(mag) : static_cast<double>(mag);
     }
     std::string s(t);
     char* end = nullptr;
     double v = std::strtod(s.c_str(), &end);
-    if (end != s.c_str() + s.size()) fail("expected " + what + ", found '" + shown(t) + "'", where);
+    if (end != s.c_str() + s.size()) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
     if (std::isinf(v)) out_of_range(what, t, "-1.8e308..1.8e308", where);
     return v;
   }
 
   double real(const std::string& what) {
-    auto where = next_token();
+    skip_ws();
+    const Pos where = pos();
     return real_value(number_text(what), what, where);
   }
 
-  std::int64_t integer_from(std::string_view t, const std::string& what, const SourceLocation& where) {
+  std::int64_t integer_from(std::string_view t, const std::string& what, Pos where) {
     bool neg = false;
     std::uint64_t u = 0;
     auto st = integer_value(t, neg, u);
-    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", where);
+    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
     constexpr std::uint64_t kMaxPos = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
     if (st == IntStatus::out_of_range || u > kMaxPos + (neg ? 1 : 0)) out_of_range(what, t, kInt64Range, where);
     if (!neg) return static_cast<std::int64_t>(u);
@@ -384,26 +391,28 @@ class Parser {
   }
 
   std::int64_t integer(const std::string& what) {
-    auto where = next_token();
+    skip_ws();
+    const Pos where = pos();
     return integer_from(number_text(what), what, where);
   }
 
   std::uint64_t unsigned_integer(const std::string& what) {
-    auto where = next_token();
+    skip_ws();
+    const Pos where = pos();
     auto t = number_text(what);
     bool neg = false;
     std::uint64_t u = 0;
     auto st = integer_value(t, neg, u);
-    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", where);
+    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
     if (st == IntStatus::out_of_range) out_of_range(what, t, kUint64Range, where);
-    if (neg && u != 0) fail("expected " + what + " (not negative), found " + shown(t), where);
+    if (neg && u != 0) fail("expected " + what + " (not negative), found " + shown(t), at(where));
     return u;
   }
 
   // Unsigned decimal digits at the cursor (a multiplexer value in mN or SG_MUL_VAL_'s
   // LOW-HIGH, where '-' is a separator): false when there are none; out of range is an error.
   bool mux_digits(std::uint64_t& v, const std::string& what) {
-    auto where = here();
+    const Pos where = pos();
     std::size_t b = pos_;
     while (std::isdigit(static_cast<unsigned char>(peek()))) advance();
     if (pos_ == b) return false;
@@ -865,7 +874,7 @@ class Parser {
       std::string s = quoted("the value of attribute " + name);
       return s;
     }
-    auto where = here();
+    const Pos where = pos();
     std::string what = "the value of attribute " + name;
     auto t = number_text(what);
     if (def && def->kind == AttributeDefinition::Kind::floating) return real_value(t, what, where);
