@@ -5,9 +5,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <unordered_map>
+#include <utility>
 
 #include "sail/can/dbc.hpp"
 
@@ -108,11 +110,65 @@ const std::set<std::string_view> kSkippedKeywords = {
     "CAT_DEF_",     "CAT_",         "FILTER",         "NS_DESC_",   "EV_DATA_",
     "ENVVAR_DATA_", "SIG_GROUP_"};
 
+// The names of a list kept as a vector (BU_'s nodes), hashed for the duplicate check: open
+// addressing over indices into the vector, so one probe is one flat slot and a long list
+// does not pay a node-based table's allocation and cache miss per name.
+class NameSet {
+ public:
+  // True when `name` is new; it is then recorded as names[index] (the caller appends it).
+  bool insert(const std::vector<std::string>& names, std::string_view name, std::size_t index) {
+    if ((count_ + 1) * 2 > slots_.size()) grow();
+    const std::uint64_t tag = std::hash<std::string_view>{}(name) >> 32;
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = tag & mask;; i = (i + 1) & mask) {
+      const std::uint64_t e = slots_[i];
+      if (e == 0) {
+        slots_[i] = tag << 32 | (static_cast<std::uint64_t>(index) + 1);
+        ++count_;
+        return true;
+      }
+      if ((e >> 32) == tag && names[(e & 0xFFFFFFFFu) - 1] == name) return false;
+    }
+  }
+
+ private:
+  void grow() {
+    std::vector<std::uint64_t> old(std::max<std::size_t>(64, slots_.size() * 2), 0);
+    old.swap(slots_);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::uint64_t e : old) {
+      if (e == 0) continue;
+      std::size_t i = (e >> 32) & mask;
+      while (slots_[i] != 0) i = (i + 1) & mask;
+      slots_[i] = e;
+    }
+  }
+  std::vector<std::uint64_t> slots_;  // 0: empty; else the hash's high 32 bits << 32 | index + 1
+  std::size_t count_ = 0;
+};
+
+// What the parser of a file and the parsers of the files it imports share. Every lookup
+// is hashed, so a file's size, not its longest list squared, bounds the parse.
+struct ParseState {
+  std::unordered_map<std::uint64_t, std::size_t> messages;  // message key -> index in Database::messages
+  // message key -> signal name -> index in Message::signals, for messages of many signals
+  // (Parser::signal_index keeps it up to date; a few signals are searched in place).
+  std::unordered_map<std::uint64_t, std::unordered_map<std::string, std::size_t>> signals;
+  NameSet nodes;  // over Database::nodes
+  // The SG_MUL_VAL_ that last gave a signal its switch, and when (statement order).
+  struct MuxSource {
+    SourceLocation where;
+    std::uint64_t order = 0;
+  };
+  std::map<std::pair<std::uint64_t, std::string>, MuxSource> mux_sources;
+  std::uint64_t mux_statements = 0;
+};
+
 class Parser {
  public:
   Parser(std::string_view text, std::string file, const DbcParseOptions& opts, Database& db,
-         std::vector<std::string>& import_stack)
-      : text_(text), file_(std::move(file)), opts_(opts), db_(db), import_stack_(import_stack) {}
+         std::vector<std::string>& import_stack, ParseState& state)
+      : text_(text), file_(std::move(file)), opts_(opts), db_(db), import_stack_(import_stack), st_(state) {}
 
   void run() {
     // A UTF-8 byte order mark is not part of the first keyword.
@@ -141,6 +197,12 @@ class Parser {
     ++pos_;
   }
   SourceLocation here() const { return {file_, line_, col_}; }
+  // A place as two numbers, made a SourceLocation (which copies the file name) only for a message.
+  struct Pos {
+    std::uint32_t line, column;
+  };
+  Pos pos() const { return {line_, col_}; }
+  SourceLocation at(Pos p) const { return {file_, p.line, p.column}; }
   // Where the next token starts.
   SourceLocation next_token() {
     skip_ws();
@@ -246,45 +308,118 @@ class Parser {
     return text_.substr(b, pos_ - b);
   }
 
-  double real(const std::string& what) {
-    auto where = next_token();
-    auto t = number_text(what);
+  // A token as error messages show it: a huge token is cut short.
+  static std::string shown(std::string_view t) {
+    if (t.size() <= 40) return std::string(t);
+    return std::string(t.substr(0, 32)) + "... (" + std::to_string(t.size()) + " characters)";
+  }
+  static bool is_hex(std::string_view t) {
+    if (!t.empty() && (t[0] == '-' || t[0] == '+')) t.remove_prefix(1);
+    return t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'X');
+  }
+
+  static constexpr const char* kInt64Range = "-9223372036854775808..9223372036854775807";
+  static constexpr const char* kUint64Range = "0..18446744073709551615";
+
+  [[noreturn]] void out_of_range(const std::string& what, std::string_view t, const std::string& range,
+                                 Pos where) {
+    fail("expected " + what + ", found '" + shown(t) + "' (out of range " + range + ")", at(where));
+  }
+
+  // An integer as number_text() lexed it: sign and magnitude. Decimal or 0x-hex digits,
+  // or an exact integral real such as 1.0 (some files write integers so).
+  enum class IntStatus { ok, not_integer, out_of_range };
+  static IntStatus integer_value(std::string_view t, bool& neg, std::uint64_t& mag) {
+    std::string_view s = t;
+    neg = false;
+    if (!s.empty() && (s[0] == '-' || s[0] == '+')) neg = s[0] == '-', s.remove_prefix(1);
+    int base = 10;
+    if (is_hex(s)) base = 16, s.remove_prefix(2);
+    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), mag, base);
+    if (p == s.data() + s.size() && !s.empty()) {
+      if (ec == std::errc()) return IntStatus::ok;
+      if (ec == std::errc::result_out_of_range) return IntStatus::out_of_range;
+    }
+    if (base == 16) return IntStatus::not_integer;
+    std::string full(t);
+    char* end = nullptr;
+    double d = std::strtod(full.c_str(), &end);
+    if (end != full.c_str() + full.size() || !std::isfinite(d) || d != std::floor(d)) {
+      // 1e999 is integral but overflows a double: out of range, not malformed.
+      if (end == full.c_str() + full.size() && std::isinf(d)) return IntStatus::out_of_range;
+      return IntStatus::not_integer;
+    }
+    neg = d < 0;
+    double a = std::fabs(d);
+    if (a >= 0x1p64) return IntStatus::out_of_range;
+    mag = static_cast<std::uint64_t>(a);
+    return IntStatus::ok;
+  }
+
+  double real_value(std::string_view t, const std::string& what, Pos where) {
+    if (is_hex(t)) {
+      bool neg = false;
+      std::uint64_t mag = 0;
+      auto st = integer_value(t, neg, mag);
+      if (st == IntStatus::out_of_range) out_of_range(what, t, "-0xFFFFFFFFFFFFFFFF..0xFFFFFFFFFFFFFFFF", where);
+      if (st != IntStatus::ok) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
+      return neg ? -static_cast<double>(mag) : static_cast<double>(mag);
+    }
     std::string s(t);
-    if (s.size() > 2 && (s[1] == 'x' || s[2] == 'x')) return static_cast<double>(std::stoll(s, nullptr, 16));
     char* end = nullptr;
     double v = std::strtod(s.c_str(), &end);
-    if (end != s.c_str() + s.size()) fail("expected " + what + ", found '" + s + "'", where);
+    if (end != s.c_str() + s.size()) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
+    if (std::isinf(v)) out_of_range(what, t, "-1.8e308..1.8e308", where);
     return v;
   }
 
-  std::int64_t integer(const std::string& what) {
-    auto where = next_token();
-    auto t = number_text(what);
-    std::string_view s = t;
+  double real(const std::string& what) {
+    skip_ws();
+    const Pos where = pos();
+    return real_value(number_text(what), what, where);
+  }
+
+  std::int64_t integer_from(std::string_view t, const std::string& what, Pos where) {
     bool neg = false;
-    if (!s.empty() && (s[0] == '-' || s[0] == '+')) neg = s[0] == '-', s.remove_prefix(1);
-    int base = 10;
-    if (s.size() > 2 && s[0] == '0' && (s[1] == 'x' || s[1] == 'X')) base = 16, s.remove_prefix(2);
     std::uint64_t u = 0;
-    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), u, base);
-    if (ec != std::errc() || p != s.data() + s.size()) {
-      // Some files write integers as 1.0; accept exact integral reals.
-      double d = 0;
-      std::string full(t);
-      char* end = nullptr;
-      d = std::strtod(full.c_str(), &end);
-      if (end == full.c_str() + full.size() && d == std::floor(d) && std::fabs(d) < 9.2e18)
-        return static_cast<std::int64_t>(d);
-      fail("expected " + what + ", found '" + std::string(t) + "'", where);
-    }
-    return neg ? -static_cast<std::int64_t>(u) : static_cast<std::int64_t>(u);
+    auto st = integer_value(t, neg, u);
+    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
+    constexpr std::uint64_t kMaxPos = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    if (st == IntStatus::out_of_range || u > kMaxPos + (neg ? 1 : 0)) out_of_range(what, t, kInt64Range, where);
+    if (!neg) return static_cast<std::int64_t>(u);
+    return u == kMaxPos + 1 ? std::numeric_limits<std::int64_t>::min() : -static_cast<std::int64_t>(u);
+  }
+
+  std::int64_t integer(const std::string& what) {
+    skip_ws();
+    const Pos where = pos();
+    return integer_from(number_text(what), what, where);
   }
 
   std::uint64_t unsigned_integer(const std::string& what) {
-    auto where = next_token();
-    std::int64_t v = integer(what);
-    if (v < 0) fail("expected " + what + " (not negative), found " + std::to_string(v), where);
-    return static_cast<std::uint64_t>(v);
+    skip_ws();
+    const Pos where = pos();
+    auto t = number_text(what);
+    bool neg = false;
+    std::uint64_t u = 0;
+    auto st = integer_value(t, neg, u);
+    if (st == IntStatus::not_integer) fail("expected " + what + ", found '" + shown(t) + "'", at(where));
+    if (st == IntStatus::out_of_range) out_of_range(what, t, kUint64Range, where);
+    if (neg && u != 0) fail("expected " + what + " (not negative), found " + shown(t), at(where));
+    return u;
+  }
+
+  // Unsigned decimal digits at the cursor (a multiplexer value in mN or SG_MUL_VAL_'s
+  // LOW-HIGH, where '-' is a separator): false when there are none; out of range is an error.
+  bool mux_digits(std::uint64_t& v, const std::string& what) {
+    const Pos where = pos();
+    std::size_t b = pos_;
+    while (std::isdigit(static_cast<unsigned char>(peek()))) advance();
+    if (pos_ == b) return false;
+    std::string_view t = text_.substr(b, pos_ - b);
+    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || p != t.data() + t.size()) out_of_range(what, t, kUint64Range, where);
+    return true;
   }
 
   std::string quoted(const std::string& what) {
@@ -359,8 +494,11 @@ class Parser {
     } else if (kw == "BU_") {
       expect(':', "after BU_");
       while (!at_line_end()) {
+        std::uint32_t line = line_, col = col_;
         std::string n = identifier("a node name in BU_");
-        if (std::find(db_.nodes.begin(), db_.nodes.end(), n) == db_.nodes.end()) db_.nodes.push_back(n);
+        if (db_.nodes.size() >= 0xFFFFFFFFu) fail("more than 4294967294 nodes in BU_", SourceLocation{file_, line, col});
+        if (st_.nodes.insert(db_.nodes, n, db_.nodes.size())) db_.nodes.push_back(std::move(n));
+        else warn("duplicate node " + n + " in BU_; listed once", SourceLocation{file_, line, col});
       }
     } else if (kw == "VAL_TABLE_") {
       std::string name = identifier("a value table name after VAL_TABLE_");
@@ -423,11 +561,17 @@ class Parser {
     }
   }
 
-  Message* message_by_dbc_id(std::uint64_t dbc_id) {
+  // The key of ParseState's tables for a message id as the DBC writes it (bit 31: extended).
+  static std::uint64_t key_of(std::uint64_t dbc_id) {
     bool ext = dbc_id & 0x80000000u;
     auto id = static_cast<std::uint32_t>(dbc_id & 0x1FFFFFFFu);
-    auto it = index_.find(static_cast<std::uint64_t>(id) | (ext ? 1ull << 32 : 0));
-    return it == index_.end() ? nullptr : &db_.messages[it->second];
+    return static_cast<std::uint64_t>(id) | (ext ? 1ull << 32 : 0);
+  }
+  static constexpr std::uint64_t kScratchKey = ~0ull;  // VECTOR__INDEPENDENT_SIG_MSG
+
+  Message* message_by_dbc_id(std::uint64_t dbc_id) {
+    auto it = st_.messages.find(key_of(dbc_id));
+    return it == st_.messages.end() ? nullptr : &db_.messages[it->second];
   }
 
   void message(const SourceLocation& start) {
@@ -442,6 +586,8 @@ class Parser {
       scratch_ = Message{};
       scratch_.length = 64;
       current_ = &scratch_;
+      current_key_ = kScratchKey;
+      st_.signals[kScratchKey].clear();
       identifier("a message name");
       expect(':', "after the message name");
       integer("the message length");
@@ -471,14 +617,18 @@ class Parser {
     if (!at_line_end()) m.sender = identifier("the sending node of " + m.name);
     m.fd = m.length > 8;
     std::uint64_t key = static_cast<std::uint64_t>(m.id) | (m.extended ? 1ull << 32 : 0);
-    if (index_.count(key)) {
+    current_key_ = key;
+    if (auto it = st_.messages.find(key); it != st_.messages.end()) {
       warn("duplicate message id " + std::to_string(m.dbc_id()) + " (" + m.name + "); the later definition wins", start);
-      db_.messages[index_[key]] = std::move(m);
-      current_ = &db_.messages[index_[key]];
+      db_.messages[it->second] = std::move(m);
+      current_ = &db_.messages[it->second];
       current_->signals.clear();
+      st_.signals[key].clear();
+      st_.mux_sources.erase(st_.mux_sources.lower_bound({key, std::string()}),
+                            st_.mux_sources.lower_bound({key + 1, std::string()}));
       return;
     }
-    index_[key] = db_.messages.size();
+    st_.messages.emplace(key, db_.messages.size());
     db_.messages.push_back(std::move(m));
     current_ = &db_.messages.back();
   }
@@ -495,7 +645,7 @@ class Parser {
     } else if (peek() == 'm' && std::isdigit(static_cast<unsigned char>(peek(1)))) {
       advance();
       std::uint64_t v = 0;
-      while (std::isdigit(static_cast<unsigned char>(peek()))) v = v * 10 + static_cast<std::uint64_t>(peek() - '0'), advance();
+      mux_digits(v, "the multiplexer value of " + s.name);
       s.mux_ranges.push_back({v, v});
       s.multiplexer_signal = "\x01";  // placeholder: resolved to the message's M signal later
       if (peek() == 'M') advance(), s.is_multiplexer = true;
@@ -540,7 +690,7 @@ class Parser {
     }
     if (s.factor == 0) warn("signal " + s.name + ": factor 0 makes every value equal its offset", bits_where);
     check_fits(*current_, s, bits_where);
-    if (current_->find_signal(s.name)) {
+    if (signal_index(current_key_, *current_, s.name) != kNoSignal) {
       warn("duplicate signal " + s.name + " in message " + current_->name + "; the later definition is ignored", start);
       return;
     }
@@ -630,10 +780,8 @@ class Parser {
     import_stack_.push_back(t);
     db_.files.push_back(t);
     Database& db = db_;
-    Parser sub(body, t, opts_, db, import_stack_);
-    sub.index_ = index_;
+    Parser sub(body, t, opts_, db, import_stack_, st_);
     sub.run_without_finish();
-    index_ = sub.index_;
     import_stack_.pop_back();
   }
 
@@ -653,9 +801,27 @@ class Parser {
   Signal* find_signal(std::uint64_t id, const std::string& name) {
     Message* m = message_by_dbc_id(id);
     if (!m) return nullptr;
-    for (auto& s : m->signals)
-      if (s.name == name) return &s;
-    return nullptr;
+    std::size_t i = signal_index(key_of(id), *m, name);
+    return i == kNoSignal ? nullptr : &m->signals[i];
+  }
+
+  // The index of signal `name` in m (whose key is `key`), or kNoSignal. Messages of a few
+  // signals are searched in place; past that a hash index, brought up to date here with
+  // the signals added since (names are unique: signal() refuses duplicates), keeps long
+  // messages linear to read.
+  static constexpr std::size_t kNoSignal = std::numeric_limits<std::size_t>::max();
+  std::size_t signal_index(std::uint64_t key, const Message& m, const std::string& name) {
+    constexpr std::size_t kSearched = 32;
+    const std::size_t n = m.signals.size();
+    if (n <= kSearched) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (m.signals[i].name == name) return i;
+      return kNoSignal;
+    }
+    auto& index = st_.signals[key];
+    for (std::size_t i = index.size(); i < n; ++i) index.emplace(m.signals[i].name, i);
+    auto it = index.find(name);
+    return it == index.end() ? kNoSignal : it->second;
   }
 
   void attribute_definition() {
@@ -708,12 +874,12 @@ class Parser {
       std::string s = quoted("the value of attribute " + name);
       return s;
     }
-    auto t = number_text("the value of attribute " + name);
-    std::string s(t);
-    if (def && def->kind == AttributeDefinition::Kind::floating) return std::strtod(s.c_str(), nullptr);
-    if (s.find_first_of(".eE") != std::string::npos && s.find("0x") == std::string::npos)
-      return std::strtod(s.c_str(), nullptr);
-    return static_cast<std::int64_t>(std::stoll(s, nullptr, 0));
+    const Pos where = pos();
+    std::string what = "the value of attribute " + name;
+    auto t = number_text(what);
+    if (def && def->kind == AttributeDefinition::Kind::floating) return real_value(t, what, where);
+    if (!is_hex(t) && t.find_first_of(".eE") != std::string_view::npos) return real_value(t, what, where);
+    return integer_from(t, what, where);
   }
 
   void attribute_default(const SourceLocation& start) {
@@ -803,21 +969,21 @@ class Parser {
       // "lo-hi" is lexed by hand: the '-' is a separator, not a sign.
       auto where = here();
       std::uint64_t lo = 0, hi = 0;
-      bool any = false;
-      while (std::isdigit(static_cast<unsigned char>(peek()))) lo = lo * 10 + static_cast<std::uint64_t>(peek() - '0'), advance(), any = true;
+      bool any = mux_digits(lo, "the LOW of a range LOW-HIGH in SG_MUL_VAL_");
       if (!any || peek() != '-') fail("expected a range LOW-HIGH in SG_MUL_VAL_, found " + found(), where);
       advance();
-      any = false;
-      while (std::isdigit(static_cast<unsigned char>(peek()))) hi = hi * 10 + static_cast<std::uint64_t>(peek() - '0'), advance(), any = true;
+      any = mux_digits(hi, "the HIGH of a range LOW-HIGH in SG_MUL_VAL_");
       if (!any || hi < lo) fail("expected a range LOW-HIGH with LOW <= HIGH in SG_MUL_VAL_", where);
       ranges.push_back({lo, hi});
     }
     Signal* s = find_signal(id, sig);
     if (!s) return warn("SG_MUL_VAL_ names unknown signal " + std::to_string(id) + " " + sig, start);
     Message* m = message_by_dbc_id(id);
-    if (!m->find_signal(sw)) return warn("SG_MUL_VAL_ names unknown multiplexer " + sw + " in " + m->name, start);
-    if (!explicit_mux_[s]) s->mux_ranges.clear();
-    explicit_mux_[s] = true;
+    if (!find_signal(id, sw)) return warn("SG_MUL_VAL_ names unknown multiplexer " + sw + " in " + m->name, start);
+    // The first SG_MUL_VAL_ for a signal replaces what its mN said; later ones add ranges.
+    auto [source, first] = st_.mux_sources.try_emplace(std::pair<std::uint64_t, std::string>(key_of(id), sig));
+    if (first) s->mux_ranges.clear();
+    source->second = {start, ++st_.mux_statements};
     s->multiplexer_signal = sw;
     s->mux_ranges.insert(s->mux_ranges.end(), ranges.begin(), ranges.end());
   }
@@ -825,27 +991,41 @@ class Parser {
   // Resolves what depends on the whole file: simple multiplexing, cycle times, FD.
   void finish() {
     for (auto& m : db_.messages) {
+      const std::uint64_t key = static_cast<std::uint64_t>(m.id) | (m.extended ? 1ull << 32 : 0);
       std::vector<const Signal*> switches;
       for (const auto& s : m.signals)
         if (s.is_multiplexer) switches.push_back(&s);
       for (auto& s : m.signals) {
         if (s.multiplexer_signal != "\x01") continue;
-        if (switches.size() == 1) {
-          s.multiplexer_signal = switches.front()->name;
-        } else if (switches.empty()) {
+        // An mNM signal is a switch itself but is selected by another one.
+        const Signal* first = nullptr;
+        const Signal* root = nullptr;  // the first switch not itself multiplexed (an M)
+        std::size_t others = 0;
+        for (const Signal* w : switches) {
+          if (w == &s) continue;
+          ++others;
+          if (!first) first = w;
+          if (!root && w->multiplexer_signal.empty()) root = w;
+        }
+        if (others == 1) {
+          s.multiplexer_signal = first->name;
+        } else if (others == 0) {
           warn("signal " + s.name + " of " + m.name + " is multiplexed (m" + std::to_string(s.mux_ranges.front().low) +
                    ") but the message has no multiplexer (M) signal; treated as always present",
                s.where);
           s.multiplexer_signal.clear();
           s.mux_ranges.clear();
         } else {
-          // Extended multiplexing without SG_MUL_VAL_ for this signal: ambiguous.
+          // Extended multiplexing without SG_MUL_VAL_ for this signal: ambiguous. The
+          // top-level switch (M, not itself multiplexed), if there is one, is the likely one.
+          const Signal* pick = root ? root : first;
           warn("signal " + s.name + " of " + m.name + " has several possible multiplexers and no SG_MUL_VAL_; using " +
-                   switches.front()->name,
+                   pick->name,
                s.where);
-          s.multiplexer_signal = switches.front()->name;
+          s.multiplexer_signal = pick->name;
         }
       }
+      check_mux_cycles(key, m);
       m.cycle_time_s.reset();
       if (auto v = attr(m, "GenMsgCycleTime")) {
         double ms = std::holds_alternative<std::int64_t>(*v) ? static_cast<double>(std::get<std::int64_t>(*v))
@@ -867,6 +1047,47 @@ class Parser {
         if (name.find("FD") != std::string::npos) m.fd = true;
       }
     }
+  }
+
+  // A signal selected, through its switches, by itself can never be decoded: an error at
+  // the SG_MUL_VAL_ (or the SG_ line's mN) read last among the cycle's links.
+  void check_mux_cycles(std::uint64_t key, const Message& m) {
+    const std::size_t n = m.signals.size();
+    if (std::none_of(m.signals.begin(), m.signals.end(), [](const Signal& s) { return !s.multiplexer_signal.empty(); }))
+      return;
+    constexpr std::size_t kNone = kNoSignal;
+    std::vector<std::size_t> next(n, kNone);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!m.signals[i].multiplexer_signal.empty()) next[i] = signal_index(key, m, m.signals[i].multiplexer_signal);
+    // Each signal is visited once: 0 unseen, 1 on the current path, 2 done.
+    std::vector<std::uint8_t> state(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t j = i;
+      while (j != kNone && state[j] == 0) state[j] = 1, j = next[j];
+      if (j != kNone && state[j] == 1) report_mux_cycle(key, m, next, j);
+      for (std::size_t k = i; k != kNone && state[k] == 1; k = next[k]) state[k] = 2;
+    }
+  }
+  [[noreturn]] void report_mux_cycle(std::uint64_t key, const Message& m, const std::vector<std::size_t>& next,
+                                     std::size_t on_cycle) {
+    // The link read last closes the cycle; mN links (SG_ lines) come before any SG_MUL_VAL_.
+    std::size_t closing = on_cycle;
+    std::uint64_t latest = 0;
+    SourceLocation where = m.signals[on_cycle].where;
+    std::size_t k = on_cycle;
+    do {
+      auto it = st_.mux_sources.find(std::pair<std::uint64_t, std::string>(key, m.signals[k].name));
+      std::uint64_t order = it == st_.mux_sources.end() ? 0 : it->second.order;
+      if (order > latest || (latest == 0 && order == 0 && k > closing)) {
+        latest = order;
+        closing = k;
+        where = it == st_.mux_sources.end() ? m.signals[k].where : it->second.where;
+      }
+      k = next[k];
+    } while (k != on_cycle);
+    std::string chain = m.signals[closing].name + " is multiplexed by " + m.signals[next[closing]].name;
+    for (k = next[closing]; k != closing; k = next[k]) chain += ", " + m.signals[k].name + " by " + m.signals[next[k]].name;
+    fail("multiplexer cycle in message " + m.name + ": " + chain + "; none of these signals can ever be decoded", where);
   }
 
   // A message's attribute value, falling back to the definition's default.
@@ -891,8 +1112,8 @@ class Parser {
   std::vector<std::string>& import_stack_;
   Message* current_ = nullptr;
   Message scratch_;
-  std::unordered_map<std::uint64_t, std::size_t> index_;
-  std::map<const Signal*, bool> explicit_mux_;
+  ParseState& st_;
+  std::uint64_t current_key_ = 0;
   std::map<std::string, AttributeValue> node_attrs_;
 };
 
@@ -902,7 +1123,8 @@ Database parse_dbc_text(std::string_view text, const std::string& source_name, c
   Database db;
   db.files.push_back(source_name);
   std::vector<std::string> stack{source_name};
-  Parser p(text, source_name, options, db, stack);
+  ParseState state;
+  Parser p(text, source_name, options, db, stack, state);
   p.run();
   return db;
 }
