@@ -265,6 +265,48 @@ TEST(VslCoreBody, RefusesBadBodiesWithExactMessages) {
             "posting 1: \"source\" is longer than 100 characters");
 }
 
+TEST(VslCoreBody, NumbersOutOfRangeNameTheirPostingAndField) {
+  auto err = [](const std::string& body) {
+    try {
+      parse_postings_json(body);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // Beyond a double: the JSON library refuses these while parsing.
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": 1e400})"), "posting 1: \"mph\": number 1e400 is out of range");
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": -1e400})"), "posting 1: \"mph\": number -1e400 is out of range");
+  EXPECT_EQ(err(R"([{"gantry": 41, "mph": 45}, {"gantry": 1e400, "mph": 45}])"), "posting 2: \"gantry\": number 1e400 is out of range");
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": 45, "operator": [1e309]})"), "posting 1: \"operator\": number 1e309 is out of range");
+  EXPECT_EQ(err(R"([{"gantry": 41, "mph": 45}, 1e400])"), "posting 2: number 1e400 is out of range");
+  EXPECT_EQ(err("1e400"), "body: number 1e400 is out of range");
+  // Doubles, and integers too big for 64 bits (read as doubles).
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": 1e30})"), "posting 1: \"mph\" must be a whole number, got 1e+30");
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": 99999999999999999999})"), "posting 1: \"mph\" must be a whole number, got 1e+20");
+  // Whole numbers beyond an int.
+  EXPECT_EQ(err(R"({"gantry": 18446744073709551615, "mph": 45})"), "posting 1: \"gantry\" is out of range, got 18446744073709551615");
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": -9223372036854775808})"), "posting 1: \"mph\" is out of range, got -9223372036854775808");
+  EXPECT_EQ(err(R"({"gantry": 41, "mph": 4294967341})"), "posting 1: \"mph\" is out of range, got 4294967341");
+}
+
+TEST(VslCoreBody, RefusesNestingDeeperThan256Levels) {
+  auto err = [](const std::string& body) {
+    try {
+      parse_postings_json(body);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(err(std::string(256, '[') + std::string(256, ']')), "posting 1: expected an object, got a list");
+  EXPECT_EQ(err(std::string(257, '[') + std::string(257, ']')), "body nested deeper than 256 levels");
+  EXPECT_EQ(err(std::string(100000, '[')), "body nested deeper than 256 levels");
+  std::string objects;
+  for (int i = 0; i < 100000; ++i) objects += "{\"a\": ";
+  EXPECT_EQ(err(objects), "body nested deeper than 256 levels");
+}
+
 TEST(VslCorePostingLog, AppendsAllOrNoneAndSnapshotsOnTheSimulatedClock) {
   PostingLog log(three_gantries());
   auto added = log.append({{41, 45, "bench", "ops"}, {42, 50, "bench", "ops"}}, 10 * kS);
@@ -314,6 +356,18 @@ TEST(VslCoreSchedule, ReadsAScenariosScheduleSortedByTime) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()), "schedule[0]: missing \"gantry\"");
+  }
+  try {
+    parse_schedule_json(R"([{"t_s": 1e400, "gantry": 1, "mph": 40}])");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "schedule: a number is out of range (beyond a double)");
+  }
+  try {
+    parse_schedule_json(R"([{"t_s": 1, "gantry": 1, "mph": 18446744073709551615}])");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "schedule[0]: \"mph\" is out of range, got 18446744073709551615");
   }
 }
 

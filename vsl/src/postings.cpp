@@ -53,6 +53,14 @@ std::optional<int> small_int(const json& v) {
   return static_cast<int>(i);
 }
 
+// small_int or a message naming the field: `posting 1: "mph" must be a whole number, got
+// 45.5`, `... "gantry" is out of range, got 18446744073709551615`.
+int checked_int(const json& v, const char* key, const std::string& where) {
+  if (auto i = small_int(v)) return *i;
+  if (v.is_number_integer()) throw std::invalid_argument(where + ": \"" + key + "\" is out of range, got " + v.dump());
+  throw std::invalid_argument(where + ": \"" + key + "\" must be a whole number, got " + describe(v));
+}
+
 PostingRequest parse_one_posting(const json& j, const std::string& where, const std::string& default_source) {
   if (!j.is_object()) throw std::invalid_argument(where + ": expected an object, got " + describe(j));
   PostingRequest p;
@@ -62,9 +70,7 @@ PostingRequest parse_one_posting(const json& j, const std::string& where, const 
       throw std::invalid_argument(where + ": unknown key \"" + k + "\" (known: gantry, mph, source, operator)");
   auto whole = [&](const char* key, const char* what) {
     if (!j.contains(key)) throw std::invalid_argument(where + ": missing \"" + key + "\" (" + what + ")");
-    auto v = small_int(j.at(key));
-    if (!v) throw std::invalid_argument(where + ": \"" + key + "\" must be a whole number, got " + describe(j.at(key)));
-    return *v;
+    return checked_int(j.at(key), key, where);
   };
   auto text = [&](const char* key, std::string& out) {
     if (!j.contains(key)) return;
@@ -83,13 +89,99 @@ PostingRequest parse_one_posting(const json& j, const std::string& where, const 
 
 }  // namespace
 
+namespace {
+
+constexpr int kMaxBodyDepth = 256;
+
+// Parses a POST body into a document through nlohmann's SAX interface, so that a
+// failure can say where it happened: a number out of range (1e400, which the DOM parser
+// reports as an internal out_of_range error) names its posting and field, and nesting
+// deeper than kMaxBodyDepth is refused before anything is built.
+class BodySax {
+ public:
+  explicit BodySax(json& root) : dom_(root, true) {}
+
+  bool null() { return value() && dom_.null(); }
+  bool boolean(bool v) { return value() && dom_.boolean(v); }
+  bool number_integer(json::number_integer_t v) { return value() && dom_.number_integer(v); }
+  bool number_unsigned(json::number_unsigned_t v) { return value() && dom_.number_unsigned(v); }
+  bool number_float(json::number_float_t v, const std::string& s) { return value() && dom_.number_float(v, s); }
+  bool string(std::string& v) { return value() && dom_.string(v); }
+  bool binary(json::binary_t& v) { return value() && dom_.binary(v); }
+  bool start_object(std::size_t n) { return open(false) && dom_.start_object(n); }
+  bool start_array(std::size_t n) { return open(true) && dom_.start_array(n); }
+  bool end_object() { return close() && dom_.end_object(); }
+  bool end_array() { return close() && dom_.end_array(); }
+  bool key(std::string& k) {
+    if (!levels_.empty()) levels_.back().key = k;
+    return dom_.key(k);
+  }
+  bool parse_error(std::size_t position, const std::string& token, const nlohmann::detail::exception& ex) {
+    if (ex.id == 406) {  // number overflow: 1e400, -1e400
+      error_ = where() + "number " + token + " is out of range";
+    } else {
+      error_ = "body is not valid JSON (at byte " + std::to_string(position) + ")";
+    }
+    return false;
+  }
+  const std::string& error() const { return error_; }
+
+ private:
+  struct Level {
+    bool array;
+    std::size_t count = 0;  // elements begun so far (arrays)
+    std::string key;        // the latest key (objects)
+  };
+  // Counts the value as an element of an enclosing array.
+  bool value() {
+    if (!levels_.empty() && levels_.back().array) ++levels_.back().count;
+    return true;
+  }
+  bool open(bool array) {
+    value();
+    if (static_cast<int>(levels_.size()) >= kMaxBodyDepth) {
+      error_ = "body nested deeper than " + std::to_string(kMaxBodyDepth) + " levels";
+      return false;
+    }
+    levels_.push_back(Level{array, 0, {}});
+    return true;
+  }
+  bool close() {
+    if (!levels_.empty()) levels_.pop_back();
+    return true;
+  }
+  // "posting 2: \"mph\": " for a value inside a posting, as the checks word it.
+  std::string where() const {
+    if (levels_.empty()) return "body: ";
+    std::size_t posting_level = 0;
+    std::string out = "posting 1: ";
+    if (levels_[0].array) {
+      // A number directly in the top-level list has not been counted yet.
+      out = "posting " + std::to_string(levels_[0].count + (levels_.size() == 1 ? 1 : 0)) + ": ";
+      posting_level = 1;
+    }
+    if (posting_level < levels_.size() && !levels_[posting_level].array)
+      out += "\"" + levels_[posting_level].key + "\": ";
+    return out;
+  }
+
+  nlohmann::detail::json_sax_dom_parser<json> dom_;
+  std::vector<Level> levels_;
+  std::string error_;
+};
+
+}  // namespace
+
 std::vector<PostingRequest> parse_postings_json(std::string_view body, const std::string& default_source) {
   json j;
+  BodySax sax(j);
+  bool ok = false;
   try {
-    j = json::parse(body.begin(), body.end());
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument("body is not valid JSON (at byte " + std::to_string(e.byte) + ")");
+    ok = json::sax_parse(body.begin(), body.end(), &sax);
+  } catch (const json::exception&) {
+    ok = false;
   }
+  if (!ok) throw std::invalid_argument(sax.error().empty() ? "body is not valid JSON" : sax.error());
   std::vector<PostingRequest> out;
   if (j.is_object()) {
     out.push_back(parse_one_posting(j, "posting 1", default_source));
@@ -138,6 +230,8 @@ json parse_document(std::string_view text, const std::string& what) {
     return json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
     throw std::invalid_argument(what + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::out_of_range&) {
+    throw std::invalid_argument(what + ": a number is out of range (beyond a double)");
   }
 }
 
@@ -153,10 +247,7 @@ double number_field(const json& obj, const char* key, const std::string& where) 
 }
 
 int int_field(const json& obj, const char* key, const std::string& where) {
-  const json& v = field(obj, key, where);
-  auto i = small_int(v);
-  if (!i) throw std::invalid_argument(where + ": \"" + key + "\" must be a whole number, got " + describe(v));
-  return *i;
+  return checked_int(field(obj, key, where), key, where);
 }
 
 }  // namespace
