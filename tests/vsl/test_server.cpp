@@ -277,6 +277,192 @@ TEST_F(VslIntegrationServer, BadBodiesAreRefusedWithAMessageAndStoreNothing) {
   EXPECT_EQ(nf.body, "{\"error\": \"no such endpoint: GET /vsl/nothing\"}\n");
 }
 
+// The status line, a header's value (lower-cased name) and the body of a raw response.
+struct RawAnswer {
+  std::string status_line, body;
+  std::map<std::string, std::string> headers;
+  explicit RawAnswer(const std::string& r) {
+    auto head_end = r.find("\r\n\r\n");
+    std::string head = r.substr(0, head_end);
+    body = head_end == std::string::npos ? "" : r.substr(head_end + 4);
+    std::size_t at = head.find("\r\n");
+    status_line = head.substr(0, at);
+    while (at != std::string::npos && at < head.size()) {
+      std::size_t next = head.find("\r\n", at + 2);
+      std::string line = head.substr(at + 2, next == std::string::npos ? std::string::npos : next - at - 2);
+      auto colon = line.find(':');
+      if (colon != std::string::npos) {
+        std::string name = line.substr(0, colon);
+        for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        headers[name] = line.substr(line.find_first_not_of(' ', colon + 1));
+      }
+      at = next;
+    }
+  }
+};
+
+// The server's error body: {"error": "..."} and a newline.
+std::string error_body(const std::string& message) { return "{\"error\": " + json(message).dump() + "}\n"; }
+
+const std::string kChunkedPost =
+    "POST /vsl/postings HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n";
+
+TEST_F(VslIntegrationServer, AChunkedPostWithoutTheTokenIsAnswered401BeforeItsBodyAndClosed) {
+  start();
+  struct Case {
+    std::string auth, body, www;
+  };
+  for (const Case& c : {Case{"", "{\"error\": \"missing bearer token (Authorization: Bearer <token>)\"}\n", "Bearer realm=\"sail-vsl\""},
+                        Case{"Authorization: Bearer s3cret-tokem\r\n", "{\"error\": \"wrong bearer token\"}\n",
+                             "Bearer realm=\"sail-vsl\", error=\"invalid_token\""}}) {
+    RawSocket s(server->port());
+    ASSERT_GE(s.fd, 0);
+    // The headers and one 4 KiB chunk of a body that never ends: no terminating 0-chunk
+    // is ever sent, so an answer proves the server did not wait for the body.
+    ASSERT_TRUE(s.send_text(kChunkedPost + c.auth + "\r\n"));
+    ASSERT_TRUE(s.send_text("1000\r\n" + std::string(4096, '[') + "\r\n"));
+    RawAnswer a(s.read_response(10));
+    EXPECT_EQ(a.status_line, "HTTP/1.1 401 Unauthorized") << c.auth;
+    EXPECT_EQ(a.body, c.body);
+    EXPECT_EQ(a.headers["connection"], "close");
+    EXPECT_EQ(a.headers["www-authenticate"], c.www);
+    EXPECT_TRUE(s.closed_by_peer_within(10));
+  }
+  // Without --token-file: 403, the same way.
+  server.reset();
+  ServerConfig no_token = config();
+  no_token.token.reset();
+  start(no_token);
+  RawSocket s(server->port());
+  ASSERT_TRUE(s.send_text(kChunkedPost + kAuth + "\r\n\r\n1000\r\n" + std::string(4096, '[') + "\r\n"));
+  RawAnswer a(s.read_response(10));
+  EXPECT_EQ(a.status_line, "HTTP/1.1 403 Forbidden");
+  EXPECT_EQ(a.body, "{\"error\": \"writes are disabled: the server was started without --token-file\"}\n");
+  EXPECT_TRUE(s.closed_by_peer_within(10));
+  EXPECT_EQ(Store(db).posting_count(), 0);
+}
+
+// Streams up to `total` bytes of 16 KiB chunks after `head`, collecting whatever the
+// server answers meanwhile; stops when the server has closed (a send fails).
+std::string stream_chunks(RawSocket& s, const std::string& head, std::size_t total, std::size_t& sent) {
+  timeval tv{10, 0};  // a server that stopped reading without closing fails the test, not hangs it
+  setsockopt(s.fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  const std::string chunk = "4000\r\n" + std::string(0x4000, ' ') + "\r\n";
+  std::string got;
+  sent = 0;
+  if (!s.send_text(head)) return got;
+  char buf[4096];
+  while (sent < total) {
+    if (!s.send_text(chunk)) break;
+    sent += 0x4000;
+    ssize_t n;
+    while ((n = recv(s.fd, buf, sizeof buf, MSG_DONTWAIT)) > 0) got.append(buf, static_cast<std::size_t>(n));
+  }
+  return s.read_response(10, got);
+}
+
+TEST_F(VslIntegrationServer, AChunkedBodyIsCutOffAtMaxBodyAsItStreamsAndMemoryStaysFlat) {
+  start();  // --max-body 65536 (the default)
+  constexpr std::size_t k50MB = 50u << 20;
+  struct Case {
+    std::string auth, status_line, body;
+  };
+  for (const Case& c : {Case{kAuth + "\r\n", "HTTP/1.1 413 Payload Too Large", "{\"error\": \"request body larger than 65536 bytes\"}\n"},
+                        Case{"", "HTTP/1.1 401 Unauthorized", "{\"error\": \"missing bearer token (Authorization: Bearer <token>)\"}\n"}}) {
+    const long before = rss_kb();
+    RawSocket s(server->port());
+    ASSERT_GE(s.fd, 0);
+    std::size_t sent = 0;
+    RawAnswer a(stream_chunks(s, kChunkedPost + c.auth + "\r\n", k50MB, sent));
+    const long after = rss_kb();
+    EXPECT_EQ(a.status_line, c.status_line);
+    EXPECT_EQ(a.body, c.body);
+    EXPECT_EQ(a.headers["connection"], "close");
+    EXPECT_LT(sent, k50MB) << "the server read the whole 50 MB";
+    EXPECT_TRUE(s.closed_by_peer_within(10));
+    // Before: the server buffered every chunk (about 50 MB more resident per connection).
+    EXPECT_LT(after - before, 8 * 1024) << "VmRSS grew from " << before << " kB to " << after << " kB";
+  }
+  EXPECT_EQ(Store(db).posting_count(), 0);
+  // The server still takes a posting, chunked too, on a fresh connection.
+  RawSocket s(server->port());
+  const std::string body = R"({"gantry": 65, "mph": 45})";
+  char len[16];
+  std::snprintf(len, sizeof len, "%zx", body.size());
+  ASSERT_TRUE(s.send_text(kChunkedPost + kAuth + "\r\n\r\n" + len + "\r\n" + body + "\r\n0\r\n\r\n"));
+  RawAnswer ok(s.read_response(10));
+  EXPECT_EQ(ok.status_line, "HTTP/1.1 201 Created");
+  EXPECT_EQ(Store(db).posting_count(), 1);
+}
+
+TEST_F(VslIntegrationServer, AContentLengthAboveMaxBodyIsAnswered413WithoutReadingTheBody) {
+  start();
+  RawSocket s(server->port());
+  ASSERT_TRUE(s.send_text("POST /vsl/postings HTTP/1.1\r\nHost: 127.0.0.1\r\n" + kAuth + "\r\nContent-Length: 100000000\r\n\r\n{"));
+  RawAnswer a(s.read_response(10));
+  EXPECT_EQ(a.status_line, "HTTP/1.1 413 Payload Too Large");
+  EXPECT_EQ(a.body, "{\"error\": \"request body larger than 65536 bytes\"}\n");
+  EXPECT_TRUE(s.closed_by_peer_within(10));
+  // A body curl sends as a form (its default Content-Type) is read as JSON up to
+  // --max-body (httplib's own reading refused form bodies above 8 kB with a 413).
+  const std::string padded = R"({"gantry": 65, "mph": 45, "operator": ")" + std::string(90, 'x') + "\"}" + std::string(20000, ' ');
+  auto form = post(padded, {kAuth, "Content-Type: application/x-www-form-urlencoded"});
+  EXPECT_EQ(form.status, 201) << form.body;
+  auto multipart = post("--b\r\n\r\n{}\r\n--b--\r\n", {kAuth, "Content-Type: multipart/form-data; boundary=b"});
+  EXPECT_EQ(multipart.status, 415);
+  EXPECT_EQ(multipart.body, error_body("expected a JSON body, got Content-Type \"multipart/form-data; boundary=b\""));
+  // With Expect: 100-continue the refusal comes instead of the invitation to send.
+  RawSocket e(server->port());
+  ASSERT_TRUE(e.send_text("POST /vsl/postings HTTP/1.1\r\nHost: 127.0.0.1\r\nExpect: 100-continue\r\nContent-Length: 20\r\n\r\n"));
+  RawAnswer b(e.read_response(10));
+  EXPECT_EQ(b.status_line, "HTTP/1.1 401 Unauthorized");
+  EXPECT_EQ(b.body, "{\"error\": \"missing bearer token (Authorization: Bearer <token>)\"}\n");
+  EXPECT_TRUE(e.closed_by_peer_within(10));
+}
+
+TEST_F(VslIntegrationServer, NumbersOutOfRangeAreA400NamingTheField) {
+  start();
+  auto expect = [&](const std::string& body, const std::string& error) {
+    auto r = post(body);
+    EXPECT_EQ(r.status, 400) << body;
+    EXPECT_EQ(r.body, error_body(error)) << body;
+  };
+  expect(R"({"gantry": 65, "mph": 1e400})", "posting 1: \"mph\": number 1e400 is out of range");
+  expect(R"({"gantry": 65, "mph": -1e400})", "posting 1: \"mph\": number -1e400 is out of range");
+  expect(R"([{"gantry": 65, "mph": 45}, {"gantry": 1e400, "mph": 45}])", "posting 2: \"gantry\": number 1e400 is out of range");
+  expect(R"({"gantry": 65, "mph": 1e30})", "posting 1: \"mph\" must be a whole number, got 1e+30");
+  expect(R"({"gantry": 65, "mph": 99999999999999999999})", "posting 1: \"mph\" must be a whole number, got 1e+20");
+  expect(R"({"gantry": 18446744073709551615, "mph": 45})", "posting 1: \"gantry\" is out of range, got 18446744073709551615");
+  expect(R"({"gantry": 65, "mph": -9223372036854775808})", "posting 1: \"mph\" is out of range, got -9223372036854775808");
+  // The query parameters the server parses (mm_min, mm_max) refuse them too.
+  for (const std::string v : {"1e400", "-1e400", "inf", "nan", "1e30x"}) {
+    auto r = http("GET", url("/vsl/current.json?mm_min=" + v));
+    EXPECT_EQ(r.status, 400) << v;
+    EXPECT_EQ(r.body, error_body("mm_min must be a number, got \"" + v + "\""));
+  }
+  EXPECT_EQ(http("GET", url("/vsl/current_vsl_speeds.json?mm_max=1e400")).body, "{\"error\": \"mm_max must be a number, got \\\"1e400\\\"\"}\n");
+  EXPECT_EQ(Store(db).posting_count(), 0);
+}
+
+TEST_F(VslIntegrationServer, BodiesNestedDeeperThan256LevelsAreA400) {
+  ServerConfig c = config();
+  c.max_body_bytes = 10'000'000;
+  start(c);
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  auto r = post(deep);
+  EXPECT_EQ(r.status, 400);
+  EXPECT_EQ(r.body, "{\"error\": \"body nested deeper than 256 levels\"}\n");
+  std::string objects;
+  for (int i = 0; i < 100000; ++i) objects += "{\"gantry\": ";
+  EXPECT_EQ(post(objects).body, "{\"error\": \"body nested deeper than 256 levels\"}\n");
+  EXPECT_EQ(post(std::string(256, '[') + std::string(256, ']')).body, "{\"error\": \"posting 1: expected an object, got a list\"}\n");
+  // Under the default --max-body 65536, 30,000 levels fit and are refused the same way.
+  server.reset();
+  start();
+  EXPECT_EQ(post(std::string(30000, '[') + std::string(30000, ']')).body, "{\"error\": \"body nested deeper than 256 levels\"}\n");
+  EXPECT_EQ(post(R"({"gantry": 65, "mph": 45})").status, 201);
+}
+
 TEST_F(VslIntegrationServer, SqlTextInFieldsIsStoredVerbatim) {
   start();
   const std::string evil = "x'); DROP TABLE postings; --";

@@ -6,6 +6,7 @@
 #include <curl/curl.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/socket.h>
@@ -124,6 +125,13 @@ inline bool wait_until(const std::function<bool()>& pred, double timeout_s = 20)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return pred();
+}
+
+// This process's resident set (VmRSS of /proc/self/status), in kB.
+inline long rss_kb() {
+  std::string s = slurp("/proc/self/status");
+  auto at = s.find("VmRSS:");
+  return at == std::string::npos ? -1 : std::strtol(s.c_str() + at + 6, nullptr, 10);
 }
 
 inline std::vector<Gantry> corridor_gantries() {
@@ -245,6 +253,30 @@ struct RawSocket {
     if (fd >= 0) close(fd);
   }
   bool send_text(const std::string& s) { return ::send(fd, s.data(), s.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(s.size()); }
+  // Reads one response (status line, headers, a Content-Length body) within timeout_s;
+  // returns what arrived (possibly partial: "" when nothing did). `in`: what was read of
+  // it already.
+  std::string read_response(double timeout_s, std::string in = "") {
+    auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    char buf[4096];
+    for (;;) {
+      auto head_end = in.find("\r\n\r\n");
+      if (head_end != std::string::npos) {
+        std::string head = in.substr(0, head_end);
+        for (auto& c : head) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        auto cl = head.find("\r\ncontent-length:");
+        std::size_t len = cl == std::string::npos ? 0 : std::strtoull(head.c_str() + cl + 17, nullptr, 10);
+        if (in.size() >= head_end + 4 + len) return in.substr(0, head_end + 4 + len);
+      }
+      auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()).count();
+      if (left <= 0) return in;
+      pollfd p{fd, POLLIN, 0};
+      if (poll(&p, 1, static_cast<int>(left)) <= 0) return in;
+      ssize_t n = recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) return in;
+      in.append(buf, static_cast<std::size_t>(n));
+    }
+  }
   // True when the server has closed the connection (recv returns 0 or an error) within timeout.
   bool closed_by_peer_within(double timeout_s) {
     timeval tv{static_cast<time_t>(timeout_s), static_cast<suseconds_t>((timeout_s - static_cast<time_t>(timeout_s)) * 1e6)};

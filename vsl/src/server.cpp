@@ -1,6 +1,10 @@
 #include "sail/vsl/server.hpp"
 
 #include <httplib.h>
+#include <netdb.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <array>
@@ -10,6 +14,8 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
+#include <cerrno>
 #include <mutex>
 #include <thread>
 
@@ -137,6 +143,130 @@ bool equal_constant_time(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
+// One connection's socket as httplib's Stream: reads buffered (httplib's request-line
+// reader asks for one byte at a time), each read and write bounded by its timeout.
+class ConnectionStream final : public httplib::Stream {
+ public:
+  ConnectionStream(int sock, int read_timeout_ms, int write_timeout_ms)
+      : sock_(sock), read_ms_(read_timeout_ms), write_ms_(write_timeout_ms) {}
+  bool is_readable() const override { return buffered() > 0 || wait(POLLIN, read_ms_); }
+  bool is_writable() const override { return wait(POLLOUT, write_ms_); }
+  ssize_t read(char* ptr, std::size_t size) override {
+    if (buffered() == 0) {
+      if (!wait(POLLIN, read_ms_)) return -1;
+      ssize_t n;
+      do n = ::recv(sock_, buf_, sizeof buf_, 0);
+      while (n < 0 && errno == EINTR);
+      if (n <= 0) return n;
+      begin_ = 0;
+      end_ = static_cast<std::size_t>(n);
+    }
+    std::size_t n = std::min(size, buffered());
+    std::memcpy(ptr, buf_ + begin_, n);
+    begin_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, std::size_t size) override {
+    if (!wait(POLLOUT, write_ms_)) return -1;
+    ssize_t n;
+    do n = ::send(sock_, ptr, size, MSG_NOSIGNAL);
+    while (n < 0 && errno == EINTR);
+    return n;
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { address(true, ip, port); }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { address(false, ip, port); }
+  socket_t socket() const override { return sock_; }
+  std::size_t buffered() const { return end_ - begin_; }
+  // Waits up to timeout_ms for the next request's first bytes (false: idle or closed).
+  bool wait_request(int timeout_ms, const std::atomic<socket_t>& listening) const {
+    if (buffered() > 0) return true;
+    auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (listening != INVALID_SOCKET) {
+      pollfd p{sock_, POLLIN, 0};
+      int rc = ::poll(&p, 1, 50);  // wakes to notice the server stopping
+      if (rc > 0) return true;
+      if (rc < 0 && errno != EINTR) return false;
+      if (std::chrono::steady_clock::now() >= end) return false;
+    }
+    return false;
+  }
+
+ private:
+  bool wait(short events, int timeout_ms) const {
+    pollfd p{sock_, events, 0};
+    int rc;
+    do rc = ::poll(&p, 1, timeout_ms);
+    while (rc < 0 && errno == EINTR);
+    return rc > 0 && !(p.revents & (POLLERR | POLLNVAL)) && (p.revents & (events | POLLHUP));
+  }
+  void address(bool peer, std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    int rc = peer ? getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len) : getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len);
+    if (rc != 0) return;
+    char host[NI_MAXHOST], serv[NI_MAXSERV];
+    if (getnameinfo(reinterpret_cast<sockaddr*>(&a), len, host, sizeof host, serv, sizeof serv, NI_NUMERICHOST | NI_NUMERICSERV) != 0) return;
+    ip = host;
+    port = std::atoi(serv);
+  }
+  int sock_;
+  int read_ms_, write_ms_;
+  char buf_[4096];
+  std::size_t begin_ = 0, end_ = 0;
+};
+
+// httplib's server with its keep-alive loop replaced by ours, for one thing the library
+// cannot do: close a connection after a response without reading the rest of the
+// request. A POST refused before its body (401, 403, 413) answers and closes, rather
+// than drain a body of any size or read it as the next request.
+class HttpServer final : public httplib::Server {
+ public:
+  // Set by a handler on the worker thread that runs the connection.
+  static void close_after_response() { close_after_response_ = true; }
+
+ private:
+  static int ms(time_t s, time_t us) { return static_cast<int>(s * 1000 + us / 1000); }
+  bool process_and_close_socket(socket_t sock) override {
+    ConnectionStream strm(sock, ms(read_timeout_sec_, read_timeout_usec_), ms(write_timeout_sec_, write_timeout_usec_));
+    bool ret = false;
+    std::size_t count = keep_alive_max_count_;
+    while (svr_sock_ != INVALID_SOCKET && count > 0 && strm.wait_request(ms(keep_alive_timeout_sec_, 0), svr_sock_)) {
+      close_after_response_ = false;
+      bool connection_closed = false;
+      ret = process_request(strm, count == 1, connection_closed, nullptr);
+      if (!ret || connection_closed || close_after_response_) break;
+      --count;
+    }
+    if (close_after_response_) linger(sock);
+    close_after_response_ = false;
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+    return ret;
+  }
+  // After a refusal: send our FIN, then read and discard what the client still sends,
+  // for a bounded time and byte count, so a client busy sending its body reads the
+  // answer before the close (closing on unread data sends a RST, which may make the
+  // client's kernel discard the answer). Nothing is kept.
+  static void linger(int sock) {
+    ::shutdown(sock, SHUT_WR);
+    auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(kLingerMs);
+    std::size_t discarded = 0;
+    char buf[4096];
+    while (discarded < kLingerBytes) {
+      auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()).count();
+      if (left <= 0) break;
+      pollfd p{sock, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left)) <= 0) break;
+      ssize_t n = ::recv(sock, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      discarded += static_cast<std::size_t>(n);
+    }
+  }
+  static constexpr int kLingerMs = 1000;
+  static constexpr std::size_t kLingerBytes = 256 * 1024;
+  static inline thread_local bool close_after_response_ = false;
+};
+
 enum Endpoint { kCurrent, kRows, kPostings, kHealthz, kMetrics, kOther, kEndpoints };
 constexpr const char* kEndpointNames[] = {"current", "rows", "postings", "healthz", "metrics", "other"};
 constexpr int kCodes[] = {200, 201, 304, 400, 401, 403, 404, 405, 413, 414, 500, 503};
@@ -170,7 +300,7 @@ struct Server::Impl {
   Store writer;
   Store reader;
   std::mutex writer_mutex;
-  httplib::Server http;
+  HttpServer http;
   std::thread listener, builder;
   int bound_port = -1;
   std::atomic<bool> listener_done{false};
@@ -296,20 +426,87 @@ struct Server::Impl {
     res.set_content(gz ? rep->body_gz : rep->body, kJsonType);
   }
 
-  void post_postings(const httplib::Request& req, httplib::Response& res) {
-    if (!cfg.token) return send_error(res, 403, "writes are disabled: the server was started without --token-file");
+  // Answers `status` and closes the connection without reading the rest of the body.
+  void refuse(httplib::Response& res, int status, const std::string& message) {
+    HttpServer::close_after_response();
+    res.set_header("Connection", "close");
+    send_error(res, status, message);
+  }
+
+  std::string body_too_large() const { return "request body larger than " + std::to_string(cfg.max_body_bytes) + " bytes"; }
+
+  // The token check, on the headers alone (before any of the body is read).
+  bool authorised(const httplib::Request& req, httplib::Response& res) {
+    if (!cfg.token) {
+      refuse(res, 403, "writes are disabled: the server was started without --token-file");
+      return false;
+    }
     const std::string auth = req.get_header_value("Authorization");
     if (auth.rfind("Bearer ", 0) != 0) {
       res.set_header("WWW-Authenticate", "Bearer realm=\"sail-vsl\"");
-      return send_error(res, 401, "missing bearer token (Authorization: Bearer <token>)");
+      refuse(res, 401, "missing bearer token (Authorization: Bearer <token>)");
+      return false;
     }
     if (!equal_constant_time(trim(auth.substr(7)), *cfg.token)) {
       res.set_header("WWW-Authenticate", "Bearer realm=\"sail-vsl\", error=\"invalid_token\"");
-      return send_error(res, 401, "wrong bearer token");
+      refuse(res, 401, "wrong bearer token");
+      return false;
     }
+    return true;
+  }
+
+  // Reads the body as it streams (Content-Length, chunked, or until EOF; decoded when
+  // Content-Encoding says gzip), never holding more than max_body_bytes of it.
+  std::optional<std::string> read_body(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
+    const std::size_t max = cfg.max_body_bytes;
+    if (req.has_header("Content-Length")) {
+      const std::string v = req.get_header_value("Content-Length");
+      char* end = nullptr;
+      errno = 0;
+      unsigned long long len = std::strtoull(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || v[0] == '-' || errno == ERANGE) {
+        refuse(res, 400, "bad Content-Length \"" + v + "\"");
+        return std::nullopt;
+      }
+      if (len > max) {
+        refuse(res, 413, body_too_large());
+        return std::nullopt;
+      }
+    }
+    // httplib would hand a multipart body to a form parser we do not give it.
+    if (req.is_multipart_form_data()) {
+      refuse(res, 415, "expected a JSON body, got Content-Type \"" + req.get_header_value("Content-Type") + "\"");
+      return std::nullopt;
+    }
+    std::string body;
+    bool too_large = false;
+    bool ok = reader([&](const char* data, std::size_t n) {
+      if (n > max - body.size()) {
+        too_large = true;
+        return false;
+      }
+      body.append(data, n);
+      return true;
+    });
+    if (too_large) {
+      refuse(res, 413, body_too_large());
+      return std::nullopt;
+    }
+    if (!ok) {
+      if (res.status == 415) refuse(res, 415, "unsupported Content-Encoding \"" + req.get_header_value("Content-Encoding") + "\"");
+      else refuse(res, 400, "could not read the request body (bad chunked encoding, or the client stopped sending)");
+      return std::nullopt;
+    }
+    return body;
+  }
+
+  void post_postings(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
+    if (!authorised(req, res)) return;
+    auto body = read_body(req, res, reader);
+    if (!body) return;
     std::vector<Posting> added;
     try {
-      auto requests = parse_postings_json(req.body);
+      auto requests = parse_postings_json(*body);
       std::lock_guard lk(writer_mutex);
       added = writer.append_postings(requests, cfg.clock(), cfg.rules);
     } catch (const std::invalid_argument& e) {
@@ -425,9 +622,22 @@ struct Server::Impl {
 
     http.Get("/vsl/current.json", [this](const httplib::Request& q, httplib::Response& r) { serve_document(q, r, false); });
     http.Get("/vsl/current_vsl_speeds.json", [this](const httplib::Request& q, httplib::Response& r) { serve_document(q, r, true); });
-    http.Post("/vsl/postings", [this](const httplib::Request& q, httplib::Response& r) { post_postings(q, r); });
+    // With a content reader, so the handler runs on the headers and reads the body itself.
+    http.Post("/vsl/postings", [this](const httplib::Request& q, httplib::Response& r, const httplib::ContentReader& reader) {
+      post_postings(q, r, reader);
+    });
     http.Get("/healthz", [this](const httplib::Request&, httplib::Response& r) { healthz(r); });
     http.Get("/metrics", [this](const httplib::Request&, httplib::Response& r) { metrics(r); });
+    // "Expect: 100-continue": refuse with the final status instead of inviting the body.
+    http.set_expect_100_continue_handler([this](const httplib::Request& q, httplib::Response& r) {
+      if (q.method != "POST" || q.path != "/vsl/postings") return 100;
+      if (!authorised(q, r)) return r.status;
+      if (q.has_header("Content-Length") && std::strtoull(q.get_header_value("Content-Length").c_str(), nullptr, 10) > cfg.max_body_bytes) {
+        refuse(r, 413, body_too_large());
+        return 413;
+      }
+      return 100;
+    });
     const std::size_t max_body = cfg.max_body_bytes;
     // Errors the library answers itself (no route, body too large, bad request) get the
     // same JSON body as ours.
