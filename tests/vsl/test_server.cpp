@@ -420,6 +420,36 @@ TEST_F(VslIntegrationServer, AContentLengthAboveMaxBodyIsAnswered413WithoutReadi
   EXPECT_TRUE(e.closed_by_peer_within(10));
 }
 
+TEST_F(VslIntegrationServer, AKeptAliveConnectionServesRequestAfterRequest) {
+  start();
+  RawSocket s(server->port());
+  ASSERT_GE(s.fd, 0);
+  const std::string body = R"({"gantry": 65, "mph": 45})";
+  const std::string post_head = "POST /vsl/postings HTTP/1.1\r\nHost: 127.0.0.1\r\n" + kAuth +
+                                "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n";
+  ASSERT_TRUE(s.send_text("GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+  EXPECT_EQ(RawAnswer(s.read_response(10)).status_line, "HTTP/1.1 200 OK");
+  ASSERT_TRUE(s.send_text(post_head + "\r\n" + body));
+  RawAnswer created(s.read_response(10));
+  EXPECT_EQ(created.status_line, "HTTP/1.1 201 Created");
+  EXPECT_EQ(created.headers.count("connection"), 0u);
+  // Expect: 100-continue with the token: invited, then served.
+  ASSERT_TRUE(s.send_text(post_head + "Expect: 100-continue\r\n\r\n"));
+  std::string cont = s.read_response(10);
+  EXPECT_EQ(cont.substr(0, cont.find("\r\n")), "HTTP/1.1 100 Continue");
+  ASSERT_TRUE(s.send_text(body));
+  EXPECT_EQ(RawAnswer(s.read_response(10, cont.substr(cont.find("\r\n\r\n") + 4))).status_line, "HTTP/1.1 201 Created");
+  // Two requests in one write (pipelined): both answered, in order.
+  ASSERT_TRUE(s.send_text("GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\nGET /nothing HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+  std::string first = s.read_response(10);
+  EXPECT_EQ(RawAnswer(first).status_line, "HTTP/1.1 200 OK");
+  std::string rest = s.read_response(10);
+  RawAnswer second(rest);
+  EXPECT_EQ(second.status_line, "HTTP/1.1 404 Not Found") << first << "|" << rest;
+  EXPECT_EQ(second.body, "{\"error\": \"no such endpoint: GET /nothing\"}\n");
+  EXPECT_EQ(Store(db).posting_count(), 2);
+}
+
 TEST_F(VslIntegrationServer, NumbersOutOfRangeAreA400NamingTheField) {
   start();
   auto expect = [&](const std::string& body, const std::string& error) {

@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "test_support.hpp"
@@ -238,6 +239,7 @@ struct Child {
 // A TCP connection to loopback:port, for requests curl will not make (slow loris).
 struct RawSocket {
   int fd = -1;
+  std::string pending;  // read past the last response
   explicit RawSocket(int port) {
     fd = socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in a{};
@@ -255,8 +257,9 @@ struct RawSocket {
   bool send_text(const std::string& s) { return ::send(fd, s.data(), s.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(s.size()); }
   // Reads one response (status line, headers, a Content-Length body) within timeout_s;
   // returns what arrived (possibly partial: "" when nothing did). `in`: what was read of
-  // it already.
+  // it already. Bytes past the response (a pipelined next one) start the next call's.
   std::string read_response(double timeout_s, std::string in = "") {
+    in = std::exchange(pending, "") + in;
     auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     char buf[4096];
     for (;;) {
@@ -266,7 +269,10 @@ struct RawSocket {
         for (auto& c : head) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
         auto cl = head.find("\r\ncontent-length:");
         std::size_t len = cl == std::string::npos ? 0 : std::strtoull(head.c_str() + cl + 17, nullptr, 10);
-        if (in.size() >= head_end + 4 + len) return in.substr(0, head_end + 4 + len);
+        if (in.size() >= head_end + 4 + len) {
+          pending = in.substr(head_end + 4 + len);
+          return in.substr(0, head_end + 4 + len);
+        }
       }
       auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()).count();
       if (left <= 0) return in;
