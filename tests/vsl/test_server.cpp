@@ -344,10 +344,9 @@ TEST_F(VslIntegrationServer, AChunkedPostWithoutTheTokenIsAnswered401BeforeItsBo
 
 // Streams up to `total` bytes of 16 KiB chunks after `head`, collecting whatever the
 // server answers meanwhile; stops when the server has closed (a send fails).
-std::string stream_chunks(RawSocket& s, const std::string& head, std::size_t total, std::size_t& sent) {
+std::string stream_bytes(RawSocket& s, const std::string& head, const std::string& chunk, std::size_t total, std::size_t& sent) {
   timeval tv{10, 0};  // a server that stopped reading without closing fails the test, not hangs it
   setsockopt(s.fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
-  const std::string chunk = "4000\r\n" + std::string(0x4000, ' ') + "\r\n";
   std::string got;
   sent = 0;
   if (!s.send_text(head)) return got;
@@ -359,6 +358,10 @@ std::string stream_chunks(RawSocket& s, const std::string& head, std::size_t tot
     while ((n = recv(s.fd, buf, sizeof buf, MSG_DONTWAIT)) > 0) got.append(buf, static_cast<std::size_t>(n));
   }
   return s.read_response(10, got);
+}
+
+std::string stream_chunks(RawSocket& s, const std::string& head, std::size_t total, std::size_t& sent) {
+  return stream_bytes(s, head, "4000\r\n" + std::string(0x4000, ' ') + "\r\n", total, sent);
 }
 
 TEST_F(VslIntegrationServer, AChunkedBodyIsCutOffAtMaxBodyAsItStreamsAndMemoryStaysFlat) {
@@ -393,6 +396,49 @@ TEST_F(VslIntegrationServer, AChunkedBodyIsCutOffAtMaxBodyAsItStreamsAndMemorySt
   RawAnswer ok(s.read_response(10));
   EXPECT_EQ(ok.status_line, "HTTP/1.1 201 Created");
   EXPECT_EQ(Store(db).posting_count(), 1);
+}
+
+TEST_F(VslIntegrationServer, EndlessHeadsAndBodiesWhereNoneBelongAreCutOffAndMemoryStaysFlat) {
+  start();
+  constexpr std::size_t k30MB = 30u << 20;
+  struct Case {
+    std::string name, head, chunk, status_line, body;
+  };
+  const std::string chunk = "4000\r\n" + std::string(0x4000, 'a') + "\r\n";
+  for (const Case& c : {
+           // httplib 0.11 reads a request line or a header line of any length into memory.
+           Case{"request line", "GET /", std::string(0x4000, 'a'), "", ""},
+           Case{"header line", "GET /healthz HTTP/1.1\r\nX-Long: ", std::string(0x4000, 'a'), "", ""},
+           // It reads any POST's (PUT's, ...) body before finding there is no route for it.
+           Case{"POST elsewhere", "POST /vsl/current.json HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n", chunk,
+                "HTTP/1.1 404 Not Found", error_body("no such endpoint: POST /vsl/current.json")},
+           Case{"PUT", "PUT /vsl/postings HTTP/1.1\r\n" + kAuth + "\r\nTransfer-Encoding: chunked\r\n\r\n", chunk,
+                "HTTP/1.1 404 Not Found", error_body("no such endpoint: PUT /vsl/postings")},
+           Case{"GET with a body", "GET /healthz HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n", chunk, "HTTP/1.1 400 Bad Request",
+                error_body("GET requests take no body")},
+       }) {
+    const long before = rss_kb();
+    RawSocket s(server->port());
+    ASSERT_GE(s.fd, 0);
+    std::size_t sent = 0;
+    RawAnswer a(stream_bytes(s, c.head, c.chunk, k30MB, sent));
+    const long after = rss_kb();
+    if (!c.status_line.empty()) {
+      EXPECT_EQ(a.status_line, c.status_line) << c.name;
+      EXPECT_EQ(a.body, c.body) << c.name;
+    }
+    EXPECT_LT(sent, k30MB) << c.name << ": the server read all of it";
+    EXPECT_TRUE(s.closed_by_peer_within(10)) << c.name;
+    EXPECT_LT(after - before, 8 * 1024) << c.name << ": VmRSS grew from " << before << " kB to " << after << " kB";
+  }
+  // Ordinary requests are unaffected: a request with many headers, a POST elsewhere
+  // without a body (the 404 it always was).
+  std::vector<std::string> many;
+  for (int i = 0; i < 50; ++i) many.push_back("X-Header-" + std::to_string(i) + ": " + std::string(100, 'v'));
+  EXPECT_EQ(http("GET", url("/healthz"), many).status, 200);
+  auto nf = http("POST", url("/nothing"), {}, "");
+  EXPECT_EQ(nf.status, 404);
+  EXPECT_EQ(nf.body, error_body("no such endpoint: POST /nothing"));
 }
 
 TEST_F(VslIntegrationServer, AContentLengthAboveMaxBodyIsAnswered413WithoutReadingTheBody) {

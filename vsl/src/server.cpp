@@ -161,11 +161,32 @@ class ConnectionStream final : public httplib::Stream {
       begin_ = 0;
       end_ = static_cast<std::size_t>(n);
     }
+    if (in_head_ && head_bytes_ >= kMaxHeadBytes) {
+      head_too_long_ = true;
+      return -1;
+    }
     std::size_t n = std::min(size, buffered());
+    if (in_head_) n = std::min(n, kMaxHeadBytes - head_bytes_);
     std::memcpy(ptr, buf_ + begin_, n);
     begin_ += n;
+    if (in_head_) {
+      head_bytes_ += n;
+      for (std::size_t i = 0; i < n && in_head_; ++i) {
+        tail_ = (tail_ << 8) | static_cast<unsigned char>(ptr[i]);
+        if ((tail_ & 0xffffffffu) == 0x0d0a0d0au) in_head_ = false;  // the blank line after the headers
+      }
+    }
     return static_cast<ssize_t>(n);
   }
+  // httplib 0.11 reads a request line or header line of any length into memory; the
+  // stream refuses to deliver more than kMaxHeadBytes before a request's blank line.
+  static constexpr std::size_t kMaxHeadBytes = 32 * 1024;
+  void start_request() {
+    in_head_ = true;
+    head_bytes_ = 0;
+    tail_ = 0;
+  }
+  bool head_too_long() const { return head_too_long_; }
   ssize_t write(const char* ptr, std::size_t size) override {
     if (!wait(POLLOUT, write_ms_)) return -1;
     ssize_t n;
@@ -213,6 +234,9 @@ class ConnectionStream final : public httplib::Stream {
   int read_ms_, write_ms_;
   char buf_[4096];
   std::size_t begin_ = 0, end_ = 0;
+  bool in_head_ = true, head_too_long_ = false;
+  std::size_t head_bytes_ = 0;
+  std::uint32_t tail_ = 0;  // the last four bytes of the head
 };
 
 // httplib's server with its keep-alive loop replaced by ours, for one thing the library
@@ -232,8 +256,10 @@ class HttpServer final : public httplib::Server {
     std::size_t count = keep_alive_max_count_;
     while (svr_sock_ != INVALID_SOCKET && count > 0 && strm.wait_request(ms(keep_alive_timeout_sec_, 0), svr_sock_)) {
       close_after_response_ = false;
+      strm.start_request();
       bool connection_closed = false;
       ret = process_request(strm, count == 1, connection_closed, nullptr);
+      if (strm.head_too_long()) close_after_response_ = true;
       if (!ret || connection_closed || close_after_response_) break;
       --count;
     }
@@ -269,7 +295,7 @@ class HttpServer final : public httplib::Server {
 
 enum Endpoint { kCurrent, kRows, kPostings, kHealthz, kMetrics, kOther, kEndpoints };
 constexpr const char* kEndpointNames[] = {"current", "rows", "postings", "healthz", "metrics", "other"};
-constexpr int kCodes[] = {200, 201, 304, 400, 401, 403, 404, 405, 413, 414, 500, 503};
+constexpr int kCodes[] = {200, 201, 304, 400, 401, 403, 404, 405, 413, 414, 415, 500, 503};
 constexpr std::size_t kCodeSlots = std::size(kCodes) + 1;  // + "other"
 
 Endpoint endpoint_of(const std::string& path) {
@@ -628,6 +654,20 @@ struct Server::Impl {
     });
     http.Get("/healthz", [this](const httplib::Request&, httplib::Response& r) { healthz(r); });
     http.Get("/metrics", [this](const httplib::Request&, httplib::Response& r) { metrics(r); });
+    // httplib reads the whole body of any request that may have one (POST, PUT, PATCH,
+    // DELETE: chunked without limit) before it finds there is no route for it. Only POST
+    // /vsl/postings takes a body; every other such request is answered on its headers.
+    http.set_pre_routing_handler([this](const httplib::Request& q, httplib::Response& r) {
+      if (q.method == "POST" && q.path == "/vsl/postings") return httplib::Server::HandlerResponse::Unhandled;
+      const bool body = q.has_header("Transfer-Encoding") || (q.has_header("Content-Length") && q.get_header_value("Content-Length") != "0");
+      if (q.method == "GET" || q.method == "HEAD" || q.method == "OPTIONS") {
+        if (!body) return httplib::Server::HandlerResponse::Unhandled;
+        refuse(r, 400, q.method + " requests take no body");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      refuse(r, 404, "no such endpoint: " + q.method + " " + q.path);
+      return httplib::Server::HandlerResponse::Handled;
+    });
     // "Expect: 100-continue": refuse with the final status instead of inviting the body.
     http.set_expect_100_continue_handler([this](const httplib::Request& q, httplib::Response& r) {
       if (q.method != "POST" || q.path != "/vsl/postings") return 100;
