@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 
 #include "test_support.hpp"
 
@@ -73,12 +72,14 @@ TEST(BenchHil, TheScenarioClockStartsAtTheControllersFirstAccControl) {
                      " ] && break; sleep 0.1; done; sleep 2; " + pi + " 2>" + (d / "pi.err") +
                      " & p=$!; wait $b; rc=$?; kill -INT $p; wait $p; exit $rc; }");
   ASSERT_EQ(r.status, 0) << r.out << r.err << slurp(d.path / "pi.err");
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.err, m, std::regex("running step_up in real time against the controller on " +
-                                                     std::regex_replace(bench_end(port), std::regex(R"([.?])"), R"(\$&)") +
-                                                     R"(: ACC_CONTROL after ([0-9.]+) s: the scenario clock starts\n)")))
-      << r.err;
-  const double waited = std::stod(m[1]);
+  // "...on URI: ACC_CONTROL after 2.1 s: the scenario clock starts" (no std::regex: GCC 12
+  // warns inside it at -O1 with the sanitizers).
+  const std::string head = "running step_up in real time against the controller on " + bench_end(port) + ": ACC_CONTROL after ";
+  const auto at = r.err.find(head);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const auto tail = r.err.find(" s: the scenario clock starts\n", at);
+  ASSERT_NE(tail, std::string::npos) << r.err;
+  const double waited = std::stod(r.err.substr(at + head.size(), tail - at - head.size()));
   EXPECT_GE(waited, 1.8);
   EXPECT_LT(waited, 15.0);
   const json rep = json::parse(slurp(d.path / "out/report.json"));
