@@ -18,11 +18,7 @@ using nlohmann::json;
 
 namespace {
 
-bool have_programs() {
-  for (const char* p : {"sail-bench", "sail-plant", "sail-firmware", "sail-vsl"})
-    if (!fs::exists(bin(p))) return false;
-  return true;
-}
+bool have_programs() { return built({"sail-bench", "sail-plant", "sail-firmware", "sail-vsl"}); }
 
 // Ports of this test process's own (two suites of this binary may run at once under ctest).
 int base_port() { return 30000 + static_cast<int>(::getpid() % 5000) * 4; }

@@ -16,11 +16,7 @@ using nlohmann::json;
 
 namespace {
 
-bool have_programs() {
-  for (const char* p : {"sail-bench", "sail-plant", "sail-firmware", "sail-vsl"})
-    if (!fs::exists(bin(p))) return false;
-  return true;
-}
+bool have_programs() { return built({"sail-bench", "sail-plant", "sail-firmware", "sail-vsl"}); }
 
 json read_json_file(const fs::path& p) {
   std::ifstream in(p);

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,12 @@ inline constexpr const char* kEmulator = "";
 
 // The built program's file.
 inline std::string bin_path(const std::string& name) { return std::string(SAIL_BIN_DIR) + "/" + name; }
+// True when every one of `programs` is built: a test of programs skips otherwise.
+inline bool built(std::initializer_list<const char*> programs) {
+  for (const char* p : programs)
+    if (!std::filesystem::exists(bin_path(p))) return false;
+  return true;
+}
 // The command line that starts it (behind the emulator in a cross build).
 inline std::string bin(const std::string& name) {
   std::string command;

@@ -240,15 +240,15 @@ TEST(VslCoreBody, ParsesOneOrAListOfPostings) {
   EXPECT_EQ(list[1].source, "replay");
 }
 
+namespace {
+// What parse_postings_json refuses `body` with.
+std::string body_error(const std::string& body) {
+  return sail::test::error_of([&] { parse_postings_json(body); });
+}
+}  // namespace
+
 TEST(VslCoreBody, RefusesBadBodiesWithExactMessages) {
-  auto err = [](const std::string& body) {
-    try {
-      parse_postings_json(body);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto err = body_error;
   EXPECT_EQ(err("{\"gantry\": 41,"), "body is not valid JSON (at byte 15)");
   EXPECT_EQ(err(""), "body is not valid JSON (at byte 1)");
   EXPECT_EQ(err("42"), "expected a posting object or a list of them, got 42");
@@ -266,14 +266,7 @@ TEST(VslCoreBody, RefusesBadBodiesWithExactMessages) {
 }
 
 TEST(VslCoreBody, NumbersOutOfRangeNameTheirPostingAndField) {
-  auto err = [](const std::string& body) {
-    try {
-      parse_postings_json(body);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto err = body_error;
   // Beyond a double: the JSON library refuses these while parsing.
   EXPECT_EQ(err(R"({"gantry": 41, "mph": 1e400})"), "posting 1: \"mph\": number 1e400 is out of range");
   EXPECT_EQ(err(R"({"gantry": 41, "mph": -1e400})"), "posting 1: \"mph\": number -1e400 is out of range");
@@ -291,14 +284,7 @@ TEST(VslCoreBody, NumbersOutOfRangeNameTheirPostingAndField) {
 }
 
 TEST(VslCoreBody, RefusesNestingDeeperThan256Levels) {
-  auto err = [](const std::string& body) {
-    try {
-      parse_postings_json(body);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto err = body_error;
   EXPECT_EQ(err(std::string(256, '[') + std::string(256, ']')), "posting 1: expected an object, got a list");
   EXPECT_EQ(err(std::string(257, '[') + std::string(257, ']')), "body nested deeper than 256 levels");
   EXPECT_EQ(err(std::string(100000, '[')), "body nested deeper than 256 levels");
