@@ -11,7 +11,7 @@
 # bench, as an operator would; the plant holds the scenario clock until the Pi's first
 # ACC_CONTROL. The scenario is the shipped step_up (420 s, three steps up), checked against
 # bench/bands.json's step_up bands, loosened for real time (report mode "hil").
-# HIL_DURATION=S cuts it to S seconds for a quicker run by hand, checked against the bands
+# SAIL_HIL_DURATION=S cuts it to S seconds for a quicker run by hand, checked against the bands
 # of the steps it keeps (90: the 40 -> 45 mph step at t = 60 s).
 #   bench_hil.sh HOST_BIN_DIR PI_BIN_DIR
 here=$(cd "$(dirname "$0")" && pwd)
@@ -20,7 +20,7 @@ source "$here/lib.sh"
 need_vcan
 host_bin=${1:?usage: bench_hil.sh HOST_BIN_DIR PI_BIN_DIR}
 pi_bin=${2:?usage: bench_hil.sh HOST_BIN_DIR PI_BIN_DIR}
-duration=${HIL_DURATION:-}
+duration=${SAIL_HIL_DURATION:-}
 for p in "$host_bin/sail-bench" "$host_bin/sail-plant" "$host_bin/sail-vsl" "$pi_bin/sail-firmware"; do
   [ -x "$p" ] || { echo "skip: $p is not built"; exit 77; }
 done
