@@ -61,7 +61,7 @@ include(GNUInstallDirs)
 set(SAIL_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/sail)
 
 # The parts, each below the ones it uses: dependencies only run downwards.
-add_subdirectory(text)           # sail_text: JSON strings, short figures
+add_subdirectory(text)           # sail_text: JSON strings, short figures, bounded reads, JSON with limits
 add_subdirectory(can)            # sail_can: the CAN kit
 add_subdirectory(dbc)            # the DBCs the bench ships, compiled in
 add_subdirectory(corridor)       # sail_corridor: the I-24 corridor table and its parser

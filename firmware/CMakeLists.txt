@@ -24,7 +24,7 @@ add_library(sail_firmware_core
   src/vsl_snapshot.cpp)
 target_include_directories(sail_firmware_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
 target_compile_features(sail_firmware_core PUBLIC cxx_std_20)
-target_link_libraries(sail_firmware_core PUBLIC sail_can sail_corridor nlohmann_json::nlohmann_json PRIVATE sail_project_dbc sail_firmware_dbc)
+target_link_libraries(sail_firmware_core PUBLIC sail_can sail_corridor nlohmann_json::nlohmann_json PRIVATE sail_project_dbc sail_firmware_dbc sail_text)
 
 # The shell (sail_firmware): CAN buses, the GPS reader (libgps for gpsd://), the VSL
 # client (libcurl on its own thread), telemetry sinks and the real-time loop around the core.
@@ -37,6 +37,6 @@ add_library(sail_firmware
   src/shell/telemetry_sink.cpp
   src/shell/vsl_client.cpp)
 target_include_directories(sail_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
-target_link_libraries(sail_firmware PUBLIC sail_firmware_core sail_can Threads::Threads PRIVATE CURL::libcurl PkgConfig::GPS)
+target_link_libraries(sail_firmware PUBLIC sail_firmware_core sail_can Threads::Threads PRIVATE CURL::libcurl PkgConfig::GPS sail_text)
 
 install(DIRECTORY configs/ DESTINATION ${SAIL_INSTALL_DATADIR}/firmware FILES_MATCHING PATTERN "*.json")

@@ -22,7 +22,7 @@ add_library(sail_vehicle_model
   src/traffic_ops.cpp
   ${generated_params})
 target_include_directories(sail_vehicle_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
-target_link_libraries(sail_vehicle_model PUBLIC sail_can sail_project_dbc sail_corridor nlohmann_json::nlohmann_json)
+target_link_libraries(sail_vehicle_model PUBLIC sail_can sail_project_dbc sail_corridor nlohmann_json::nlohmann_json PRIVATE sail_text)
 target_compile_definitions(sail_vehicle_model PUBLIC SAIL_PARAMS_DIR="${CMAKE_SOURCE_DIR}/calibration/params"
   SAIL_VEHICLE_MODEL_SCENARIOS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
 

@@ -13,6 +13,7 @@
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
 #include "sail/corridor/corridor.hpp"
+#include "sail/text/file.hpp"
 
 namespace sail::bench {
 
@@ -125,8 +126,9 @@ std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& sou
     if (end != text.c_str() + text.size()) fail(std::string("bad ") + name + " \"" + text + "\"");
     return v;
   };
-  while (std::getline(in, line)) {
+  for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
     ++n;
+    if (got == sail::text::LineRead::too_long) fail("line longer than " + sail::text::byte_size_text(sail::text::kMaxLineBytes));
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (n == 1) {
       if (line != kPlantLogHeader) fail("not a sail-plant --log header (expected \"" + std::string(kPlantLogHeader) + "\")");

@@ -18,17 +18,17 @@
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/plant.hpp"
 #include "sail/vsl/snapshot.hpp"
+#include "sail/text/file.hpp"
 
 namespace sail::bench {
 
 namespace {
 
 std::string read_file(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(std::string("cannot open ") + what + " " + path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw std::runtime_error(std::string("cannot open ") + what + " " + path);
+  if (!f) throw std::runtime_error(std::string(what) + " " + path + ": " + f.problem);
+  return std::move(f.text);
 }
 
 firmware::FirmwareConfig firmware_config(const LockstepOptions& o) {

@@ -21,6 +21,7 @@
 #include <stdexcept>
 
 #include "sail/vehicle_model/scenario.hpp"
+#include "sail/text/json_document.hpp"
 
 namespace sail::bench {
 
@@ -350,8 +351,14 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   // The scenario as the plant runs it: a copy with the seed when one is given.
   std::string scenario_file = o.scenario_path;
   if (o.seed) {
-    std::ifstream in(o.scenario_path, std::ios::binary);
-    nlohmann::json j = nlohmann::json::parse(in);
+    sail::text::FileText f = sail::text::read_file_capped(o.scenario_path);
+    if (!f) throw std::runtime_error(o.scenario_path + ": " + f.problem);
+    nlohmann::json j;
+    try {
+      j = sail::text::parse_json_document(f.text);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(o.scenario_path + ": " + e.what());
+    }
     j["seed"] = *o.seed;
     if (j.contains("params") && j["params"].is_string()) {
       const fs::path p = j["params"].get<std::string>();

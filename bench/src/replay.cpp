@@ -9,6 +9,7 @@
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
 #include "sail/firmware/vsl_record.hpp"
+#include "sail/text/file.hpp"
 
 namespace sail::bench {
 
@@ -33,8 +34,11 @@ std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
   std::vector<TimedLine> out;
   std::string line;
   std::size_t n = 0;
-  while (std::getline(in, line)) {
+  for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
     ++n;
+    if (got == sail::text::LineRead::too_long)
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": line longer than " +
+                               sail::text::byte_size_text(sail::text::kMaxLineBytes));
     if (line.empty()) continue;
     const std::size_t close = line.find(") ");
     const std::size_t dot = line.find('.');
@@ -43,7 +47,10 @@ std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
                                ": expected \"(seconds.microseconds) sentence\"");
     try {
       const std::int64_t sec = std::stoll(line.substr(1, dot - 1));
+      // Seconds since 1970 that fit in int64 nanoseconds (until 2262), as a stamp must.
+      if (sec < 0 || sec > 9'000'000'000LL) throw std::out_of_range("stamp");
       const std::int64_t usec = std::stoll(line.substr(dot + 1, 6));
+      if (usec < 0) throw std::out_of_range("stamp");
       out.push_back({sec * 1'000'000'000LL + usec * 1000LL, line.substr(close + 2)});
     } catch (const std::exception&) {
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": bad time stamp");
@@ -58,8 +65,11 @@ std::vector<firmware::VslRecord> read_vsl(const std::filesystem::path& path) {
   std::vector<firmware::VslRecord> out;
   std::string line;
   std::size_t n = 0;
-  while (std::getline(in, line)) {
+  for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
     ++n;
+    if (got == sail::text::LineRead::too_long)
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": line longer than " +
+                               sail::text::byte_size_text(sail::text::kMaxLineBytes));
     if (line.empty()) continue;
     try {
       out.push_back(firmware::parse_vsl_record_line(line));

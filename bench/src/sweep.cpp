@@ -17,6 +17,7 @@
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/report.hpp"
 #include "sail/vehicle_model/params.hpp"
+#include "sail/text/json_document.hpp"
 
 namespace sail::bench {
 
@@ -80,9 +81,9 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
   const std::string src = matrix_path.string();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    bad(src, std::string("not valid JSON: ") + e.what());
+    j = sail::text::parse_json_document(text);
+  } catch (const std::invalid_argument& e) {
+    bad(src, e.what());
   }
   if (!j.is_object()) bad(src, "expected an object with scenarios, seeds, variations");
   for (const auto& [k, _] : j.items())
@@ -199,12 +200,15 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path.string());
   std::string line;
-  if (!std::getline(in, line) || line != sweep_csv_header())
+  if (sail::text::read_line_capped(in, line, 4096) != sail::text::LineRead::line || line != sweep_csv_header())
     throw std::runtime_error(path.string() + ":1: expected the sweep.csv header " + sweep_csv_header());
   std::vector<SweepRow> rows;
   std::size_t n = 1;
-  while (std::getline(in, line)) {
+  for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
     ++n;
+    if (got == sail::text::LineRead::too_long)
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": line longer than " +
+                               sail::text::byte_size_text(sail::text::kMaxLineBytes));
     if (line.empty()) continue;
     const auto f = split_csv(line);
     if (f.size() != 14)

@@ -1,4 +1,5 @@
 #include "sail/bench/timeseries.hpp"
+#include "sail/text/file.hpp"
 
 #include <array>
 #include <charconv>
@@ -125,16 +126,17 @@ std::vector<Sample> read_timeseries_csv(std::istream& in, const std::string& sou
   const auto fail = [&](const std::string& what) {
     throw std::runtime_error(source_name + ":" + std::to_string(line_no) + ": " + what);
   };
-  if (!std::getline(in, line)) {
-    line_no = 1;
-    fail("empty file, expected the header \"" + std::string(kHeader) + "\"");
-  }
+  const sail::text::LineRead header = sail::text::read_line_capped(in, line, 4096);
   line_no = 1;
+  if (header == sail::text::LineRead::end) fail("empty file, expected the header \"" + std::string(kHeader) + "\"");
+  if (header == sail::text::LineRead::too_long)
+    fail("expected the header \"" + std::string(kHeader) + "\", got a line longer than 4 KiB");
   if (!line.empty() && line.back() == '\r') line.pop_back();
   if (line != kHeader) fail("expected the header \"" + std::string(kHeader) + "\", got \"" + line + "\"");
   std::array<std::string_view, kColumns> f;
-  while (std::getline(in, line)) {
+  for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
     ++line_no;
+    if (got == sail::text::LineRead::too_long) fail("line longer than " + sail::text::byte_size_text(sail::text::kMaxLineBytes));
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     std::size_t n = 0, start = 0;

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "sail/can/dbc.hpp"
+#include "sail/text/file.hpp"
 
 namespace sail::can {
 
@@ -772,11 +773,10 @@ class Parser {
     std::string t = target.string();
     if (std::find(import_stack_.begin(), import_stack_.end(), t) != import_stack_.end())
       fail("IMPORT cycle: " + t + " is already being read", start);
-    std::ifstream in(target, std::ios::binary);
-    if (!in) fail("IMPORT: cannot open " + t + " (resolved next to " + file_ + ")", start);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    std::string body = ss.str();
+    sail::text::FileText f = sail::text::read_file_capped(t);
+    if (f.open_failed) fail("IMPORT: cannot open " + t + " (resolved next to " + file_ + ")", start);
+    if (!f) fail("IMPORT: " + t + " " + f.problem, start);
+    std::string body = std::move(f.text);
     import_stack_.push_back(t);
     db_.files.push_back(t);
     Database& db = db_;
@@ -1130,11 +1130,10 @@ Database parse_dbc_text(std::string_view text, const std::string& source_name, c
 }
 
 Database parse_dbc_file(const std::string& path, const DbcParseOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open DBC file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_dbc_text(ss.str(), path, options);
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw std::runtime_error(path + ": cannot open DBC file");
+  if (!f) throw std::runtime_error(path + ": " + f.problem);
+  return parse_dbc_text(f.text, path, options);
 }
 
 }  // namespace sail::can

@@ -1,4 +1,5 @@
 #include "sail/corridor/corridor.hpp"
+#include "sail/text/json_document.hpp"
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -95,9 +96,9 @@ Table parse(std::string_view json_text, std::string_view origin) {
   const Reader r(origin);
   json doc;
   try {
-    doc = json::parse(json_text.begin(), json_text.end());
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument(std::string(origin) + ": corridor: not JSON: " + e.what());
+    doc = sail::text::parse_json_document(json_text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string(origin) + ": corridor: " + e.what());
   }
   const json& format = r.member(doc, "", "format");
   if (format != kFormat) r.fail("format", "expected \"" + std::string(kFormat) + "\", got " + format.dump());
@@ -173,11 +174,10 @@ Table parse(std::string_view json_text, std::string_view origin) {
 }
 
 Table load(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open the corridor table");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse(text.str(), path);
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw std::runtime_error(path + ": cannot open the corridor table: " + f.problem);
+  if (!f) throw std::runtime_error(path + ": " + f.problem);
+  return parse(f.text, path);
 }
 
 const Table& embedded() {

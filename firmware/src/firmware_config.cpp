@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sail/firmware/firmware.hpp"
+#include "sail/text/json_document.hpp"
 
 namespace sail::firmware {
 
@@ -246,9 +247,9 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
 FirmwareConfig FirmwareConfig::from_text(std::string_view json_text) {
   json j;
   try {
-    j = json::parse(json_text.begin(), json_text.end());
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument(std::string("firmware config: not JSON: ") + e.what());
+    j = sail::text::parse_json_document(json_text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("firmware config: ") + e.what());
   }
   return from_json(j);
 }

@@ -1,4 +1,5 @@
 #include "sail/firmware/vsl_record.hpp"
+#include "sail/text/json_document.hpp"
 
 #include <algorithm>
 #include <stdexcept>
@@ -28,7 +29,7 @@ std::string vsl_record_line(const VslResponse& r, std::int64_t t_ns, VslBodyKind
 
 VslRecord parse_vsl_record_line(std::string_view line) {
   try {
-    const auto j = nlohmann::json::parse(line);
+    const auto j = sail::text::parse_json_document(line);
     VslRecord r;
     r.t_ns = j.at("t_ns").get<std::int64_t>();
     r.response.id = j.at("id").get<std::int64_t>();

@@ -1,4 +1,5 @@
 #include "sail/firmware/vsl_snapshot.hpp"
+#include "sail/text/json_document.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -351,6 +352,13 @@ VslParseResult parse_vsl_snapshot(std::string_view body, const VslParseLimits& l
       result.snapshot = std::move(snap);
       return result;
     }
+  }
+  // The DOM below follows any nesting: refuse what no snapshot has before building it.
+  constexpr int kMaxDepth = 256;
+  if (std::size_t at = sail::text::too_deep_offset(body, kMaxDepth); at < body.size()) {
+    result.error = "malformed JSON at byte " + std::to_string(at + 1) + ": nested deeper than " +
+                   std::to_string(kMaxDepth) + " levels";
+    return result;
   }
   json j;
   try {

@@ -59,6 +59,18 @@ TEST(DbcErrors, ImportsResolveNextToTheFileAndCyclesAreRefused) {
   EXPECT_EQ(error_of("CM_ \"IMPORT missing.dbc\";\n"), "in.dbc:1:1: IMPORT: cannot open missing.dbc (resolved next to in.dbc)");
 }
 
+// A device or FIFO given as a DBC, directly or through IMPORT, is read up to the cap of one
+// document and refused, not read until memory runs out (it grew to 4 GB before).
+TEST(DbcErrors, ADeviceIsReadUpToTheCapAndRefused) {
+  EXPECT_EQ(error_of("CM_ \"IMPORT /dev/zero\";\n"), "in.dbc:1:1: IMPORT: /dev/zero is larger than 64 MiB, the most read from one file");
+  try {
+    parse_dbc_file("/dev/zero");
+    ADD_FAILURE() << "parsed /dev/zero";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "/dev/zero: is larger than 64 MiB, the most read from one file");
+  }
+}
+
 TEST(DbcErrors, HugeLinesAndGarbageNeverCrash) {
   std::string huge = "CM_ \"" + std::string(10 * 1024 * 1024, 'x') + "\";\n";
   EXPECT_EQ(error_of(huge), "no error");

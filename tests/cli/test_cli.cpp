@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/cli/usage_error.hpp"
 
@@ -49,6 +50,37 @@ TEST(CliParse, HelpAndVersionEndWith0AndAUsageErrorWith2) {
   EXPECT_NE(out.find("test program"), std::string::npos) << out;
   EXPECT_NE(out.find("t 1"), std::string::npos) << out;
   EXPECT_NE(err.find("--n is required"), std::string::npos) << err;
+}
+
+// CLI11's own checks take "nan" (no comparison with NaN is true) and "inf"; these do not.
+TEST(CliNumbers, RefuseNanInfinityAndValuesOutsideTheRange) {
+  auto error_of = [](const CLI::Validator& check, std::string value) {
+    CLI::App app("t", "t");
+    double x = 0;
+    app.add_option("--x", x)->check(check);
+    std::vector<std::string> args = {"t", "--x", value};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    try {
+      app.parse(static_cast<int>(argv.size()), argv.data());
+    } catch (const CLI::ParseError& e) {
+      return std::string(e.what());
+    }
+    return "ok " + std::to_string(x);
+  };
+  const auto duration = finite_in(0, kMaxSeconds);
+  EXPECT_EQ(error_of(duration, "90"), "ok 90.000000");
+  EXPECT_EQ(error_of(duration, "0"), "ok 0.000000");
+  EXPECT_EQ(error_of(duration, "1e6"), "ok 1000000.000000");
+  EXPECT_EQ(error_of(duration, "nan"), "--x: expected a finite number in [0, 1e+06], got nan");
+  EXPECT_EQ(error_of(duration, "inf"), "--x: expected a finite number in [0, 1e+06], got inf");
+  EXPECT_EQ(error_of(duration, "-5"), "--x: expected a finite number in [0, 1e+06], got -5");
+  EXPECT_EQ(error_of(duration, "1e7"), "--x: expected a finite number in [0, 1e+06], got 1e7");
+  EXPECT_EQ(error_of(duration, "12x"), "--x: expected a finite number in [0, 1e+06], got 12x");
+  const auto window = finite_above(0.5, 3600);
+  EXPECT_EQ(error_of(window, "0.5"), "--x: expected a finite number in (0.5, 3600], got 0.5");
+  EXPECT_EQ(error_of(window, "1e-20"), "--x: expected a finite number in (0.5, 3600], got 1e-20");
+  EXPECT_EQ(error_of(window, "+20"), "ok 20.000000");
 }
 
 TEST(CliSignals, SigintAndSigtermRaiseTheStopFlagOnly) {

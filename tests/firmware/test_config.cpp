@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sail/firmware/firmware.hpp"
+#include "sail/firmware/shell.hpp"
 
 namespace sail::firmware {
 namespace {
@@ -108,6 +109,22 @@ TEST(FwConfig, ThePaperDeploymentConfigParsesAndSaysWhereEachValueComesFrom) {
   }
   EXPECT_EQ(set_keys, sourced);
   Firmware fw(c);  // every stage takes it
+}
+
+TEST(FwConfig, HostileTextIsRefusedWithItsPlace) {
+  EXPECT_EQ(error_of(std::string(100000, '[') + std::string(100000, ']')),
+            "firmware config: line 1, column 257: nested deeper than 256 levels");
+  EXPECT_EQ(error_of("{\"ramp\":\n {\"up_mps2\": 1e400}}"), "firmware config: line 2, column 18: number 1e400 is out of range");
+  EXPECT_EQ(error_of("{\"ramp\": {}"), "firmware config: line 1, column 12: not valid JSON: syntax error while parsing object - "
+                                       "unexpected end of input; expected '}'");
+  FirmwareConfig c;
+  c.corridor_file = "/dev/zero";
+  try {
+    load_corridor(c);
+    ADD_FAILURE() << "read /dev/zero as a corridor";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "corridor: /dev/zero: is larger than 64 MiB, the most read from one file");
+  }
 }
 
 TEST(FwConfig, ErrorsNameTheKey) {

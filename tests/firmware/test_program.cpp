@@ -87,6 +87,22 @@ TEST(FwIntegrationProgram, CommandLine) {
   EXPECT_EQ(bad.status, 1);
   EXPECT_EQ(bad.err, "sail-firmware: " + (d / "bad.json") +
                          ": firmware config: posted_speed.stale_after_s: expected a number > 0, got -1\n");
+  // Hostile configs: nesting that crashed the parser (SIGSEGV at 100,000 levels), a number
+  // past a double, and a device that was read without end.
+  std::ofstream(d / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
+  const auto deep = run(bin("sail-firmware") + " --print-config --config " + (d / "deep.json"));
+  EXPECT_EQ(deep.status, 1);
+  EXPECT_EQ(deep.err, "sail-firmware: " + (d / "deep.json") + ": firmware config: line 1, column 257: nested deeper than 256 levels\n");
+  std::ofstream(d / "huge_number.json") << R"({"posted_speed": {"stale_after_s": 1e400}})";
+  const auto huge = run(bin("sail-firmware") + " --print-config --config " + (d / "huge_number.json"));
+  EXPECT_EQ(huge.status, 1);
+  EXPECT_EQ(huge.err, "sail-firmware: " + (d / "huge_number.json") + ": firmware config: line 1, column 41: number 1e400 is out of range\n");
+  const auto device = run(bin("sail-firmware") + " --print-config --config /dev/zero");
+  EXPECT_EQ(device.status, 1);
+  EXPECT_EQ(device.err, "sail-firmware: /dev/zero: is larger than 64 MiB, the most read from one file\n");
+  const auto missing = run(bin("sail-firmware") + " --print-config --config " + (d / "none.json"));
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_EQ(missing.err, "sail-firmware: cannot read config " + (d / "none.json") + ": No such file or directory\n");
   std::ofstream(d / "good.json") << R"({"posted_speed": {"stale_after_s": 12}, "telemetry": {"can": false}})";
   const auto good = run(bin("sail-firmware") + " --print-config --config " + (d / "good.json"));
   ASSERT_EQ(good.status, 0) << good.err;

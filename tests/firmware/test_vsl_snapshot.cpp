@@ -173,5 +173,13 @@ TEST(FwVslSnapshot, MalformedAfterAGoodStartIsStillMalformed) {
   EXPECT_EQ(parse_vsl_snapshot(good.substr(0, 30)).error, "truncated JSON: the body ends after 30 bytes inside a value");
 }
 
+TEST(FwVslSnapshot, NestingPastWhatASnapshotHasIsRefusedBeforeTheDocumentIsBuilt) {
+  // A body from the network nested 100,000 deep: refused with its place, not followed.
+  const std::string deep = "{\"gantries\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
+  EXPECT_EQ(parse_vsl_snapshot(deep).error, "malformed JSON at byte 269: nested deeper than 256 levels");
+  const std::string fine = "{\"gantries\": [], \"x\": " + std::string(200, '[') + std::string(200, ']') + "}";
+  EXPECT_TRUE(parse_vsl_snapshot(fine).snapshot) << parse_vsl_snapshot(fine).error;
+}
+
 }  // namespace
 }  // namespace sail::firmware

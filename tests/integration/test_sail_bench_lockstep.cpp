@@ -327,6 +327,30 @@ TEST(SailBench, CheckGatesAControllerOrPlantChange) {
   EXPECT_NE(missing.err.find("none.json: cannot open"), std::string::npos) << missing.err;
 }
 
+// Files from anywhere: a firmware config nested 100,000 deep crashed `sail-bench run
+// --firmware-config` (SIGSEGV); a scenario, bands or a matrix of /dev/zero was read without
+// end. Each is refused with the file and the place.
+TEST(SailBench, RefusesHostileFilesWithThePlace) {
+  TempDir d;
+  std::ofstream(d / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
+  const auto deep = run(kBench + " run step_up --duration 5 --quiet --out " + (d / "o1") + " --firmware-config " + (d / "deep.json"));
+  EXPECT_EQ(deep.status, 1) << deep.out << deep.err;
+  EXPECT_NE(deep.err.find("firmware config: line 1, column 257: nested deeper than 256 levels"), std::string::npos) << deep.err;
+  const auto scenario = run(kBench + " run " + (d / "deep.json") + " --quiet --out " + (d / "o2"));
+  EXPECT_NE(scenario.status, 0);
+  EXPECT_NE(scenario.err.find((d / "deep.json") + ": line 1, column 257: nested deeper than 256 levels"), std::string::npos)
+      << scenario.err;
+  const auto device = run(kBench + " run /dev/zero --quiet --out " + (d / "o3"));
+  EXPECT_NE(device.status, 0);
+  EXPECT_NE(device.err.find("/dev/zero: is larger than 64 MiB, the most read from one file"), std::string::npos) << device.err;
+  const auto bands = run(kBench + " check step_up --bands /dev/zero");
+  EXPECT_NE(bands.status, 0);
+  EXPECT_NE(bands.err.find("/dev/zero: is larger than 64 MiB, the most read from one file"), std::string::npos) << bands.err;
+  const auto matrix = run(kBench + " sweep --matrix /dev/zero --out " + (d / "o4"));
+  EXPECT_NE(matrix.status, 0);
+  EXPECT_NE(matrix.err.find("/dev/zero: is larger than 64 MiB, the most read from one file"), std::string::npos) << matrix.err;
+}
+
 TEST(SailBench, CheckFiguresSelectsBandGroupsAndRefusesAnEmptySelection) {
   TempDir d;
   std::ofstream(d / "bands.json") << R"({"scenarios": {"step_up": {"rise": {"count_min": 50},

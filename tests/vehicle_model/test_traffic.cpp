@@ -156,6 +156,9 @@ TEST(VmTrafficProfile, ProfileCsvErrorsNameTheLine) {
   EXPECT_EQ(error_of([] { parse_profile("time,speed\n"); }), "p.csv:1: expected a time in s in field 1, got 'time'");
   EXPECT_EQ(error_of([] { parse_profile("# only a comment\n"); }), "p.csv: expected at least one row t,speed_mps, got none");
   EXPECT_EQ(error_of([] { load_profile_csv("/nonexistent/p.csv"); }), "/nonexistent/p.csv: cannot open for reading");
+  // A device is read up to the cap of one document, not until memory runs out.
+  EXPECT_EQ(error_of([] { load_trace_csv("/dev/zero"); }), "/dev/zero: is larger than 64 MiB, the most read from one file");
+  EXPECT_EQ(error_of([] { load_profile_csv("/dev/zero"); }), "/dev/zero: is larger than 64 MiB, the most read from one file");
 }
 
 TEST(VmTrafficProfile, TraceCsvErrorsNameTheLine) {

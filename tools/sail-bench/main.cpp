@@ -22,9 +22,11 @@
 #include "sail/bench/replay.hpp"
 #include "sail/bench/sweep.hpp"
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/vehicle_model/params.hpp"
 #include "sail/vehicle_model/scenario.hpp"
+#include "sail/text/json_document.hpp"
 
 using namespace sail;
 namespace fs = std::filesystem;
@@ -89,12 +91,19 @@ void print_summary(std::FILE* out, const bench::LockstepResult& r, const fs::pat
   if (!dir.empty()) std::fprintf(out, "\nreport: %s\n", (dir / "report.html").c_str());
 }
 
+// A whole file of the user's (bands, a run's JSON, a matrix), read with a bound.
+std::string slurp(const std::string& path) {
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw std::runtime_error("cannot open " + path);
+  if (!f) throw std::runtime_error(path + ": " + f.problem);
+  return std::move(f.text);
+}
+
 nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path);
+  const std::string text = slurp(path);
   try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
+    return sail::text::parse_json_document(text);
+  } catch (const std::invalid_argument& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
 }
@@ -395,14 +404,6 @@ struct ReplayArgs {
   std::optional<std::int64_t> start_ns;
 };
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 int cmd_replay(const ReplayArgs& a) {
   bench::ReplayOptions o;
   fs::path log = a.log;
@@ -562,7 +563,7 @@ int main(int argc, char** argv) {
   run->add_option("--controller-timeout", ra.controller_timeout,
                   "hil: seconds to wait for the controller's first ACC_CONTROL before the run fails")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(sail::cli::finite_above(0, 86400));
   run->add_option("--seed", ra.seed, "seed (default: the scenario's)");
   run->add_option("--params", ra.params, "vehicle params file (default: the scenario's)");
   run->add_option("--set-param", ra.set_params,
@@ -570,10 +571,12 @@ int main(int argc, char** argv) {
                   "the model's domain is checked, not the file's plausible range), e.g. powertrain_tau_s=1.0")
       ->allow_extra_args(false);  // one KEY=VALUE per --set-param: the scenario is never taken for one
   run->add_option("--firmware-config", ra.firmware_config, "firmware config JSON (sail-firmware --print-config shows the keys)");
-  run->add_option("--duration", ra.duration, "simulated seconds (default: the scenario's)");
+  run->add_option("--duration", ra.duration, "simulated seconds (default: the scenario's)")
+      ->check(sail::cli::finite_above(0, 86400));
   run->add_option("--settle-tolerance", ra.settle_tolerance,
                   "M/S: a rise or fall ends when the speed first comes within this of the new v_gr\n"
-                  "(default 0.5, the bands' tolerance; report.json records it as settle_tolerance_mps)");
+                  "(default 0.5, the bands' tolerance; report.json records it as settle_tolerance_mps)")
+      ->check(sail::cli::finite_above(0, 100));
   run->add_flag("--quiet", ra.quiet, "no summary table");
 
   CheckArgs ca;
@@ -616,7 +619,8 @@ int main(int argc, char** argv) {
   report->add_option("--seed", rpa.seed, "seed in report.json (default: DIR/report.json's, else 0)");
   report->add_option("--mode", rpa.mode, "mode in report.json (default: DIR/report.json's, else log)");
   report->add_option("--settle-tolerance", rpa.settle_tolerance,
-                     "M/S: rise/fall tolerance (default: DIR/report.json's settle_tolerance_mps, else 0.5)");
+                     "M/S: rise/fall tolerance (default: DIR/report.json's settle_tolerance_mps, else 0.5)")
+      ->check(sail::cli::finite_above(0, 100));
   report->add_option("--bands", rpa.bands, "also check the figures against this bands file (bench/bands.json format);\n"
                                           "exit 1 when one is out of band")->check(CLI::ExistingFile);
   report->add_flag("--quiet", rpa.quiet, "no summary table");

@@ -17,6 +17,7 @@
 #include "sail/calibration/drive.hpp"
 #include "sail/calibration/plant_fit.hpp"
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail/vehicle_model/params.hpp"
 #include "report_html.hpp"
 
@@ -46,17 +47,17 @@ void add_common(CLI::App* c, Common& a) {
                                       "score or report shows (default: the shipped car, calibration/params/\n"
                                       "rav4_2020_default.json)");
   c->add_option("--window", a.fit.window_s, "multiple-shooting window, s: each window restarts from its own speed")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(sail::cli::finite_above(0, 3600));
   c->add_option("--warmup", a.fit.warmup_s, "simulated before each window's first residual, s (the lags forget\n"
                                            "their settled starting guess meanwhile)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(sail::cli::finite_in(0, 3600));
   c->add_option("--sample-period", a.fit.sample_period_s, "one speed residual per this many seconds")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(sail::cli::finite_above(0, 60));
   c->add_option("--min-speed", a.fit.min_speed_mps, "windows that slow below this (m/s) are left out (0: the whole\n"
                                                   "drive, standstill, creep and moving off included)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(sail::cli::finite_in(0, 100));
   c->add_option("--min-segment", a.drive.min_segment_s, "engaged stretches shorter than this (s) are not used")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(sail::cli::finite_in(0, 86400));
 }
 
 struct Loaded {

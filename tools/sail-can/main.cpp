@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail_can.hpp"
 
 using namespace sail::can_tool;
@@ -72,14 +73,14 @@ int main(int argc, char** argv) {
   c_record->add_option("--format", rec.format, "candump|libpanda|asc (default: from the extension, else candump)");
   c_record->add_option("--filter", rec.filters, "ID:MASK acceptance filter (hex, candump style; repeatable)");
   c_record->add_option("--count", rec.count, "Stop after N frames");
-  c_record->add_option("--duration", rec.duration, "Stop after S seconds");
+  c_record->add_option("--duration", rec.duration, "Stop after S seconds")->check(sail::cli::finite_in(0, sail::cli::kMaxSeconds));
   c_record->add_flag("--fd", rec.fd, "Receive CAN FD frames too (socketcan)");
 
   ReplayArgs rep;
   auto* c_replay = app.add_subcommand("replay", "Send a log's frames with their recorded timing");
   c_replay->add_option("--bus", rep.bus, "Bus URI")->required();
-  c_replay->add_option("--speed", rep.speed, "Time scale: 2 = twice as fast")->capture_default_str();
-  c_replay->add_option("--loop", rep.loop, "Passes over the log (0 = forever)")->capture_default_str();
+  c_replay->add_option("--speed", rep.speed, "Time scale: 2 = twice as fast")->capture_default_str()->check(sail::cli::finite_above(0, 1e6));
+  c_replay->add_option("--loop", rep.loop, "Passes over the log (0 = forever)")->capture_default_str()->check(CLI::Range(0, 1'000'000));
   c_replay->add_flag("--fd", rep.fd, "Enable CAN FD on the socket (socketcan)");
   c_replay->add_option("--input-format", rep.input_format, "candump|libpanda|asc (default: detected)");
   c_replay->add_option("LOG", rep.input, "Log file, or - for stdin")->required();
@@ -101,10 +102,12 @@ int main(int argc, char** argv) {
   c_gen->add_option("--log-bus", gen.output_bus, "Bus name written into the log with -o")->capture_default_str();
   c_gen->add_option("--messages", gen.messages, "Only these messages (names, comma separated)")->delimiter(',')->allow_extra_args(false);
   c_gen->add_option("--set", gen.sets, "MESSAGE.SIGNAL=VALUE, a number or a choice label (repeatable)");
-  c_gen->add_option("--duration", gen.duration, "Stop after S seconds");
+  c_gen->add_option("--duration", gen.duration, "Stop after S seconds")->check(sail::cli::finite_in(0, sail::cli::kMaxSeconds));
   c_gen->add_option("--count", gen.count, "Stop after N frames");
   c_gen->add_option("--seed", gen.seed, "Random seed")->capture_default_str();
-  c_gen->add_option("--default-cycle-ms", gen.default_cycle_ms, "Cycle for messages without GenMsgCycleTime")->capture_default_str();
+  c_gen->add_option("--default-cycle-ms", gen.default_cycle_ms, "Cycle for messages without GenMsgCycleTime")
+      ->capture_default_str()
+      ->check(sail::cli::finite_in(0.001, 86'400'000));
   c_gen->add_option("--checksum", gen.checksum, "Write checksums with this scheme (toyota) into CHECKSUM signals");
 
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;

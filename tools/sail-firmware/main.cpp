@@ -8,8 +8,10 @@
 #include <nlohmann/json.hpp>
 
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/firmware/shell.hpp"
+#include "sail/text/file.hpp"
 
 namespace {
 
@@ -51,21 +53,22 @@ int main(int argc, char** argv) {
   app.add_option("--vsl-log", o.vsl_log,
                  "append every VSL response received, one JSON line each (vsl.jsonl: what sail-bench replay reads)");
   app.add_option("--telemetry-udp", o.telemetry_udp, "also send each state line as a UDP datagram to HOST:PORT");
-  app.add_option("--duration", o.duration_s, "stop after this many seconds (0: run until SIGINT/SIGTERM)")->default_val(0.0);
+  app.add_option("--duration", o.duration_s, "stop after this many seconds (0: run until SIGINT/SIGTERM)")
+      ->default_val(0.0)
+      ->check(sail::cli::finite_in(0, sail::cli::kMaxSeconds));
   app.set_version_flag("--version", std::string("sail-firmware ") + SAIL_VERSION);
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
 
   sail::firmware::FirmwareConfig config;
   if (!config_path.empty()) {
-    std::ifstream in(config_path, std::ios::binary);
-    if (!in) {
-      std::cerr << "sail-firmware: cannot read config " << config_path << "\n";
+    sail::text::FileText f = sail::text::read_file_capped(config_path);
+    if (!f) {
+      std::cerr << "sail-firmware: " << (f.open_failed ? "cannot read config " + config_path + ": " : config_path + ": ")
+                << f.problem << "\n";
       return 1;
     }
-    std::stringstream ss;
-    ss << in.rdbuf();
     try {
-      config = sail::firmware::FirmwareConfig::from_text(ss.str());
+      config = sail::firmware::FirmwareConfig::from_text(f.text);
     } catch (const std::exception& e) {
       std::cerr << "sail-firmware: " << config_path << ": " << e.what() << "\n";
       return 1;

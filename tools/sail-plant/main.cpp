@@ -19,10 +19,12 @@
 #include "sail/can/clock.hpp"
 #include "sail/can/log.hpp"
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/vehicle_model/gps_output.hpp"
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/plant.hpp"
+#include "sail/text/file.hpp"
 
 using namespace sail;
 
@@ -65,11 +67,10 @@ std::string opt(const std::optional<double>& v) {
 }
 
 std::string read_token(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read the VSL token file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  sail::text::FileText f = sail::text::read_file_capped(path, 64 * 1024);
+  if (f.open_failed) throw std::runtime_error(path + ": cannot read the VSL token file");
+  if (!f) throw std::runtime_error(path + ": " + f.problem);
+  std::string t = std::move(f.text);
   while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.pop_back();
   while (!t.empty() && std::isspace(static_cast<unsigned char>(t.front()))) t.erase(t.begin());
   if (t.empty()) throw std::runtime_error(path + ": the VSL token file is empty");
@@ -336,7 +337,7 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", a.scenario, "Scenario JSON (vehicle_model/scenarios/*.json)")->required()->check(CLI::ExistingFile);
   app.add_option("--params", a.params, "Vehicle params JSON (default: the scenario's, else the built-in RAV4 defaults)");
   app.add_flag("--realtime", a.realtime, "Run in real time on the bus's clock (default: simulated time, as fast as it goes)");
-  app.add_option("--duration", a.duration, "Override the scenario's duration (s)");
+  app.add_option("--duration", a.duration, "Override the scenario's duration (s)")->check(sail::cli::finite_above(0, 86400));
   app.add_option("--log", a.log, "10 Hz state CSV (t, mile marker, speed, command, cruise, lead...); - for stdout");
   app.add_option("--record", a.record, "Record the bus (the car's frames and what it receives) to a log (.log candump, .asc, .csv)");
   app.add_option("--postings", a.postings, "Write the traffic operations' VSL postings as JSON lines");
@@ -347,7 +348,7 @@ int main(int argc, char** argv) {
   app.add_option("--wait-for-controller", a.wait_for_controller,
                  "SECONDS: hold the scenario clock (the car silent) until the controller's first ACC_CONTROL is on the\n"
                  "bus; exit 4 when none comes within SECONDS (bench HIL: the controller is another machine)")
-      ->check(CLI::PositiveNumber);
+      ->check(sail::cli::finite_above(0, 86400));
   app.add_option("--gps-log", a.gps_log, "Write every NMEA sentence as \"(seconds) sentence\" lines (bench gps.nmea)");
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
   return sail::cli::run("sail-plant", [&] { return run(a); });

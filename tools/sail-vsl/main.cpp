@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 
 #include "sail/cli/exit.hpp"
+#include "sail/cli/numbers.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/vsl/server.hpp"
 #include "sail/vsl/snapshot.hpp"
@@ -88,9 +89,9 @@ struct Rules {
 };
 
 void add_rules(CLI::App* c, Rules& r) {
-  c->add_option("--min-mph", r.min, "Lowest speed a posting may set")->capture_default_str();
-  c->add_option("--max-mph", r.max, "Highest speed a posting may set")->capture_default_str();
-  c->add_option("--step-mph", r.step, "Postings must be min-mph plus a multiple of this")->capture_default_str();
+  c->add_option("--min-mph", r.min, "Lowest speed a posting may set")->capture_default_str()->check(CLI::Range(0, 200));
+  c->add_option("--max-mph", r.max, "Highest speed a posting may set")->capture_default_str()->check(CLI::Range(0, 200));
+  c->add_option("--step-mph", r.step, "Postings must be min-mph plus a multiple of this")->capture_default_str()->check(CLI::Range(1, 200));
 }
 
 // ---- init -------------------------------------------------------------------------
@@ -366,11 +367,19 @@ int main(int argc, char** argv) {
   c_serve->add_option("--db", serve.db, "SQLite database file (made by sail-vsl init)")->required();
   c_serve->add_option("--listen", serve.listen, "HOST:PORT to bind (port 0: any free port, printed on stderr)")->capture_default_str();
   c_serve->add_option("--token-file", serve.token_file, "File holding the bearer token for POST (without it, writes are refused)");
-  c_serve->add_option("--snapshot-period", serve.period_s, "Seconds between snapshot builds")->capture_default_str();
-  c_serve->add_option("--window", serve.window_s, "Seconds a posting stays in force (the paper's T)")->capture_default_str();
-  c_serve->add_option("--max-body", serve.max_body, "Largest POST body in bytes (413 above)")->capture_default_str();
-  c_serve->add_option("--read-timeout", serve.read_timeout_s, "Seconds a client may stall mid-request before it is dropped")->capture_default_str();
-  c_serve->add_option("--threads", serve.threads, "Worker threads (one per open connection)")->capture_default_str();
+  c_serve->add_option("--snapshot-period", serve.period_s, "Seconds between snapshot builds")
+      ->capture_default_str()
+      ->check(sail::cli::finite_above(0, 86400));
+  c_serve->add_option("--window", serve.window_s, "Seconds a posting stays in force (the paper's T)")
+      ->capture_default_str()
+      ->check(sail::cli::finite_above(0, sail::cli::kMaxSeconds));
+  c_serve->add_option("--max-body", serve.max_body, "Largest POST body in bytes (413 above)")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 30));
+  c_serve->add_option("--read-timeout", serve.read_timeout_s, "Seconds a client may stall mid-request before it is dropped")
+      ->capture_default_str()
+      ->check(sail::cli::finite_above(0, 3600));
+  c_serve->add_option("--threads", serve.threads, "Worker threads (one per open connection)")->capture_default_str()->check(CLI::Range(1, 4096));
   add_rules(c_serve, serve.rules);
 
   PostArgs post;
@@ -388,7 +397,9 @@ int main(int argc, char** argv) {
   auto* c_show = app.add_subcommand("show", "Print the snapshot the server would build now (or --at a time)");
   c_show->add_option("--db", show.db, "SQLite database file")->required();
   c_show->add_option("--format", show.format, "table, json (the served snapshot) or rows (the original shape)")->capture_default_str();
-  c_show->add_option("--window", show.window_s, "Seconds a posting stays in force")->capture_default_str();
+  c_show->add_option("--window", show.window_s, "Seconds a posting stays in force")
+      ->capture_default_str()
+      ->check(sail::cli::finite_above(0, sail::cli::kMaxSeconds));
   c_show->add_option("--at", show.at, "Snapshot time, ISO-8601 UTC (default: now)");
 
   ReplayArgs replay;
@@ -398,7 +409,9 @@ int main(int argc, char** argv) {
   c_replay->add_option("--url", replay.target.url, "Or POST to this server (http://HOST:PORT)");
   c_replay->add_option("--token-file", replay.target.token_file, "Bearer token file (with --url)");
   c_replay->add_option("--schedule", replay.schedule, "Scenario JSON (vehicle_model/scenarios/*.json) or a bare list")->required()->check(CLI::ExistingFile);
-  c_replay->add_option("--speed", replay.speed, "Time scale: 10 = ten times faster")->capture_default_str();
+  c_replay->add_option("--speed", replay.speed, "Time scale: 10 = ten times faster")
+      ->capture_default_str()
+      ->check(sail::cli::finite_above(0, 1e6));
   c_replay->add_option("--operator", replay.operator_name, "Operator recorded with the postings")->capture_default_str();
   add_rules(c_replay, replay.target.rules);
 

@@ -1,4 +1,5 @@
 #include "sail/vehicle_model/acc_gains.hpp"
+#include "sail/text/json_document.hpp"
 
 #include <fstream>
 #include <set>
@@ -16,9 +17,9 @@ AccGains parse_acc_gains(const std::string& text, const std::string& source) {
   };
   json j;
   try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    fail("", std::string("not valid JSON: ") + e.what());
+    j = sail::text::parse_json_document(text);
+  } catch (const std::invalid_argument& e) {
+    fail("", e.what());
   }
   if (!j.is_object()) fail("", "expected an object");
   static const std::set<std::string> kTop = {"format", "model", "form", "gains", "stddev", "fit", "source", "description"};
@@ -58,11 +59,10 @@ AccGains parse_acc_gains(const std::string& text, const std::string& source) {
 }
 
 AccGains load_acc_gains(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_acc_gains(ss.str(), path);
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw std::invalid_argument(path + ": cannot open");
+  if (!f) throw std::invalid_argument(path + ": " + f.problem);
+  return parse_acc_gains(f.text, path);
 }
 
 void apply(const AccGains& g, LinearParams& p) {

@@ -1,4 +1,5 @@
 #include "sail/vehicle_model/params.hpp"
+#include "sail/text/json_document.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -291,15 +292,14 @@ nlohmann::json params_to_json(const ParamsDocument& doc) {
 }
 
 ParamsDocument load_params_document(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw std::runtime_error(path + ": cannot open for reading");
+  if (!f) throw std::runtime_error(path + ": " + f.problem);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::runtime_error(path + ": not JSON: " + e.what());
+    j = sail::text::parse_json_document(f.text);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(path + ": " + e.what());
   }
   return params_from_json(j, path);
 }

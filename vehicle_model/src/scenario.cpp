@@ -1,4 +1,5 @@
 #include "sail/vehicle_model/scenario.hpp"
+#include "sail/text/json_document.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -170,9 +171,9 @@ Fault::Kind fault_kind(Fields& f) {
 Scenario parse_scenario(const std::string& text, const std::string& source) {
   json j;
   try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ScenarioError(source + ": not valid JSON: " + e.what());
+    j = sail::text::parse_json_document(text);
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(source + ": " + e.what());
   }
   Scenario s;
   s.source = source;
@@ -282,11 +283,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 }
 
 Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open scenario file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
+  sail::text::FileText f = sail::text::read_file_capped(path);
+  if (f.open_failed) throw ScenarioError(path + ": cannot open scenario file");
+  if (!f) throw ScenarioError(path + ": " + f.problem);
+  return parse_scenario(f.text, path);
 }
 
 std::string scenarios_dir() { return SAIL_VEHICLE_MODEL_SCENARIOS_DIR; }

@@ -1,4 +1,5 @@
 #include "sail/vehicle_model/traffic.hpp"
+#include "sail/text/file.hpp"
 #include "error_text.hpp"
 
 #include <algorithm>
@@ -106,10 +107,13 @@ void check_row(const std::string& name, std::size_t line, const std::vector<doub
     line_error(name, line, "expected time to increase (previous " + error_number(t.back()) + " s), got " + error_number(ti));
 }
 
-std::ifstream open_or_throw(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path.string() + ": cannot open for reading");
-  return in;
+// The whole file, at most sail::text::kMaxDocumentBytes (a trace of /dev/zero or a FIFO
+// that never ends is refused, not read until memory runs out).
+std::istringstream open_or_throw(const std::filesystem::path& path) {
+  sail::text::FileText f = sail::text::read_file_capped(path.string());
+  if (f.open_failed) throw std::invalid_argument(path.string() + ": cannot open for reading");
+  if (!f) throw std::invalid_argument(path.string() + ": " + f.problem);
+  return std::istringstream(std::move(f.text));
 }
 
 }  // namespace

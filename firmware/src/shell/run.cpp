@@ -14,16 +14,16 @@
 #include "sail/can/clock.hpp"
 #include "sail/firmware/shell.hpp"
 #include "sail/firmware/vsl_record.hpp"
+#include "sail/text/file.hpp"
 
 namespace sail::firmware {
 
 Corridor load_corridor(const FirmwareConfig& config) {
   if (config.corridor_file.empty()) return Corridor::embedded();
-  std::ifstream in(config.corridor_file, std::ios::binary);
-  if (!in) throw std::runtime_error("corridor: cannot read " + config.corridor_file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return Corridor::from_text(ss.str(), config.corridor_file);
+  sail::text::FileText f = sail::text::read_file_capped(config.corridor_file);
+  if (f.open_failed) throw std::runtime_error("corridor: cannot read " + config.corridor_file + ": " + f.problem);
+  if (!f) throw std::runtime_error("corridor: " + config.corridor_file + ": " + f.problem);
+  return Corridor::from_text(f.text, config.corridor_file);
 }
 
 int run_firmware(const ShellOptions& options, const FirmwareConfig& config, const std::atomic<bool>& stop,
