@@ -114,7 +114,7 @@ TEST(FwConfig, ThePaperDeploymentConfigParsesAndSaysWhereEachValueComesFrom) {
 TEST(FwConfig, HostileTextIsRefusedWithItsPlace) {
   EXPECT_EQ(error_of(std::string(100000, '[') + std::string(100000, ']')),
             "firmware config: line 1, column 257: nested deeper than 256 levels");
-  EXPECT_EQ(error_of("{\"ramp\":\n {\"up_mps2\": 1e400}}"), "firmware config: line 2, column 18: number 1e400 is out of range");
+  EXPECT_EQ(error_of("{\"ramp\":\n {\"up_mps2\": 1e400}}"), "firmware config: line 2, column 14: number 1e400 is out of range");
   EXPECT_EQ(error_of("{\"ramp\": {}"), "firmware config: line 1, column 12: not valid JSON: syntax error while parsing object - "
                                        "unexpected end of input; expected '}'");
   FirmwareConfig c;
@@ -161,7 +161,7 @@ TEST(FwConfig, ErrorsNameTheKey) {
             "firmware config: sources.ramp.up_rate_mps2: expected a string, got 3");
   EXPECT_EQ(error_of(R"({"description": 3})"), "firmware config: description: expected a string, got 3");
   EXPECT_EQ(error_of("[1]"), "firmware config: (top level): expected an object, got [1]");
-  EXPECT_EQ(error_of("{").rfind("firmware config: not JSON: ", 0), 0u);
+  EXPECT_EQ(error_of("{").rfind("firmware config: line 1, column 2: not valid JSON: ", 0), 0u);
 }
 
 }  // namespace

@@ -96,7 +96,7 @@ TEST(FwIntegrationProgram, CommandLine) {
   std::ofstream(d / "huge_number.json") << R"({"posted_speed": {"stale_after_s": 1e400}})";
   const auto huge = run(bin("sail-firmware") + " --print-config --config " + (d / "huge_number.json"));
   EXPECT_EQ(huge.status, 1);
-  EXPECT_EQ(huge.err, "sail-firmware: " + (d / "huge_number.json") + ": firmware config: line 1, column 41: number 1e400 is out of range\n");
+  EXPECT_EQ(huge.err, "sail-firmware: " + (d / "huge_number.json") + ": firmware config: line 1, column 36: number 1e400 is out of range\n");
   const auto device = run(bin("sail-firmware") + " --print-config --config /dev/zero");
   EXPECT_EQ(device.status, 1);
   EXPECT_EQ(device.err, "sail-firmware: /dev/zero: is larger than 64 MiB, the most read from one file\n");

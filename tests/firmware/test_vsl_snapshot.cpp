@@ -175,9 +175,12 @@ TEST(FwVslSnapshot, MalformedAfterAGoodStartIsStillMalformed) {
 
 TEST(FwVslSnapshot, NestingPastWhatASnapshotHasIsRefusedBeforeTheDocumentIsBuilt) {
   // A body from the network nested 100,000 deep: refused with its place, not followed.
-  const std::string deep = "{\"gantries\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
+  // (append, not operator+: GCC 12 warns falsely of array bounds on the latter here.)
+  std::string deep = "{\"gantries\": ";
+  deep.append(100000, '[').append(100000, ']').append("}");
   EXPECT_EQ(parse_vsl_snapshot(deep).error, "malformed JSON at byte 269: nested deeper than 256 levels");
-  const std::string fine = "{\"gantries\": [], \"x\": " + std::string(200, '[') + std::string(200, ']') + "}";
+  std::string fine = "{\"gantries\": [], \"x\": ";
+  fine.append(200, '[').append(200, ']').append("}");
   EXPECT_TRUE(parse_vsl_snapshot(fine).snapshot) << parse_vsl_snapshot(fine).error;
 }
 

@@ -334,7 +334,7 @@ TEST(SailBench, RefusesHostileFilesWithThePlace) {
   TempDir d;
   std::ofstream(d / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
   const auto deep = run(kBench + " run step_up --duration 5 --quiet --out " + (d / "o1") + " --firmware-config " + (d / "deep.json"));
-  EXPECT_EQ(deep.status, 1) << deep.out << deep.err;
+  EXPECT_EQ(deep.status, 2) << deep.out << deep.err;  // sail-bench: bad input is exit 2
   EXPECT_NE(deep.err.find("firmware config: line 1, column 257: nested deeper than 256 levels"), std::string::npos) << deep.err;
   const auto scenario = run(kBench + " run " + (d / "deep.json") + " --quiet --out " + (d / "o2"));
   EXPECT_NE(scenario.status, 0);

@@ -26,7 +26,12 @@ inline constexpr const char* kEmulator = "";
 #endif
 
 // The built program's file.
-inline std::string bin_path(const std::string& name) { return std::string(SAIL_BIN_DIR) + "/" + name; }
+// (append, not operator+: GCC 12 raises a false -Warray-bounds on the latter once inlined
+// into a long test such as the firmware program's.)
+inline std::string bin_path(const std::string& name) {
+  std::string path(SAIL_BIN_DIR);
+  return path.append(1, '/').append(name);
+}
 // True when every one of `programs` is built: a test of programs skips otherwise.
 inline bool built(std::initializer_list<const char*> programs) {
   for (const char* p : programs)

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
@@ -41,7 +42,7 @@ TEST(TextJsonDocument, ParsesDocumentsWithinTheLimits) {
 TEST(TextJsonDocument, RefusesNestingPastTheDepthWithThePlace) {
   EXPECT_EQ(error_of(nested(257)), "line 1, column 257: nested deeper than 256 levels");
   EXPECT_EQ(error_of(nested(100000, '{', '}')), "line 1, column 2: not valid JSON: syntax error while parsing object key - "
-                                                 "invalid literal; last read: '{{'; expected string literal");
+                                                 "unexpected '{'; expected string literal");
   std::string deep_objects;
   for (int i = 0; i < 100000; ++i) deep_objects += "{\"k\":";
   EXPECT_EQ(error_of(deep_objects), "line 1, column 1281: nested deeper than 256 levels");
@@ -51,8 +52,8 @@ TEST(TextJsonDocument, RefusesNestingPastTheDepthWithThePlace) {
 }
 
 TEST(TextJsonDocument, NamesNumbersPastADouble) {
-  EXPECT_EQ(error_of("{\"mph\": 1e400}"), "line 1, column 13: number 1e400 is out of range");
-  EXPECT_EQ(error_of("[1,\n -1e999]"), "line 2, column 7: number -1e999 is out of range");
+  EXPECT_EQ(error_of("{\"mph\": 1e400}"), "line 1, column 9: number 1e400 is out of range");
+  EXPECT_EQ(error_of("[1,\n -1e999]"), "line 2, column 2: number -1e999 is out of range");
 }
 
 TEST(TextJsonDocument, SaysWhereTextIsNotJson) {
@@ -61,7 +62,7 @@ TEST(TextJsonDocument, SaysWhereTextIsNotJson) {
   EXPECT_EQ(error_of("{\"a\": 1,\n}"), "line 2, column 1: not valid JSON: syntax error while parsing object key - "
                                        "unexpected '}'; expected string literal");
   EXPECT_EQ(error_of("[1] x"), "line 1, column 5: not valid JSON: syntax error while parsing value - invalid literal; "
-                               "last read: 'x'; expected end of input");
+                               "last read: '1] x'; expected end of input");
 }
 
 TEST(TextJsonDocument, RefusesTextPastTheSizeLimit) {
@@ -116,6 +117,8 @@ TEST_F(TextFiles, StopsACharacterDeviceAtTheCap) {
 }
 
 TEST_F(TextFiles, ReadsAFifoUntilItEndsOrPassesTheCap) {
+  // The writer's end sees EPIPE once the reader has stopped at its cap.
+  std::signal(SIGPIPE, SIG_IGN);
   const auto fifo = (dir_ / "fifo").string();
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   std::thread writer([&] {

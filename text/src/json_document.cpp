@@ -47,7 +47,7 @@ class LimitedSax {
   bool parse_error(std::size_t position, const std::string& token, const nlohmann::detail::exception& ex) {
     position_ = position;
     if (ex.id == 406) {  // number overflow: point at the number, not past it
-      position_ = position > token.size() ? position - token.size() : 1;
+      position_ = position > token.size() ? position - token.size() + 1 : 1;
       reason_ = "number " + token + " is out of range";
       return false;
     }
