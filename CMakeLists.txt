@@ -32,6 +32,13 @@ add_compile_options(-ffp-contract=off)
 if(SAIL_WERROR)
   add_compile_options(-Werror)
 endif()
+# -DSAIL_FUZZ=ON (clang): the fuzz targets as libFuzzer binaries (tests/fuzz, `tools/sail
+# fuzz`), in a tree that configures only the libraries they link, every one instrumented so
+# coverage reaches into them.
+option(SAIL_FUZZ "Build the fuzz targets as libFuzzer binaries (clang) and only what they link" OFF)
+if(SAIL_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+endif()
 if(SAIL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -67,10 +74,14 @@ add_subdirectory(dbc)            # the DBCs the bench ships, compiled in
 add_subdirectory(corridor)       # sail_corridor: the I-24 corridor table and its parser
 add_subdirectory(vehicle_model)  # sail_vehicle_model: the plant
 add_subdirectory(firmware)       # sail_firmware_core and its shell sail_firmware
-if(SAIL_HOST_PARTS)
+if(SAIL_HOST_PARTS AND NOT SAIL_FUZZ)
   add_subdirectory(calibration)  # sail_calibration: the plant and controller fits
 endif()
 add_subdirectory(vsl)            # sail_vsl, sail_vsl_store, sail_vsl_server: the VSL feed
+if(SAIL_FUZZ)  # the fuzz targets and nothing else (cmake --build build-fuzz --target fuzz)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(bench)          # sail_bench: the closed-loop bench
 add_subdirectory(tools)          # the programs
 add_subdirectory(firmware/packaging)  # the Pi's Debian package (cpack -G DEB)

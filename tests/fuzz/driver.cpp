@@ -2,12 +2,16 @@
 // mutations of seed files, so every compiler and the sanitizer build exercise the
 // parsers on hostile input in ctest. With clang, configure -DSAIL_FUZZ=ON for real
 // coverage-guided fuzzing of the same targets.
-//   fuzz_X ITERATIONS [SEED_FILE...]
+//   fuzz_X ITERATIONS [SEED_FILE_OR_DIR...]
+// A directory stands for its files (tests/fuzz/corpus/X, tests/fuzz/regressions/X): every
+// seed runs once as it is first, so each crash libFuzzer found is replayed in every build.
 // With SAIL_FUZZ_LAST=FILE each input is written there before it runs, so a crash
 // leaves the input that caused it.
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -28,7 +32,8 @@ std::vector<std::uint8_t> read_file(const char* path) {
 void mutate(std::vector<std::uint8_t>& v, std::mt19937_64& rng) {
   static const char* kTokens[] = {"BO_ ", "SG_ ", " : ", "|", "@0-", "@1+", "(", ")", "[", "]", "\"", ";", "\n",
                                   "#", "##", "(1436509052.249713) ", "vcan0 ", "R", "0x", "-", "9999999999999999999",
-                                  "CM_ ", "VAL_ ", "SG_MUL_VAL_ ", "m1M", " M ", ",", "\r\n", "Rx", "d 8 "};
+                                  "CM_ ", "VAL_ ", "SG_MUL_VAL_ ", "m1M", " M ", ",", "\r\n", "Rx", "d 8 ",
+                                  "{", "}", "null", "true", "1e400", "-0.5", "$GPRMC,", "$GPGGA,", "*", "&", "="};
   int edits = 1 + static_cast<int>(rng() % 8);
   for (int e = 0; e < edits; ++e) {
     std::size_t pos = v.empty() ? 0 : rng() % (v.size() + 1);
@@ -72,7 +77,18 @@ int main(int argc, char** argv) {
   }
   long iterations = std::strtol(argv[1], nullptr, 10);
   std::vector<std::vector<std::uint8_t>> seeds;
-  for (int i = 2; i < argc; ++i) seeds.push_back(read_file(argv[i]));
+  for (int i = 2; i < argc; ++i) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(argv[i], ec)) {
+      std::vector<std::filesystem::path> files;
+      for (const auto& e : std::filesystem::directory_iterator(argv[i]))
+        if (e.is_regular_file()) files.push_back(e.path());
+      std::sort(files.begin(), files.end());
+      for (const auto& f : files) seeds.push_back(read_file(f.c_str()));
+    } else if (std::filesystem::exists(argv[i], ec)) {  // a missing folder has no seeds yet
+      seeds.push_back(read_file(argv[i]));
+    }
+  }
   for (const auto& s : seeds) LLVMFuzzerTestOneInput(s.data(), s.size());
   const char* last = std::getenv("SAIL_FUZZ_LAST");
   std::mt19937_64 rng(12345);
