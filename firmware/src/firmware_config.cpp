@@ -249,6 +249,8 @@ FirmwareConfig FirmwareConfig::from_text(std::string_view json_text) {
     j = json::parse(json_text.begin(), json_text.end());
   } catch (const json::parse_error& e) {
     throw std::invalid_argument(std::string("firmware config: not JSON: ") + e.what());
+  } catch (const json::out_of_range& e) {  // a number beyond double range (1e400)
+    throw std::invalid_argument(std::string("firmware config: not JSON: ") + e.what());
   }
   return from_json(j);
 }

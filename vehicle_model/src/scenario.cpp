@@ -173,6 +173,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw ScenarioError(source + ": not valid JSON: " + e.what());
+  } catch (const json::out_of_range& e) {  // a number beyond double range (1e400)
+    throw ScenarioError(source + ": not valid JSON: " + e.what());
   }
   Scenario s;
   s.source = source;
