@@ -172,6 +172,7 @@ std::uint64_t Codec::to_raw_bits(const SignalPlan& p, double physical, bool* sat
   } else {
     long double r = p.divisor != 0 ? std::round((static_cast<long double>(physical) - p.offset) * p.divisor)
                                    : std::round((static_cast<long double>(physical) - p.offset) / p.factor);
+    if (std::isnan(r)) r = 0;  // factor 0: 0 / 0 at the offset (every raw value reads as the offset)
     if (p.is_signed) {
       long double lo = -std::ldexp(1.0L, p.length - 1), hi = std::ldexp(1.0L, p.length - 1) - 1;
       if (r < lo) r = lo, sat = true;

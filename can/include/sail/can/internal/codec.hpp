@@ -56,7 +56,9 @@ inline std::uint64_t integer_raw_bits(const SignalPlan& p, double physical, bool
   // Plain double arithmetic is exact here and avoids long double on the encode path.
   const double r = p.divisor != 0 ? (physical - p.offset) * p.divisor : (physical - p.offset) / p.factor;
   std::int64_t ri;
-  if (r >= 4.5e15) {
+  if (std::isnan(r)) {  // factor 0 (every raw value reads as the offset): 0 / 0 at the offset
+    ri = 0;
+  } else if (r >= 4.5e15) {
     ri = p.raw_max, sat = true;
   } else if (r <= -4.5e15) {
     ri = p.raw_min, sat = true;
