@@ -46,9 +46,14 @@ ChainOutputs ControlChain::step(const ChainInputs& in, double dt_s) {
 
   // Switch 1: while controls are not allowed the ramp sits on the measured speed itself
   // (not rate-limited towards it), so engaging starts from the car's speed, never from a
-  // stale or initial value.
-  if (!mux_in.controls_allowed) ramp_.reset(in.v_mps);
+  // stale or initial value. The reset comes after this step's dt: it sets the value as of
+  // now, so the first move after engaging is limited by the time since then (reset before
+  // the step, a sample-and-hold ramp counted this step's dt twice: fuzz_firmware_core).
   out.ramp_mps = ramp_.step(RampInputs{mux.v_gr_mps}, dt_s).value_mps;
+  if (!mux_in.controls_allowed) {
+    ramp_.reset(in.v_mps);
+    out.ramp_mps = ramp_.value();
+  }
   out.u_nom_mps2 = nominal_.step(NominalPInputs{out.ramp_mps, in.v_mps}, dt_s).u_nom_mps2;
 
   const CbfFilterOutputs cbf = cbf_.step(CbfFilterInputs{in.v_mps, in.lead, out.u_nom_mps2}, dt_s);

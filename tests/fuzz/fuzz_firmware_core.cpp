@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -83,6 +84,13 @@ std::string nmea_angle(double deg, bool lat) {
   char buf[32];
   std::snprintf(buf, sizeof buf, lat ? "%02d%07.4f" : "%03d%07.4f", d, (a - d) * 60.0);
   return buf;
+}
+
+// Says which invariant broke, and where in simulated time, then traps.
+[[noreturn]] void violated(const char* what, std::int64_t t_ns, double value, double bound) {
+  std::fprintf(stderr, "fuzz_firmware_core: %s at t=%.3f s: %.9g (bound %.9g)\n", what, static_cast<double>(t_ns) * 1e-9,
+               value, bound);
+  __builtin_trap();
 }
 
 class Harness {
@@ -230,25 +238,31 @@ class Harness {
 
   void check() {
     for (const auto& f : out_.frames) {
-      if (f.len == 0 || f.data[f.len - 1] != can::toyota_checksum(f)) __builtin_trap();
+      if (f.len == 0 || f.data[f.len - 1] != can::toyota_checksum(f)) violated("bad checksum", t_, f.id, 0);
       if (f.id != 835) continue;
-      if (f.len != 8) __builtin_trap();
+      if (f.len != 8) violated("ACC_CONTROL length", t_, f.len, 8);
       bool found = false;
       for (const auto& s : codec_.decode(f)) {
         if (s.signal->name != "ACCEL_CMD") continue;
         found = true;
-        if (!(s.value >= u_min_ - 0.0005 - 1e-9 && s.value <= u_max_ + 0.0005 + 1e-9)) __builtin_trap();
+        if (!(s.value >= u_min_ - 0.0005 - 1e-9)) violated("ACCEL_CMD below limits.u_min_mps2", t_, s.value, u_min_);
+        if (!(s.value <= u_max_ + 0.0005 + 1e-9)) violated("ACCEL_CMD above limits.u_max_mps2", t_, s.value, u_max_);
       }
-      if (!found) __builtin_trap();
+      if (!found) violated("ACC_CONTROL without ACCEL_CMD", t_, 0, 0);
     }
     const std::uint64_t runs = fw_.counters().control_runs;
     const ChainOutputs& c = fw_.chain();
     const double v = c.ramp_mps;
     const bool reset = c.mux_why == MuxReason::controls_not_allowed;
+    if (std::getenv("FUZZ_TRACE"))
+      std::fprintf(stderr, "t=%.3f runs=%llu v=%.6f target=%.4f reset=%d allowed=%d anchor=%.3f,%.6f\n", t_ * 1e-9,
+                   (unsigned long long)runs, v, c.v_gr_mps, reset, c.allowed, anchor_t_ * 1e-9, anchor_v_);
     if (runs == runs_ + 1 && !reset && anchored_ && std::isfinite(v)) {
       const double dt = static_cast<double>(t_ - anchor_t_) * 1e-9;
       const double slack = 1e-9 + 1e-12 * std::abs(v);
-      if (v - anchor_v_ > up_ * dt + slack || anchor_v_ - v > down_ * dt + slack) __builtin_trap();
+      if (v - anchor_v_ > up_ * dt + slack) violated("setpoint rose faster than ramp.up_rate_mps2", t_, (v - anchor_v_) / dt, up_);
+      if (anchor_v_ - v > down_ * dt + slack)
+        violated("setpoint fell faster than ramp.down_rate_mps2", t_, (anchor_v_ - v) / dt, down_);
     }
     if (runs != runs_) {
       // A new anchor where the value moved, at a reset, or when more than one run happened
