@@ -61,6 +61,15 @@ foreach(target dbc candump libpanda asc cannelloni nmea vsl_snapshot firmware_co
              ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} ${${target}_seeds})
     set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 600)
   endif()
-  target_link_libraries(${name} PRIVATE ${fuzz_libs_${target}})
+  if(SAIL_FUZZ AND target STREQUAL "scenario")
+    # The scenario parser alone (it needs nothing else of the plant): the fuzz tree then
+    # compiles one file of sail_vehicle_model instead of all of them.
+    target_sources(${name} PRIVATE ${CMAKE_SOURCE_DIR}/vehicle_model/src/scenario.cpp)
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/vehicle_model/include)
+    target_compile_definitions(${name} PRIVATE SAIL_VEHICLE_MODEL_SCENARIOS_DIR="${CMAKE_SOURCE_DIR}/vehicle_model/scenarios")
+    target_link_libraries(${name} PRIVATE nlohmann_json::nlohmann_json)
+  else()
+    target_link_libraries(${name} PRIVATE ${fuzz_libs_${target}})
+  endif()
   target_compile_definitions(${name} PRIVATE SAIL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()
