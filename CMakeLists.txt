@@ -11,6 +11,7 @@ endif()
 
 option(SAIL_WERROR "Treat warnings as errors" OFF)
 option(SAIL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SAIL_TSAN "Build with ThreadSanitizer (ctest -L tsan runs the tests that start threads)" OFF)
 option(SAIL_BENCHMARKS "Build the Google Benchmark programs" ON)
 # The Pi runs the firmware and sail-can only. A cross build (cmake/toolchains/) leaves out
 # what only the bench PC runs: the fits (Ceres), the VSL feed's store and server (SQLite,
@@ -41,6 +42,13 @@ if(SAIL_SANITIZE)
   # not offset (ASan's bad-free in Ceres' covariance). glibc's and ASan's malloc both align
   # to 16 bytes, all Eigen asks for without AVX, so keep the library's choice.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
+if(SAIL_TSAN)
+  if(SAIL_SANITIZE)
+    message(FATAL_ERROR "SAIL_TSAN and SAIL_SANITIZE cannot be combined (TSan and ASan each own the address space)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Every program lands in build/bin (or <builddir>/bin for other trees).
