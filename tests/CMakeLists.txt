@@ -6,13 +6,21 @@ include(GoogleTest)
 # (tests/support/) by name and another folder's helpers by path ("can/log_test_util.hpp"). ctest labels every test by its name after discovery
 # (tests/labels.cmake).
 #
-#   sail_test_binary(NAME LIBS lib... [DEPENDS program...] [PROPERTIES prop value...] [NO_PCH])
+#   sail_test_binary(NAME LIBS lib... [DEPENDS program...] [TSAN [program...]] [PROPERTIES prop value...] [NO_PCH])
+#
+# TSAN: some of the binary's tests start threads and are labelled tsan (tests/labels.cmake),
+# and these are the programs those tests run. A SAIL_TSAN tree builds such binaries through
+# the target sail_tsan_tests, each with only its TSAN programs instead of all its DEPENDS.
 #
 # NO_PCH: without the precompiled GoogleTest header. With it each binary parses gtest.h once
 # instead of once per file (about 1.4 s a file), but GCC 12 then raises its false
 # -Warray-bounds on some string concatenations (the integration and VSL tests).
 function(sail_test_binary name)
-  cmake_parse_arguments(PARSE_ARGV 1 T "NO_PCH" "" "LIBS;DEPENDS;PROPERTIES")
+  cmake_parse_arguments(PARSE_ARGV 1 T "NO_PCH" "" "LIBS;DEPENDS;TSAN;PROPERTIES")
+  set(tsan FALSE)
+  if(T_TSAN OR "TSAN" IN_LIST T_KEYWORDS_MISSING_VALUES)
+    set(tsan TRUE)
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(NOT sources)
     message(FATAL_ERROR "no test sources in ${CMAKE_CURRENT_SOURCE_DIR}")
@@ -29,14 +37,19 @@ function(sail_test_binary name)
     SAIL_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   # Programs built with the sanitizers run fits about ten times slower: a test may then do
   # less of the same work (it says what it leaves to the Release tree).
-  if(SAIL_SANITIZE)
+  if(SAIL_SANITIZE OR SAIL_TSAN)
     target_compile_definitions(${name} PRIVATE SAIL_SANITIZED=1)
   endif()
   if(CMAKE_CROSSCOMPILING)
     list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
     target_compile_definitions(${name} PRIVATE SAIL_TEST_EMULATOR="${emulator}")
   endif()
-  if(T_DEPENDS)
+  if(SAIL_TSAN AND tsan)
+    add_dependencies(sail_tsan_tests ${name})
+    if(T_TSAN)
+      add_dependencies(${name} ${T_TSAN})
+    endif()
+  elseif(T_DEPENDS)
     add_dependencies(${name} ${T_DEPENDS})
   endif()
   set(properties "")
@@ -50,6 +63,11 @@ function(sail_test_binary name)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${SAIL_TESTS_DIR}/labels.cmake)
 endfunction()
 set(SAIL_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+if(SAIL_TSAN)
+  # The binaries with tests labelled tsan and the programs those run: what build-tsan builds
+  # before `ctest -L tsan` (tools/sail test).
+  add_custom_target(sail_tsan_tests)
+endif()
 
 # A folder per part, in the order the parts depend on each other.
 add_subdirectory(text)

@@ -3,10 +3,41 @@
 # name, one rule for every binary. "integration": the test drives a program, a socket, an
 # HTTP server or a database file (everything in tests/integration/, and suites named
 # *Integration* in a part's folder); "unit": the rest, pure code in process.
+#
+# "tsan" as well: the test starts threads, in process or in a program it runs, and so is
+# what the ThreadSanitizer tree (SAIL_TSAN, build-tsan/) runs. Its binaries say so with
+# sail_test_binary(... TSAN programs...) (tests/CMakeLists.txt). A new threaded test goes
+# here, under the thread it exercises.
+set(sail_tsan_tests
+  # SimClock and SimBus shared between threads; the log reader on a live pipe.
+  "^can\\.ClockSim\\.ConcurrentAdvanceEndsAtTheMaximum$"
+  "^can\\.SimBus\\.(RealClockWaitsForTheFrame|ConcurrentSendersAllArrive)$"
+  "^can\\.LogOpen\\.LivePipeYieldsTheFirstFrameBeforeEndOfInput$"
+  # The libcurl VslClient's thread against a cpp-httplib test server (its own threads),
+  # in process and inside sail-firmware.
+  "^firmware\\.FwIntegration\\.(SimBusAndHttpServerThroughOutages|ClientReportsTransportFailures)$"
+  "^firmware\\.FwIntegrationProgram\\.(RunsOnUdpAndStopsCleanlyOnSigterm|VslLogRecordsEveryResponseTheFirmwareGets)$"
+  # The VSL server: httplib's listener and worker pool, the snapshot builder; in process
+  # and as sail-vsl serve (with concurrent posting clients).
+  "^vsl\\.VslIntegrationServer\\."
+  "^vsl\\.VslIntegrationCli\\.ServeAnswersCurlAndStopsCleanlyOnSigterm$"
+  "^vsl\\.VslIntegrationDurability\\."
+  # sail-bench: the processes and hil modes (a stderr drainer thread per child; sail-vsl
+  # serve, sail-firmware's VslClient, sail-plant's VslPoster), the sweep's worker pool.
+  "^integration\\.BenchProcesses\\."
+  "^integration\\.BenchHil\\.(AControllerThatNeverSendsIsAClearErrorAfterTheTimeout|TheScenarioClockStartsAtTheControllersFirstAccControl)$"
+  "^integration\\.SailBench\\.(SweepShardsMergeToTheSameRowsAsOneRun|SetParamChangesThePlantAndSweepsGiveTheSameFigures|ShippedSensitivityMatrixRuns|SweepRefusesBadMatricesAndShards)$")
 foreach(t IN LISTS SAIL_TESTS)
   if(t MATCHES "^integration\\." OR t MATCHES "^[a-z_]+\\.[A-Za-z0-9_]*Integration")
-    set_tests_properties("${t}" PROPERTIES LABELS integration)
+    set(labels integration)
   else()
-    set_tests_properties("${t}" PROPERTIES LABELS unit)
+    set(labels unit)
   endif()
+  foreach(re IN LISTS sail_tsan_tests)
+    if(t MATCHES "${re}")
+      list(APPEND labels tsan)
+      break()
+    endif()
+  endforeach()
+  set_tests_properties("${t}" PROPERTIES LABELS "${labels}")
 endforeach()

@@ -3,7 +3,8 @@
 # python-can); every test here is labelled integration.
 sail_test_binary(sail_integration_tests NO_PCH
   LIBS sail_can nlohmann_json::nlohmann_json
-  DEPENDS sail-can sail-plant sail-bench sail-firmware sail-vsl sail-calibrate)
+  DEPENDS sail-can sail-plant sail-bench sail-firmware sail-vsl sail-calibrate
+  TSAN sail-bench sail-plant sail-firmware sail-vsl)
 
 # CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json, and
 # i24_morning twice: with the default firmware (rise and fall in regression bands around
