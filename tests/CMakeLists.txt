@@ -6,22 +6,26 @@ include(GoogleTest)
 # (tests/support/) by name and another folder's helpers by path ("can/log_test_util.hpp"). ctest labels every test by its name after discovery
 # (tests/labels.cmake).
 #
-#   sail_test_binary(NAME LIBS lib... [DEPENDS program...] [TSAN [program...]] [PROPERTIES prop value...] [NO_PCH])
+#   sail_test_binary(NAME LIBS lib... [DEPENDS program...] [TSAN_SOURCES file... [TSAN_DEPENDS program...]]
+#                    [PROPERTIES prop value...] [NO_PCH])
 #
-# TSAN: some of the binary's tests start threads and are labelled tsan (tests/labels.cmake),
-# and these are the programs those tests run. A SAIL_TSAN tree builds such binaries through
-# the target sail_tsan_tests, each with only its TSAN programs instead of all its DEPENDS.
+# TSAN_SOURCES: the binary's files with tests that start threads, labelled tsan
+# (tests/labels.cmake); TSAN_DEPENDS: the programs those tests run. A SAIL_TSAN tree builds
+# such a binary from those files alone, depending on those programs alone, and target
+# sail_tsan_tests builds them all (a quarter of the test files: the TSan step's budget).
 #
 # NO_PCH: without the precompiled GoogleTest header. With it each binary parses gtest.h once
 # instead of once per file (about 1.4 s a file), but GCC 12 then raises its false
 # -Warray-bounds on some string concatenations (the integration and VSL tests).
 function(sail_test_binary name)
-  cmake_parse_arguments(PARSE_ARGV 1 T "NO_PCH" "" "LIBS;DEPENDS;TSAN;PROPERTIES")
+  cmake_parse_arguments(PARSE_ARGV 1 T "NO_PCH" "" "LIBS;DEPENDS;TSAN_SOURCES;TSAN_DEPENDS;PROPERTIES")
   set(tsan FALSE)
-  if(T_TSAN OR "TSAN" IN_LIST T_KEYWORDS_MISSING_VALUES)
+  if(SAIL_TSAN AND T_TSAN_SOURCES)
     set(tsan TRUE)
+    list(TRANSFORM T_TSAN_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ OUTPUT_VARIABLE sources)
+  else()
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   endif()
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(NOT sources)
     message(FATAL_ERROR "no test sources in ${CMAKE_CURRENT_SOURCE_DIR}")
   endif()
@@ -44,10 +48,10 @@ function(sail_test_binary name)
     list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
     target_compile_definitions(${name} PRIVATE SAIL_TEST_EMULATOR="${emulator}")
   endif()
-  if(SAIL_TSAN AND tsan)
+  if(tsan)
     add_dependencies(sail_tsan_tests ${name})
-    if(T_TSAN)
-      add_dependencies(${name} ${T_TSAN})
+    if(T_TSAN_DEPENDS)
+      add_dependencies(${name} ${T_TSAN_DEPENDS})
     endif()
   elseif(T_DEPENDS)
     add_dependencies(${name} ${T_DEPENDS})

@@ -5,9 +5,9 @@
 # *Integration* in a part's folder); "unit": the rest, pure code in process.
 #
 # "tsan" as well: the test starts threads, in process or in a program it runs, and so is
-# what the ThreadSanitizer tree (SAIL_TSAN, build-tsan/) runs. Its binaries say so with
-# sail_test_binary(... TSAN programs...) (tests/CMakeLists.txt). A new threaded test goes
-# here, under the thread it exercises.
+# what the ThreadSanitizer tree (SAIL_TSAN, build-tsan/) runs. A new threaded test goes
+# here, under the thread it exercises, and its file in its binary's TSAN_SOURCES
+# (sail_test_binary, tests/CMakeLists.txt): the TSan tree compiles those files alone.
 set(sail_tsan_tests
   # SimClock and SimBus shared between threads; the log reader on a live pipe.
   "^can\\.ClockSim\\.ConcurrentAdvanceEndsAtTheMaximum$"

@@ -8,5 +8,5 @@ pkg_check_modules(SAIL_FW_TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 sail_test_binary(sail_firmware_tests
   LIBS sail_firmware_core sail_firmware sail_vehicle_model nlohmann_json::nlohmann_json PkgConfig::SAIL_FW_TEST_HTTPLIB
   DEPENDS sail-firmware
-  TSAN sail-firmware
+  TSAN_SOURCES test_integration.cpp test_program.cpp TSAN_DEPENDS sail-firmware
   PROPERTIES TIMEOUT 120)

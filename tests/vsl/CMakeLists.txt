@@ -7,5 +7,5 @@ find_package(ZLIB REQUIRED)
 sail_test_binary(sail_vsl_tests NO_PCH
   LIBS sail_vsl sail_vsl_store sail_vsl_server CURL::libcurl SQLite::SQLite3 ZLIB::ZLIB nlohmann_json::nlohmann_json Threads::Threads
   DEPENDS sail-vsl
-  TSAN sail-vsl
+  TSAN_SOURCES test_server.cpp test_cli.cpp TSAN_DEPENDS sail-vsl
   PROPERTIES TIMEOUT 120)
