@@ -342,6 +342,16 @@ TEST_F(VslIntegrationServer, AChunkedPostWithoutTheTokenIsAnswered401BeforeItsBo
   EXPECT_EQ(Store(db).posting_count(), 0);
 }
 
+// How much VmRSS may grow while the server refuses a stream. Under ThreadSanitizer a pool
+// thread's first connection also brings the sanitizer's per-thread state and shadow
+// (16 MB seen); a server that buffered the stream would still grow by its 30-50 MB and
+// their shadow memory.
+#if defined(__SANITIZE_THREAD__)
+constexpr long kFlatRssKb = 32 * 1024;
+#else
+constexpr long kFlatRssKb = 8 * 1024;
+#endif
+
 // Streams up to `total` bytes of 16 KiB chunks after `head`, collecting whatever the
 // server answers meanwhile; stops when the server has closed (a send fails).
 std::string stream_bytes(RawSocket& s, const std::string& head, const std::string& chunk, std::size_t total, std::size_t& sent) {
@@ -384,7 +394,7 @@ TEST_F(VslIntegrationServer, AChunkedBodyIsCutOffAtMaxBodyAsItStreamsAndMemorySt
     EXPECT_LT(sent, k50MB) << "the server read the whole 50 MB";
     EXPECT_TRUE(s.closed_by_peer_within(10));
     // Before: the server buffered every chunk (about 50 MB more resident per connection).
-    EXPECT_LT(after - before, 8 * 1024) << "VmRSS grew from " << before << " kB to " << after << " kB";
+    EXPECT_LT(after - before, kFlatRssKb) << "VmRSS grew from " << before << " kB to " << after << " kB";
   }
   EXPECT_EQ(Store(db).posting_count(), 0);
   // The server still takes a posting, chunked too, on a fresh connection.
@@ -429,7 +439,7 @@ TEST_F(VslIntegrationServer, EndlessHeadsAndBodiesWhereNoneBelongAreCutOffAndMem
     }
     EXPECT_LT(sent, k30MB) << c.name << ": the server read all of it";
     EXPECT_TRUE(s.closed_by_peer_within(10)) << c.name;
-    EXPECT_LT(after - before, 8 * 1024) << c.name << ": VmRSS grew from " << before << " kB to " << after << " kB";
+    EXPECT_LT(after - before, kFlatRssKb) << c.name << ": VmRSS grew from " << before << " kB to " << after << " kB";
   }
   // Ordinary requests are unaffected: a request with many headers, a POST elsewhere
   // without a body (the 404 it always was).
