@@ -23,10 +23,12 @@ set(sail_tsan_tests
   "^vsl\\.VslIntegrationCli\\.ServeAnswersCurlAndStopsCleanlyOnSigterm$"
   "^vsl\\.VslIntegrationDurability\\."
   # sail-bench: the processes and hil modes (a stderr drainer thread per child; sail-vsl
-  # serve, sail-firmware's VslClient, sail-plant's VslPoster), the sweep's worker pool.
+  # serve, sail-firmware's VslClient, sail-plant's VslPoster), the sweep's worker pool on
+  # two threads (--jobs 2; the other sweep tests run the default --jobs 1, one worker and
+  # nothing concurrent, for 1.5 and 3.5 min under TSan on the shared 2 cores).
   "^integration\\.BenchProcesses\\."
   "^integration\\.BenchHil\\.(AControllerThatNeverSendsIsAClearErrorAfterTheTimeout|TheScenarioClockStartsAtTheControllersFirstAccControl)$"
-  "^integration\\.SailBench\\.(SweepShardsMergeToTheSameRowsAsOneRun|SetParamChangesThePlantAndSweepsGiveTheSameFigures|ShippedSensitivityMatrixRuns|SweepRefusesBadMatricesAndShards)$")
+  "^integration\\.SailBench\\.SweepShardsMergeToTheSameRowsAsOneRun$")
 foreach(t IN LISTS SAIL_TESTS)
   if(t MATCHES "^integration\\." OR t MATCHES "^[a-z_]+\\.[A-Za-z0-9_]*Integration")
     set(labels integration)
