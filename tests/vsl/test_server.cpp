@@ -26,9 +26,11 @@ class VslIntegrationServer : public ::testing::Test {
   TempDir dir;
   std::string db = make_db(dir);
   std::atomic<std::int64_t> now{kT0};
-  std::unique_ptr<Server> server;
   std::mutex log_mutex;
   std::vector<std::string> logs;
+  // Last, so it is destroyed first: its threads (the snapshot builder, the workers) log
+  // into `logs` and read `now` until the server's destructor has joined them.
+  std::unique_ptr<Server> server;
 
   ServerConfig config() {
     ServerConfig c;
