@@ -344,6 +344,11 @@ void TextLogReader::report(std::string message) {
   if (opts_.on_error) opts_.on_error(e);
 }
 
+void TextLogReader::warn_repaired(std::string message) {
+  ++stats_.repaired;
+  if (opts_.on_warning) opts_.on_warning(LogError{in_->source(), in_->line_number(), std::move(message)});
+}
+
 std::optional<Frame> TextLogReader::next() {
   std::string_view line;
   for (;;) {
@@ -362,6 +367,10 @@ std::optional<Frame> TextLogReader::next() {
         return f;
       case LineKind::skip:
         ++stats_.skipped;
+        break;
+      case LineKind::event:
+        ++stats_.skipped;
+        ++stats_.events_skipped;
         break;
       case LineKind::bad:
         report(std::string(expected()) + ", " + error_);

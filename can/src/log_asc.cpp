@@ -40,10 +40,7 @@ class AscReader final : public TextLogReader {
     if (s.substr(0, 2) == "//") return LineKind::skip;
     Tokens tok(s);
     auto word = tok.next();
-    if (iequals(word, "date")) {
-      if (auto d = parse_asc_date(tok.rest())) base_ns_ = *d;
-      return LineKind::skip;
-    }
+    if (iequals(word, "date")) return take_date(trim(tok.rest()), "date");
     if (iequals(word, "base")) {
       auto b = tok.next();
       if (!iequals(b, "hex") && !iequals(b, "dec")) {
@@ -57,13 +54,40 @@ class AscReader final : public TextLogReader {
     if (iequals(word, "begin") && iequals(tok.next(), "triggerblock")) {
       // The trigger block's date wins over the header's, as python-can reads it:
       // python-can's writer stamps the header with the time of writing and the
-      // block with the first frame's time, which the offsets count from.
-      if (auto d = parse_asc_date(tok.rest())) base_ns_ = *d;
-      return LineKind::skip;
+      // block with the first frame's time, which the offsets count from. A block
+      // without a date keeps the header's.
+      auto rest = trim(tok.rest());
+      return rest.empty() ? LineKind::skip : take_date(rest, "Begin Triggerblock");
     }
     if (iequals(word, "end") || iequals(word, "internal") || iequals(word, "no")) return LineKind::skip;
     error_ = "not an ASC header ('date', 'base', 'Begin Triggerblock', '//') nor an event: " + quote(s);
     return LineKind::bad;
+  }
+
+  // A date the stamps count from; one that does not parse would leave them counting from
+  // 1970 without a word, so it is a bad line.
+  LineKind take_date(std::string_view text, const char* what) {
+    if (auto d = parse_asc_date(text)) {
+      base_ns_ = *d;
+      return LineKind::skip;
+    }
+    error_ = std::string("bad date ") + quote(text) + " after '" + what +
+             "': expected e.g. 'Fri Jul 10 06:17:32 2015' (years 1678-2261); the stamps would count from 1970";
+    return LineKind::bad;
+  }
+
+  // Events with a stamp that hold no frame, by their first word after the time
+  // ("Start of measurement", "CAN 1 Status:...", "SV: ...", other buses' records).
+  static bool known_event_word(std::string_view w) {
+    for (const char* k : {"Start", "CAN", "SV:", "EV:", "Log", "TFS:", "Marker", "LIN", "Li", "FR", "ETH", "MOST",
+                          "J1939TP", "Stop"})
+      if (iequals(w, k)) return true;
+    return false;
+  }
+  // After a channel number: error frames and statistics.
+  static bool known_channel_event(std::string_view w) {
+    return iequals(w, "ErrorFrame") || istarts_with(w, "Statistic") || istarts_with(w, "Status") ||
+           istarts_with(w, "ChipStat");
   }
 
   // Ids are hex or decimal as the header says; a trailing x marks 29 bits.
@@ -111,7 +135,12 @@ class AscReader final : public TextLogReader {
       return LineKind::bad;
     }
     // Relative stamps count from the event before, whatever kind it was.
-    std::int64_t at = (relative_ && started_ ? last_ns_ : base_ns_) + t;
+    std::int64_t at = 0;
+    if (__builtin_add_overflow(relative_ && started_ ? last_ns_ : base_ns_, t, &at)) {
+      error_ = "time out of range: " + quote(ts) + " from " + (relative_ && started_ ? "the event before" : "the date") +
+               " falls outside the years 1677-2262";
+      return LineKind::bad;
+    }
     last_ns_ = at;
     started_ = true;
     f.t_ns = at;
@@ -119,10 +148,18 @@ class AscReader final : public TextLogReader {
     auto channel = tok.next();
     if (iequals(channel, "CANFD")) return parse_fd(tok, f);
     std::uint64_t ch = 0;
-    if (!parse_uint(channel, ch)) return LineKind::skip;  // "CAN 1 Status:", "SV:", "Start of measurement"
+    if (!parse_uint(channel, ch)) {
+      if (known_event_word(channel)) return LineKind::event;
+      error_ = "bad channel " + quote(channel) + ": expected a channel number (or CANFD, or a known event)";
+      return LineKind::bad;
+    }
     auto id = tok.next();
+    if (known_channel_event(id)) return LineKind::event;
     auto dir = tok.next();
-    if (!iequals(dir, "Rx") && !iequals(dir, "Tx")) return LineKind::skip;  // ErrorFrame, Statistic:, ...
+    if (!iequals(dir, "Rx") && !iequals(dir, "Tx")) {
+      error_ = "expected Rx or Tx after the id, got " + quote(dir);
+      return LineKind::bad;
+    }
     if (!parse_id(id, f)) return LineKind::bad;
     f.bus = buses_.name(ch > 0 ? ch - 1 : 0);
 
@@ -159,9 +196,12 @@ class AscReader final : public TextLogReader {
       return LineKind::bad;
     }
     auto dir = tok.next();
-    if (!iequals(dir, "Rx") && !iequals(dir, "Tx")) return LineKind::skip;
+    if (!iequals(dir, "Rx") && !iequals(dir, "Tx")) {
+      error_ = "expected Rx or Tx after the CAN FD channel, got " + quote(dir);
+      return LineKind::bad;
+    }
     auto id = tok.next();
-    if (iequals(id, "ErrorFrame")) return LineKind::skip;
+    if (iequals(id, "ErrorFrame")) return LineKind::event;
     if (!parse_id(id, f)) return LineKind::bad;
     f.bus = buses_.name(ch > 0 ? ch - 1 : 0);
     auto brs = tok.next();

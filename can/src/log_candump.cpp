@@ -12,6 +12,25 @@ namespace {
 
 constexpr const char* kExpected = "expected '(seconds.micros) iface ID#DATA'";
 
+// What may follow the data after a blank: nothing but blanks, or the " R"/" T" direction
+// flag candump -x and asc2log write. Anything else (a blank inside the data, comments)
+// would otherwise cut the frame short without a word. `p` is at the blank or the end.
+inline bool trailer_ok(const char* p, const char* e, std::string& err) {
+  while (p < e && is_blank(*p)) ++p;
+  if (p == e) return true;
+  const char* t = p;
+  if (*p == 'R' || *p == 'T') {
+    ++p;
+    while (p < e && is_blank(*p)) ++p;
+    if (p == e) return true;
+  }
+  const char* te = t;
+  while (te < e && !is_blank(*te)) ++te;
+  err = "unexpected " + quote({t, static_cast<std::size_t>(te - t)}) +
+        " after the data: only a ' R' or ' T' direction may follow";
+  return false;
+}
+
 // Parses one line into f; on failure sets err (without the kExpected prefix).
 LineKind parse_line(std::string_view line, Frame& f, std::string& err) {
   const char* p = line.data();
@@ -27,6 +46,11 @@ LineKind parse_line(std::string_view line, Frame& f, std::string& err) {
   auto* close = static_cast<const char*>(std::memchr(p, ')', static_cast<std::size_t>(e - p)));
   if (close == nullptr) {
     err = "missing ')' after the timestamp";
+    return LineKind::bad;
+  }
+  if (p < close && *p == '-') {
+    err = std::string("bad timestamp ") + quote({p, static_cast<std::size_t>(close - p)}) +
+          ": negative (time counts from 1970)";
     return LineKind::bad;
   }
   if (const char* why = parse_seconds({p, static_cast<std::size_t>(close - p)}, f.t_ns)) {
@@ -116,8 +140,9 @@ LineKind parse_line(std::string_view line, Frame& f, std::string& err) {
         return LineKind::bad;
       }
       f.len = static_cast<std::uint8_t>(l);
+      ++p;
     }
-    return LineKind::frame;
+    return trailer_ok(p, e, err) ? LineKind::frame : LineKind::bad;
   }
 
   const std::size_t cap = f.fd ? kMaxFdLen : kMaxClassicLen;
@@ -154,8 +179,8 @@ LineKind parse_line(std::string_view line, Frame& f, std::string& err) {
     return LineKind::bad;
   }
   f.len = static_cast<std::uint8_t>(n);
-  // Anything after a blank is extra info (candump -x and asc2log add " R"/" T").
-  return LineKind::frame;
+  if (p == e) return LineKind::frame;  // candump -L: the data ends the line
+  return trailer_ok(p, e, err) ? LineKind::frame : LineKind::bad;
 }
 
 class CandumpReader final : public TextLogReader {
@@ -225,7 +250,8 @@ std::optional<Frame> parse_candump_line(std::string_view line, std::string* erro
   std::string err;
   switch (parse_line(line, f, err)) {
     case LineKind::frame: return f;
-    case LineKind::skip: err = "empty line"; break;
+    case LineKind::skip:
+    case LineKind::event: err = "empty line"; break;
     case LineKind::bad: break;
   }
   if (error) *error = std::string(kExpected) + ", " + err;

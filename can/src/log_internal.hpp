@@ -120,7 +120,9 @@ std::string format_asc_date(std::int64_t seconds);
 
 // ---- readers -------------------------------------------------------------------------------
 
-enum class LineKind { frame, skip, bad };
+// skip: nothing to read (blank, comment, header); event: a stamped record that holds no
+// frame (counted in LogReadStats::events_skipped too).
+enum class LineKind { frame, skip, event, bad };
 
 // Drives a line parser: counts, skips, and reports bad lines as the options say.
 class TextLogReader : public LogReader {
@@ -136,6 +138,9 @@ class TextLogReader : public LogReader {
   virtual LineKind parse(std::string_view line, Frame& f) = 0;
   // Prefix of every error message: what a good line looks like.
   virtual const char* expected() const = 0;
+
+  // Names a line read but repaired (counted in stats_.repaired) through on_warning.
+  void warn_repaired(std::string message);
 
   std::string error_;
   LogReadStats stats_;

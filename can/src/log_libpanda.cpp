@@ -60,6 +60,10 @@ class LibpandaReader final : public TextLogReader {
         error_ = "bad Time " + quote(time) + ": " + why;
         return LineKind::bad;
       }
+      if (f.t_ns < 0) {
+        error_ = "bad Time " + quote(time) + ": negative (time counts from 1970)";
+        return LineKind::bad;
+      }
     }
     std::uint64_t bus = 0;
     auto bus_text = field(kBus);
@@ -110,7 +114,11 @@ class LibpandaReader final : public TextLogReader {
                  " hex digits but MessageLength " + std::to_string(len) + " needs " + std::to_string(want);
         return LineKind::bad;
       }
-      ++stats_.repaired;
+      std::string restored(want - hex.size(), '0');
+      restored.append(hex);
+      warn_repaired("Message " + quote(field(kMessage)) + " repaired: " + std::to_string(hex.size()) +
+                    " hex digits for MessageLength " + std::to_string(len) + ", read as " + restored +
+                    " (a spreadsheet dropped its leading zeros)");
     }
     std::size_t pad = want - hex.size();
     for (std::size_t i = 0; i < len; ++i) {
@@ -158,7 +166,7 @@ class LibpandaWriter final : public TextLogWriter {
   void write(const Frame& f) override {
     check_write(f);
     if (f.rtr || f.error) {
-      ++dropped_;
+      ++(f.error ? dropped_error_ : dropped_rtr_);
       return;
     }
     char* p = out_->reserve(kMaxLine);
@@ -178,10 +186,16 @@ class LibpandaWriter final : public TextLogWriter {
     *p++ = '\n';
     out_->commit(p);
   }
-  std::uint64_t dropped() const override { return dropped_; }
+  std::uint64_t dropped() const override { return dropped_rtr_ + dropped_error_; }
+  std::string dropped_reasons() const override {
+    std::string s;
+    if (dropped_rtr_) s = std::to_string(dropped_rtr_) + " RTR frame(s)";
+    if (dropped_error_) s += (s.empty() ? "" : ", ") + std::to_string(dropped_error_) + " error frame(s)";
+    return s;
+  }
 
  private:
-  std::uint64_t dropped_ = 0;
+  std::uint64_t dropped_rtr_ = 0, dropped_error_ = 0;
 };
 
 }  // namespace

@@ -276,3 +276,82 @@ TEST(AscRoundTrip, RandomFramesAreLossless) {
   ASSERT_EQ(r.frames.size(), frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) ASSERT_EQ(r.frames[i], frames[i]) << "frame " << i;
 }
+
+namespace {
+const std::string kAscExpected = "expected an ASC event '<time> <channel> <id>[x] Rx|Tx d <dlc> <bytes>', ";
+}  // namespace
+
+TEST(AscRead, TimeBeyondInt64IsOutOfRange) {
+  // 2261 plus 9e9 s used to overflow the signed nanosecond sum.
+  auto r = read_all(write_file("overflow.asc", "date Fri Dec 31 23:59:59 2261\n"
+                                               "9000000000.0 1 343 Rx d 0\n"
+                                               "   1.0 1 343 Rx d 0\n"),
+                    {}, LogFormat::asc);
+  ASSERT_EQ(r.frames.size(), 1u);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].line, 2u);
+  EXPECT_EQ(r.errors[0].message,
+            kAscExpected + "time out of range: '9000000000.0' from the date falls outside the years 1677-2262");
+  auto rel = read_all(write_file("overflow_rel.asc", "base hex  timestamps relative\n"
+                                                     "9000000000.0 1 343 Rx d 0\n"
+                                                     "9000000000.0 1 343 Rx d 0\n"),
+                      {}, LogFormat::asc);
+  ASSERT_EQ(rel.frames.size(), 1u);
+  ASSERT_EQ(rel.errors.size(), 1u);
+  EXPECT_EQ(rel.errors[0].message,
+            kAscExpected + "time out of range: '9000000000.0' from the event before falls outside the years 1677-2262");
+}
+
+TEST(AscRead, FrameLikeLinesItCannotReadAreNamed) {
+  std::string path = write_file("framelike.asc",
+                                "date Fri Jul 10 06:17:32 2015\n"
+                                "   0.1 CAN1 343 Rx d 8 00 11 22 33 44 55 66 77\n"
+                                "   0.2 1 343 Rz d 1 00\n"
+                                "   0.3 CANFD 1 Rq 123 1 0 1 1 00 0 0 1000 0 0 0 0 0\n"
+                                "   0.4 1 Statistic: D 0 R 0 XD 0 XR 0 E 0 O 0 B 0.00%\n"
+                                "   0.5 1 ErrorFrame\n"
+                                "   0.6 CAN 1 Status:chip status error active\n"
+                                "   0.7 SV: 1 0 1 ::Var = 1\n"
+                                "   0.8 1 343 Rx d 1 01\n");
+  auto r = read_all(path, {}, LogFormat::asc);
+  ASSERT_EQ(r.frames.size(), 1u);
+  EXPECT_EQ(r.frames[0].t_ns, kT0 + 800 * kMs);
+  ASSERT_EQ(r.errors.size(), 3u);
+  EXPECT_EQ(r.errors[0].line, 2u);
+  EXPECT_EQ(r.errors[0].message,
+            kAscExpected + "bad channel 'CAN1': expected a channel number (or CANFD, or a known event)");
+  EXPECT_EQ(r.errors[1].line, 3u);
+  EXPECT_EQ(r.errors[1].message, kAscExpected + "expected Rx or Tx after the id, got 'Rz'");
+  EXPECT_EQ(r.errors[2].line, 4u);
+  EXPECT_EQ(r.errors[2].message, kAscExpected + "expected Rx or Tx after the CAN FD channel, got 'Rq'");
+  // The known events are skipped without a word, and counted.
+  EXPECT_EQ(r.stats.events_skipped, 4u);
+  EXPECT_EQ(r.stats.skipped, 5u);  // and the date line
+  EXPECT_EQ(r.stats.bad_lines, 3u);
+  LogReadOptions strict;
+  strict.strict = true;
+  try {
+    read_all(path, strict, LogFormat::asc);
+    FAIL() << "strict mode accepted a non-numeric channel";
+  } catch (const LogFormatError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ":2: " + kAscExpected + "bad channel 'CAN1': expected a channel number (or CANFD, or a known event)");
+  }
+}
+
+TEST(AscRead, ADateThatDoesNotParseIsABadLine) {
+  // It used to leave every stamp counting from 1970 without a word.
+  auto r = read_all(write_file("baddate.asc", "date Frob 99 2015\n"
+                                              "Begin Triggerblock Fri Jul 10 06:17:32 2015 junk\n"
+                                              "Begin Triggerblock\n"
+                                              "   0.1 1 343 Rx d 0\n"),
+                    {}, LogFormat::asc);
+  ASSERT_EQ(r.frames.size(), 1u);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].line, 1u);
+  EXPECT_EQ(r.errors[0].message, kAscExpected +
+                                     "bad date 'Frob 99 2015' after 'date': expected e.g. 'Fri Jul 10 06:17:32 2015' "
+                                     "(years 1678-2261); the stamps would count from 1970");
+  // The trigger block's date parsed (words after the year are ignored), a bare one keeps it.
+  EXPECT_EQ(r.frames[0].t_ns, kT0 + 100 * kMs);
+}

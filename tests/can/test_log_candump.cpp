@@ -221,12 +221,15 @@ TEST(CandumpWrite, ByteForByteAsCandump) {
   Frame nobus = make_frame(0x1, "");
   EXPECT_EQ(format_candump_line(nobus), "(0000000000.000000) can0 001#");
 
-  // Not a time candump can see, but it still reads back as itself.
+  // Not a time candump can see: written as printf would, but refused on reading (a
+  // negative stamp is a damaged line, and stamps far apart overflow their difference).
   Frame before = make_frame(0x1, "");
   before.t_ns = -1'500'000'000;
   before.bus = "can0";
   EXPECT_EQ(format_candump_line(before), "(-000000001.500000) can0 001#");
-  EXPECT_EQ(parse(format_candump_line(before)), before);
+  EXPECT_EQ(parse_error(format_candump_line(before)),
+            "expected '(seconds.micros) iface ID#DATA', bad timestamp '-000000001.500000': negative (time counts from "
+            "1970)");
 }
 
 TEST(CandumpParse, ByteOrderMarkBeforeTheFirstLine) {
@@ -333,11 +336,11 @@ TEST(CandumpRead, TenMegabyteLineIsReportedAndSkipped) {
 }
 
 TEST(CandumpRead, LongButLegalLinesAcrossBufferRefills) {
-  // 60 kB of trailing extra info is under the line cap and must be read whole, also
-  // where a line straddles the reader's buffer boundary.
+  // 60 kB of trailing blanks and a direction flag is under the line cap and must be read
+  // whole, also where a line straddles the reader's buffer boundary.
   std::string content;
   for (int i = 0; i < 60; ++i)
-    content += "(1.000000) can0 " + std::string(i % 2 ? "7FF" : "001") + "#01 " + std::string(60000, 'x') + "\n";
+    content += "(1.000000) can0 " + std::string(i % 2 ? "7FF" : "001") + "#01" + std::string(60000, ' ') + "R\n";
   auto r = read_all(write_file("long.log", content));
   EXPECT_TRUE(r.errors.empty());
   ASSERT_EQ(r.frames.size(), 60u);
@@ -364,4 +367,29 @@ TEST(CandumpRead, EmptyFileHasNoFrames) {
   LogReadOptions opts;
   opts.format = LogFormat::candump;
   EXPECT_TRUE(read_all(write_file("empty_explicit", ""), opts).frames.empty());
+}
+
+TEST(CandumpParse, OnlyADirectionMayFollowTheData) {
+  // A blank inside the data used to end it: 343#00112233 44556677 read as 4 bytes.
+  EXPECT_EQ(parse_error("(1.000000) can0 343#00112233 44556677"),
+            "expected '(seconds.micros) iface ID#DATA', unexpected '44556677' after the data: only a ' R' or ' T' "
+            "direction may follow");
+  EXPECT_EQ(parse_error("(1.000000) can0 343#0011 Rx"),
+            "expected '(seconds.micros) iface ID#DATA', unexpected 'Rx' after the data: only a ' R' or ' T' direction "
+            "may follow");
+  EXPECT_EQ(parse_error("(1.000000) can0 123#R5 T extra"),
+            "expected '(seconds.micros) iface ID#DATA', unexpected 'T' after the data: only a ' R' or ' T' direction "
+            "may follow");
+  EXPECT_EQ(parse("(1.000000) can0 343#0011 T  ").len, 2);
+  EXPECT_EQ(parse("(1.000000) can0 343#0011   ").len, 2);
+  EXPECT_EQ(parse("(1.000000) can0 123#R R").len, 0);
+}
+
+TEST(CandumpParse, NegativeTimeIsRefused) {
+  EXPECT_EQ(parse_error("(-1.000000) can0 343#00"),
+            "expected '(seconds.micros) iface ID#DATA', bad timestamp '-1.000000': negative (time counts from 1970)");
+  auto r = read_all(write_file("negative.log", "(-0.000001) can0 343#00\n(1.000000) can0 343#01\n"));
+  ASSERT_EQ(r.frames.size(), 1u);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].line, 1u);
 }

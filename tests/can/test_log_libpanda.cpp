@@ -236,3 +236,30 @@ TEST(LibpandaRoundTrip, RandomFramesAreLossless) {
   ASSERT_EQ(r.frames.size(), frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) ASSERT_EQ(r.frames[i], frames[i]) << "frame " << i;
 }
+
+TEST(LibpandaParse, NamesEachRepairedLineAsAWarning) {
+  std::vector<LogError> warnings;
+  LogReadOptions opts;
+  opts.on_warning = [&](const LogError& e) { warnings.push_back(e); };
+  std::string path = write_file("zeros_named.csv", "Time,Bus,MessageID,Message,MessageLength\n1,0,180,0102,2\n1,0,180,5,2\n");
+  auto r = read_all(path, opts, LogFormat::libpanda);
+  ASSERT_EQ(r.frames.size(), 2u);
+  EXPECT_TRUE(r.errors.empty());
+  EXPECT_EQ(r.stats.repaired, 1u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0].source, path);
+  EXPECT_EQ(warnings[0].line, 3u);
+  EXPECT_EQ(warnings[0].message,
+            "Message '5' repaired: 1 hex digits for MessageLength 2, read as 0005 (a spreadsheet dropped its leading zeros)");
+}
+
+TEST(LibpandaParse, NegativeTimeIsABadLine) {
+  auto r = read_all(write_file("negative.csv", "Time,Bus,MessageID,Message,MessageLength\n-1.5,0,180,00,1\n2,0,180,00,1\n"),
+                    {}, LogFormat::libpanda);
+  ASSERT_EQ(r.frames.size(), 1u);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].line, 2u);
+  EXPECT_EQ(r.errors[0].message,
+            "expected 'Time,Bus,MessageID,Message,MessageLength' (e.g. 1580765128.5,0,180,00000000dd057e1c,8), "
+            "bad Time '-1.5': negative (time counts from 1970)");
+}

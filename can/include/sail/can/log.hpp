@@ -1,5 +1,6 @@
 // CAN log formats, read and written as streams in constant memory.
-//   candump  can-utils `candump -L`: "(1436509052.249713) vcan0 343#0011..." (FD "##", RTR)
+//   candump  can-utils `candump -L`: "(1436509052.249713) vcan0 343#0011..." (FD "##", RTR);
+//            after the data only a " R"/" T" direction (candump -x, asc2log) may follow
 //   libpanda libpanda CSV: "Time,Bus,MessageID,Message,MessageLength" (id decimal, hex data)
 //   asc      Vector ASC, classic frames, absolute or relative time
 //   csv      decoded wide CSV (time plus one column per signal; write only, needs a DBC)
@@ -58,7 +59,10 @@ struct LogReadStats {
   std::uint64_t frames = 0;
   std::uint64_t bad_lines = 0;    // skipped in lenient mode
   std::uint64_t skipped = 0;      // comments, headers, blank lines, non-frame events
-  std::uint64_t repaired = 0;     // frames read from a damaged but recoverable line
+  std::uint64_t events_skipped = 0;  // of skipped: stamped events that hold no frame
+                                     // (ASC ErrorFrame, Statistic, Status, SV:, ...)
+  std::uint64_t repaired = 0;     // frames read from a damaged but recoverable line, each
+                                  // passed to LogReadOptions::on_warning
 };
 
 class LogReader {
@@ -83,6 +87,9 @@ struct LogReadOptions {
   bool strict = false;
   std::optional<LogFormat> format;                    // nullopt: detect from content
   std::function<void(const LogError&)> on_error;      // lenient mode: called per bad line
+  // Called per line read but repaired (libpanda: leading zeros a spreadsheet dropped), in
+  // both modes: the frame is returned and counted in LogReadStats::repaired.
+  std::function<void(const LogError&)> on_warning;
   // For formats that carry a bus number (libpanda, asc): bus N is named by this name's
   // prefix and its trailing number plus N ("can0": 0 -> can0, 2 -> can2; "vcan1":
   // 0 -> vcan1).
@@ -105,6 +112,8 @@ class LogWriter {
   virtual void close() { flush(); }
   // Frames that write() accepted but the format cannot carry, so were left out.
   virtual std::uint64_t dropped() const { return 0; }
+  // What dropped() counts, by kind ("3 RTR or error frame(s)"); empty when none.
+  virtual std::string dropped_reasons() const { return {}; }
 };
 
 // Opens `path` ("-" = stdout) for writing, creating or truncating it; throws
