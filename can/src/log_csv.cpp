@@ -75,12 +75,21 @@ class DecodedCsvWriter final : public LogWriter {
 
   void write(const Frame& f) override {
     const CompiledMessage* m = codec_.find(f);
-    if (!m) return;
+    if (!m) {
+      ++not_in_dbc_;
+      return;
+    }
     int col = column_of_[static_cast<std::size_t>(m - codec_.messages().data())];
-    if (col < 0) return;
+    if (col < 0) {
+      ++not_selected_;
+      return;
+    }
     std::size_t n = m->size();
     if (values_.size() < n) values_.resize(n), active_.resize(n), raws_.resize(n);
-    if (codec_.decode(*m, f, values_.data(), active_.data(), raws_.data()) != DecodeStatus::ok) return;
+    if (codec_.decode(*m, f, values_.data(), active_.data(), raws_.data()) != DecodeStatus::ok) {
+      ++undecodable_;
+      return;
+    }
     // One row in a flat buffer: the hot path of `sail-can decode --format csv`.
     if (!options_.fill) {
       std::size_t need = 32 + columns_ + n * max_cell_;
@@ -118,6 +127,19 @@ class DecodedCsvWriter final : public LogWriter {
   }
 
   void flush() override { std::fflush(file_); }
+  std::uint64_t dropped() const override { return not_in_dbc_ + not_selected_ + undecodable_; }
+  std::string dropped_reasons() const override {
+    std::string s;
+    auto add = [&](std::uint64_t n, const char* what) {
+      if (!n) return;
+      if (!s.empty()) s += ", ";
+      s += std::to_string(n) + " " + what;
+    };
+    add(not_in_dbc_, "not in the DBC");
+    add(not_selected_, "not among the selected messages");
+    add(undecodable_, "shorter than its message");
+    return s;
+  }
 
  private:
   // Writes one cell: at most max_cell_ bytes.
@@ -145,6 +167,7 @@ class DecodedCsvWriter final : public LogWriter {
 
   const Codec& codec_;
   DecodedCsvOptions options_;
+  std::uint64_t not_in_dbc_ = 0, not_selected_ = 0, undecodable_ = 0;  // frames dropped() counts
   std::FILE* file_ = nullptr;
   bool owned_ = false;
   std::vector<int> column_of_;

@@ -6,7 +6,11 @@
 #include <cstring>
 #include <filesystem>
 #include <array>
+#include <fstream>
 #include <random>
+#include <string>
+
+#include <unistd.h>
 
 #include "sail/can/codec.hpp"
 #include "sail/can/dbc.hpp"
@@ -400,4 +404,32 @@ TEST(Codec, WithSignalBitsMatchesInsertBits) {
     }
   }
   EXPECT_GT(checked, 1000u);
+}
+
+TEST(DecodedCsv, CountsEachKindOfFrameItLeavesOut) {
+  // Frames of other ids, of messages not selected and too short to decode used to vanish
+  // uncounted (dropped() said 0).
+  const char* dbc = R"(VERSION ""
+BO_ 256 M: 2 X
+ SG_ S : 0|16@1+ (1,0) [0|0] "" X
+BO_ 257 N: 1 X
+ SG_ T : 0|8@1+ (1,0) [0|0] "" X
+)";
+  Codec codec(parse_dbc_text(dbc, "m.dbc"));
+  std::string path = (fs::temp_directory_path() / ("sail_decoded_csv_" + std::to_string(::getpid()) + ".csv")).string();
+  DecodedCsvOptions o;
+  o.messages = {"M"};
+  auto w = make_decoded_csv_writer(path, codec, o);
+  w->write(make_frame(256, "0100"));
+  w->write(make_frame(0x200, "01"));
+  w->write(make_frame(257, "01"));
+  w->write(make_frame(257, "02"));
+  w->write(make_frame(256, "01"));
+  w->close();
+  EXPECT_EQ(w->dropped(), 4u);
+  EXPECT_EQ(w->dropped_reasons(), "1 not in the DBC, 2 not among the selected messages, 1 shorter than its message");
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "t,M.S\n0.000000,1\n");
+  fs::remove(path);
 }
