@@ -526,6 +526,9 @@ class Parser {
     } else if (kw == "SG_MUL_VAL_") {
       mux_values(start);
     } else if (kStatementsWithSemicolon(kw)) {
+      // Standard statements the database does not model: read past, named (not a warning:
+      // the file is well-formed, so --strict reads past them too).
+      if (opts_.on_skipped) opts_.on_skipped(Diagnostic{start, kw + " statement skipped (not supported)"}, kw);
       skip_statement();
     } else {
       warn("unknown keyword '" + kw + "' skipped to the end of its line", start);

@@ -55,7 +55,7 @@ TEST(DbcCorpus, EveryFileParsesOrFailsClearly) {
 TEST(DbcCorpus, OpendbcImportsResolve) {
   fs::path p = fs::path(SAIL_SHARED_DIR) / "data/dbc/opendbc/toyota_nodsu_pt.dbc";
   if (!fs::exists(p)) GTEST_SKIP() << p << " is absent";
-  Database db = parse_dbc_file(p.string(), DbcParseOptions{.strict = true, .resolve_imports = true, .on_warning = {}});
+  Database db = parse_dbc_file(p.string(), DbcParseOptions{.strict = true, .resolve_imports = true, .on_warning = {}, .on_skipped = {}});
   ASSERT_EQ(db.files.size(), 3u);
   const Message* acc = db.find(835, false);
   ASSERT_NE(acc, nullptr);

@@ -16,7 +16,7 @@ using namespace sail::can;
 namespace {
 std::string error_of(const std::string& text, bool strict = false) {
   try {
-    parse_dbc_text(text, "in.dbc", DbcParseOptions{.strict = strict, .resolve_imports = true, .on_warning = {}});
+    parse_dbc_text(text, "in.dbc", DbcParseOptions{.strict = strict, .resolve_imports = true, .on_warning = {}, .on_skipped = {}});
   } catch (const DbcError& e) {
     return e.what();
   }
@@ -47,7 +47,8 @@ TEST(DbcErrors, StrictRefusesWhatLenientSkips) {
   std::string text = "BO_ 12 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\nFOO_ bar baz\nVAL_ 13 B 1 \"x\";\n";
   std::vector<std::string> warnings;
   Database db = parse_dbc_text(text, "in.dbc", DbcParseOptions{.strict = false, .resolve_imports = true,
-                                                               .on_warning = [&](const Diagnostic& d) { warnings.push_back(d.str()); }});
+                                                               .on_warning = [&](const Diagnostic& d) { warnings.push_back(d.str()); },
+                                                               .on_skipped = {}});
   ASSERT_EQ(warnings.size(), 2u);
   EXPECT_EQ(warnings[0], "in.dbc:3:1: unknown keyword 'FOO_' skipped to the end of its line");
   EXPECT_EQ(warnings[1], "in.dbc:4:1: VAL_ names unknown signal 13 B");
@@ -258,4 +259,24 @@ TEST(DbcErrors, LongListsAreReadWhole) {
   for (int i = 0; i < 40; ++i) dup += " SG_ D" + std::to_string(i) + " : 0|8@1+ (1,0) [0|0] \"\" X\n";
   EXPECT_EQ(error_of(dup + " SG_ D3 : 0|8@1+ (1,0) [0|0] \"\" X\n", true),
             "in.dbc:42:2: duplicate signal D3 in message D; the later definition is ignored (strict mode)");
+}
+
+TEST(DbcErrors, UnsupportedStandardStatementsAreNamedNotFailed) {
+  // SIG_GROUP_, EV_ and the like were read past with no word; they are now passed to
+  // on_skipped with their place and keyword, in both modes, and are not warnings.
+  const std::string text =
+      "BO_ 12 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\n"
+      "SIG_GROUP_ 12 G 1 : A;\n"
+      "EV_ V: 0 [0|1] \"\" 0 1 DUMMY_NODE_VECTOR0 X;\n";
+  for (bool strict : {false, true}) {
+    std::vector<std::string> seen;
+    DbcParseOptions o;
+    o.strict = strict;
+    o.on_skipped = [&](const Diagnostic& d, std::string_view kw) { seen.push_back(d.str() + " [" + std::string(kw) + "]"); };
+    Database db = parse_dbc_text(text, "in.dbc", o);
+    EXPECT_TRUE(db.warnings.empty());
+    ASSERT_EQ(seen.size(), 2u) << strict;
+    EXPECT_EQ(seen[0], "in.dbc:3:1: SIG_GROUP_ statement skipped (not supported) [SIG_GROUP_]");
+    EXPECT_EQ(seen[1], "in.dbc:4:1: EV_ statement skipped (not supported) [EV_]");
+  }
 }

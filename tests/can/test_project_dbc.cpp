@@ -16,7 +16,7 @@ using namespace sail::can;
 namespace {
 Database project_dbc() {
   return parse_dbc_file(std::string(SAIL_SOURCE_DIR) + "/dbc/toyota_rav4_tss2.dbc",
-                        DbcParseOptions{.strict = true, .resolve_imports = true, .on_warning = {}});
+                        DbcParseOptions{.strict = true, .resolve_imports = true, .on_warning = {}, .on_skipped = {}});
 }
 }  // namespace
 

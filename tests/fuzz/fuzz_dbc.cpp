@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (bool strict : {false, true}) {
     Database db;
     try {
-      db = parse_dbc_text(text, "fuzz.dbc", DbcParseOptions{.strict = strict, .resolve_imports = false, .on_warning = {}});
+      db = parse_dbc_text(text, "fuzz.dbc", DbcParseOptions{.strict = strict, .resolve_imports = false, .on_warning = {}, .on_skipped = {}});
     } catch (const DbcError& e) {
       if (std::string(e.what()).rfind("fuzz.dbc:", 0) != 0) __builtin_trap();  // errors name the place
       continue;

@@ -128,6 +128,9 @@ struct DbcParseOptions {
   // Resolve opendbc's `CM_ "IMPORT file.dbc";` relative to the including file.
   bool resolve_imports = true;
   std::function<void(const Diagnostic&)> on_warning;
+  // Called per standard statement the database does not model (EV_, SIG_GROUP_,
+  // SGTYPE_, BA_DEF_REL_, ...: read past in both modes), with its keyword.
+  std::function<void(const Diagnostic&, std::string_view keyword)> on_skipped;
 };
 
 // Parses a DBC file; throws DbcError naming file:line:column and what was expected, or
