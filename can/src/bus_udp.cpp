@@ -307,22 +307,36 @@ class UdpBus final : public Bus {
 
   // Sequence numbers are per sender. A step back of more than half the range is taken
   // as a restarted or reordered sender rather than 200-odd losses.
+  // At most kMaxSenders are followed, so a flood of source addresses costs a bounded scan
+  // per datagram and bounded memory; the least recently heard one makes room, counted.
   void count_gap(const sockaddr_in& from, std::uint8_t seq) {
+    ++heard_;
+    Sender* oldest = nullptr;
     for (auto& s : senders_) {
       if (same_endpoint(s.addr, from)) {
         auto gap = static_cast<std::uint8_t>(seq - s.last - 1);
         if (gap < 128) stats_.dropped += gap;
         s.last = seq;
+        s.heard = heard_;
         return;
       }
+      if (!oldest || s.heard < oldest->heard) oldest = &s;
     }
-    senders_.push_back(Sender{from, seq});
+    if (senders_.size() < kMaxSenders) {
+      senders_.push_back(Sender{from, seq, heard_});
+      return;
+    }
+    *oldest = Sender{from, seq, heard_};
+    ++stats_.senders_evicted;
   }
 
+  static constexpr std::size_t kMaxSenders = 64;
   struct Sender {
     sockaddr_in addr;
     std::uint8_t last;
+    std::uint64_t heard;  // heard_ at its latest datagram
   };
+  std::uint64_t heard_ = 0;  // datagrams counted into senders_, under mu_
 
   Clock& clock_;
   const std::string name_;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -469,4 +470,28 @@ TEST(UdpBus, ErrorsAreClear) {
   }
   EXPECT_THROW(open_bus("udp://127.0.0.1:0?name=a_name_longer_than_15"), std::invalid_argument);
   EXPECT_THROW(open_bus("udp://[::1]:0"), std::invalid_argument);
+}
+
+TEST(UdpBus, FollowsAtMost64SendersAndCountsEvictions) {
+  // Every source address used to add a tracking entry forever (and a scan per datagram).
+  auto a = open_bus("udp://127.0.0.1:0");
+  Frame f = make_frame(0x10, "00");
+  std::vector<std::unique_ptr<RawSender>> senders;
+  for (int i = 0; i < 70; ++i) {
+    senders.push_back(std::make_unique<RawSender>());
+    senders.back()->send_to(port_of(*a), encode1(f, 0));
+    ASSERT_TRUE(receive_soon(*a)) << i;
+  }
+  EXPECT_EQ(a->stats().senders_evicted, 6u);  // senders 0-5, the least recently heard
+  EXPECT_EQ(a->stats().dropped, 0u);
+  // The first sender was forgotten: its next datagram starts afresh, no gap counted.
+  senders[0]->send_to(port_of(*a), encode1(f, 9));
+  ASSERT_TRUE(receive_soon(*a));
+  EXPECT_EQ(a->stats().dropped, 0u);
+  EXPECT_EQ(a->stats().senders_evicted, 7u);  // it took sender 6's place
+  // A sender still followed: its gap counts.
+  senders[69]->send_to(port_of(*a), encode1(f, 3));
+  ASSERT_TRUE(receive_soon(*a));
+  EXPECT_EQ(a->stats().dropped, 2u);
+  EXPECT_EQ(a->stats().senders_evicted, 7u);
 }

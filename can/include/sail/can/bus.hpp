@@ -55,6 +55,9 @@ struct BusStats {
   // Received on a real clock but stamped by the bus's clock at receive, as the kernel gave
   // no time stamp: socketcan: under qemu-user, which does not translate SO_TIMESTAMPNS.
   std::uint64_t user_stamped = 0;
+  // udp: senders whose sequence tracking was given up to make room for a new one (the
+  // bus follows at most 64 source addresses, forgetting the least recently heard).
+  std::uint64_t senders_evicted = 0;
 };
 
 class Bus {
