@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "sail/can/codec.hpp"
 #include "sail/can/integrity.hpp"
@@ -12,7 +15,8 @@
 namespace sail::can_tool {
 
 int run_check(const CheckArgs& a) {
-  Codec codec(load_dbc(a.dbc, a.strict));
+  DbcLoad dbc_load;
+  Codec codec(load_dbc(a.dbc, a.strict, &dbc_load));
   MessageMonitor::Options mo;
   mo.default_checksum = a.checksum == "none" ? "" : a.checksum;
   if (!mo.default_checksum.empty() && !ChecksumRegistry::builtin().find(mo.default_checksum))
@@ -20,29 +24,37 @@ int run_check(const CheckArgs& a) {
   MessageMonitor monitor(codec, mo);
   auto reader = open_log_reader(a.log, read_options(a.strict, a.input_format));
   struct Timing {
-    std::int64_t prev = 0;
+    std::optional<std::int64_t> prev;  // a frame stamped 0.0 (relative ASC logs) is a frame too
     double sum = 0, sum2 = 0, max_dev = 0;
     std::uint64_t n = 0;
   };
   std::map<std::size_t, Timing> timing;
   std::map<std::pair<std::uint32_t, bool>, std::uint64_t> unknown;
-  std::int64_t first = 0, last = 0;
-  bool any_bad = false;
+  std::optional<std::int64_t> first;
+  std::int64_t last = 0;
+  std::uint64_t frames = 0, known = 0, faulty = 0;
   Progress progress("checked");
+  // Differences in double: stamps from outside may be far apart, and int64 subtraction of
+  // two of them can overflow.
+  auto seconds_between = [](std::int64_t from, std::int64_t to) {
+    return (static_cast<double>(to) - static_cast<double>(from)) * 1e-9;
+  };
   while (auto f = reader->next()) {
     progress.tick();
-    if (first == 0) first = f->t_ns;
+    ++frames;
+    if (!first) first = f->t_ns;
     last = f->t_ns;
     FrameVerdict v = monitor.on_frame(*f);
     if (v == FrameVerdict::unknown_message) {
       ++unknown[{f->id, f->extended}];
       continue;
     }
-    if (v != FrameVerdict::ok) any_bad = true;
+    ++known;
+    if (v != FrameVerdict::ok) ++faulty;
     auto idx = static_cast<std::size_t>(codec.find(*f) - codec.messages().data());
     auto& t = timing[idx];
     if (t.prev) {
-      double dt = static_cast<double>(f->t_ns - t.prev) * 1e-9;
+      double dt = seconds_between(*t.prev, f->t_ns);
       t.sum += dt;
       t.sum2 += dt * dt;
       ++t.n;
@@ -50,7 +62,7 @@ int run_check(const CheckArgs& a) {
     t.prev = f->t_ns;
   }
   report_read_stats(*reader, a.log);
-  double span = static_cast<double>(last - first) * 1e-9;
+  double span = first ? seconds_between(*first, last) : 0;
   std::printf("%-28s %8s %9s %9s %9s %9s %6s %6s %6s %6s\n", "message", "count", "rate_hz", "period_ms",
               "dbc_ms", "jitter_ms", "len", "cksum", "counter", "cksum?");
   for (const auto& [idx, t] : timing) {
@@ -70,7 +82,26 @@ int run_check(const CheckArgs& a) {
     std::printf("%-28s %8llu   (not in the DBC)\n",
                 ((key.second ? "0x" : "0x") + [&] { char b[16]; std::snprintf(b, sizeof b, key.second ? "%08X" : "%03X", key.first); return std::string(b); }()).c_str(),
                 static_cast<unsigned long long>(n));
-  return any_bad || reader->stats().bad_lines ? 1 : 0;
+  const LogReadStats& rs = reader->stats();
+  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::printf("frames: %llu read, %llu of DBC messages, %llu of ids not in the DBC, %llu faulty\n", u(frames),
+              u(known), u(frames - known), u(faulty));
+  std::printf("lines: %llu read, %llu bad, %llu repaired, %llu non-frame events skipped, %llu other skipped\n",
+              u(rs.lines), u(rs.bad_lines), u(rs.repaired), u(rs.events_skipped), u(rs.skipped - rs.events_skipped));
+  std::printf("dbc: %llu warning(s), %llu unsupported statement(s) skipped\n", u(dbc_load.warnings),
+              u(dbc_load.skipped_statements));
+  // Each reason the log cannot be called good, on its own line.
+  std::vector<std::string> failures;
+  if (frames == 0) failures.push_back("no frames in the log: nothing was checked");
+  else if (known == 0) failures.push_back("no frame of a message in the DBC: nothing was checked");
+  if (faulty) failures.push_back(std::to_string(faulty) + " faulty frame(s) (length, checksum or counter)");
+  if (rs.bad_lines) failures.push_back(std::to_string(rs.bad_lines) + " bad line(s) skipped");
+  if (rs.repaired) failures.push_back(std::to_string(rs.repaired) + " repaired line(s)");
+  if (rs.events_skipped)
+    failures.push_back(std::to_string(rs.events_skipped) + " non-frame event(s) skipped (error frames, statistics, status)");
+  if (dbc_load.warnings) failures.push_back(std::to_string(dbc_load.warnings) + " DBC warning(s)");
+  for (const auto& why : failures) std::fprintf(stderr, "sail-can: check failed: %s\n", why.c_str());
+  return failures.empty() ? 0 : 1;
 }
 
 }  // namespace sail::can_tool

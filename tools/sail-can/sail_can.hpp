@@ -38,7 +38,13 @@ class Progress {
   std::uint64_t n_ = 0;
 };
 
-Database load_dbc(const std::string& path, bool strict);
+// What loading a DBC reported: warnings (lenient mode's skipped errors) and the standard
+// statements the parser does not model (SIG_GROUP_, EV_, ...), skipped with a note.
+struct DbcLoad {
+  std::uint64_t warnings = 0;
+  std::uint64_t skipped_statements = 0;
+};
+Database load_dbc(const std::string& path, bool strict, DbcLoad* report = nullptr);
 LogReadOptions read_options(bool strict, const std::string& format);
 void report_read_stats(const LogReader& r, const std::string& path);
 
@@ -66,6 +72,9 @@ struct CheckArgs {
   bool strict = false;
 };
 int run_check(const CheckArgs& a);
+
+// The longest --duration (seconds, 100 years): its nanoseconds must fit an int64 clock.
+inline constexpr double kMaxDurationS = 3'155'760'000.0;
 
 // ---- record -------------------------------------------------------------------------
 struct RecordArgs {
