@@ -6,6 +6,8 @@
 #include <map>
 #include <random>
 #include <set>
+#include <stdexcept>
+#include <string>
 
 #include "sail/can/bus.hpp"
 #include "sail/can/clock.hpp"
@@ -17,7 +19,26 @@
 
 namespace sail::can_tool {
 
+namespace {
+
+// A cycle below 1 us would schedule faster than the nanosecond clock can step (0, NaN
+// and negative never advance it: gen would loop forever); above a day the nanosecond
+// period no longer fits the schedule's int64 arithmetic safely.
+constexpr double kMinCycleMs = 1e-3, kMaxCycleMs = 86'400'000.0;
+
+bool cycle_in_range(double ms) { return std::isfinite(ms) && ms >= kMinCycleMs && ms <= kMaxCycleMs; }
+
+std::string cycle_range_text() { return "expected 0.001 (1 us) to 86400000 (1 day) ms"; }
+
+}  // namespace
+
 int run_gen(const GenArgs& a) {
+  if (!cycle_in_range(a.default_cycle_ms))
+    throw UsageError("--default-cycle-ms: " + format_number(a.default_cycle_ms) + " is out of range: " +
+                     cycle_range_text());
+  if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > kMaxDurationS)
+    throw UsageError("--duration: " + format_number(a.duration) + " is out of range: expected 0 to " +
+                     format_number(kMaxDurationS) + " s");
   Codec codec(load_dbc(a.dbc, a.strict));
   std::string scheme = a.checksum == "none" ? "" : a.checksum;
   if (!scheme.empty() && !ChecksumRegistry::builtin().find(scheme))
@@ -66,6 +87,9 @@ int run_gen(const GenArgs& a) {
   for (const auto& m : codec.messages()) {
     if (!only.empty() && !only.count(m.message->name)) continue;
     double cycle_ms = m.message->cycle_time_s ? *m.message->cycle_time_s * 1e3 : a.default_cycle_ms;
+    if (!cycle_in_range(cycle_ms))
+      throw std::runtime_error(a.dbc + ": message " + m.message->name + ": GenMsgCycleTime " +
+                               format_number(cycle_ms) + " ms is out of range: " + cycle_range_text());
     plan.push_back({&m, static_cast<std::int64_t>(cycle_ms * 1e6), start, 0});
   }
   if (plan.empty()) throw UsageError("no messages to generate");
