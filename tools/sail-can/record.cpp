@@ -1,8 +1,11 @@
 // sail-can record: a bus to a log until Ctrl-C, a count or a duration.
+#include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "sail/can/bus.hpp"
 #include "sail/can/clock.hpp"
+#include "sail/can/codec.hpp"
 #include "sail/cli/signals.hpp"
 
 #include "sail_can.hpp"
@@ -14,6 +17,9 @@ int run_record(const RecordArgs& a) {
   if (!a.format.empty()) format = parse_log_format(a.format);
   else if (auto f = format_from_extension(a.output); f && a.output != "-") format = *f;
   if (format == LogFormat::csv) throw UsageError("record writes raw logs (candump, libpanda, asc); decode them afterwards");
+  if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > kMaxDurationS)
+    throw UsageError("--duration: " + format_number(a.duration) + " is out of range: expected 0 to " +
+                     format_number(kMaxDurationS) + " s");
   std::vector<IdFilter> filters;
   for (const auto& f : a.filters) filters.push_back(parse_filter(f));
   BusOptions bo;
@@ -43,7 +49,14 @@ int run_record(const RecordArgs& a) {
     }
   }
   writer->close();
-  std::fprintf(stderr, "sail-can: recorded %llu frames from %s\n", static_cast<unsigned long long>(n), a.bus.c_str());
+  // What did not reach the log, so a clean-looking count does not hide losses.
+  const BusStats st = bus->stats();
+  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::fprintf(stderr, "sail-can: recorded %llu frames from %s\n", u(n), a.bus.c_str());
+  std::fprintf(stderr,
+               "sail-can: %llu frame(s) lost in transport (sequence gaps), %llu malformed datagram(s), "
+               "%llu frame(s) left out that %s cannot hold\n",
+               u(st.dropped), u(st.malformed), u(writer->dropped()), std::string(to_string(format)).c_str());
   return 0;
 }
 
