@@ -32,10 +32,16 @@ int run_convert(const ConvertArgs& a) {
   }
   writer->close();
   report_read_stats(*reader, a.in);
-  if (writer->dropped())
-    std::fprintf(stderr, "sail-can: %llu frame(s) could not be written in %s format\n",
-                 static_cast<unsigned long long>(writer->dropped()), std::string(to_string(to)).c_str());
-  std::fprintf(stderr, "sail-can: converted %llu frames\n", static_cast<unsigned long long>(n));
+  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  const std::uint64_t dropped = writer->dropped();
+  if (dropped) {
+    std::string why = writer->dropped_reasons();
+    std::fprintf(stderr, "sail-can: %llu frame(s) could not be written in %s format%s%s\n", u(dropped),
+                 std::string(to_string(to)).c_str(), why.empty() ? "" : ": ", why.c_str());
+    std::fprintf(stderr, "sail-can: converted %llu of %llu frames (%llu left out)\n", u(n - dropped), u(n), u(dropped));
+  } else {
+    std::fprintf(stderr, "sail-can: converted %llu frames\n", u(n));
+  }
   return 0;
 }
 
