@@ -76,11 +76,17 @@ class AscReader final : public TextLogReader {
     return LineKind::bad;
   }
 
+  // Markers every measurement has ("Start of measurement", logging triggers): nothing
+  // to check, so skipped like a header.
+  static bool marker_word(std::string_view w) {
+    for (const char* k : {"Start", "Stop", "Log", "Marker"})
+      if (iequals(w, k)) return true;
+    return false;
+  }
   // Events with a stamp that hold no frame, by their first word after the time
-  // ("Start of measurement", "CAN 1 Status:...", "SV: ...", other buses' records).
+  // ("CAN 1 Status:...", "SV: ...", other buses' records): counted as events.
   static bool known_event_word(std::string_view w) {
-    for (const char* k : {"Start", "CAN", "SV:", "EV:", "Log", "TFS:", "Marker", "LIN", "Li", "FR", "ETH", "MOST",
-                          "J1939TP", "Stop"})
+    for (const char* k : {"CAN", "SV:", "EV:", "TFS:", "LIN", "Li", "FR", "ETH", "MOST", "J1939TP"})
       if (iequals(w, k)) return true;
     return false;
   }
@@ -149,6 +155,7 @@ class AscReader final : public TextLogReader {
     if (iequals(channel, "CANFD")) return parse_fd(tok, f);
     std::uint64_t ch = 0;
     if (!parse_uint(channel, ch)) {
+      if (marker_word(channel)) return LineKind::skip;
       if (known_event_word(channel)) return LineKind::event;
       error_ = "bad channel " + quote(channel) + ": expected a channel number (or CANFD, or a known event)";
       return LineKind::bad;

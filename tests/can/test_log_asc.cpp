@@ -312,6 +312,7 @@ TEST(AscRead, FrameLikeLinesItCannotReadAreNamed) {
                                 "   0.5 1 ErrorFrame\n"
                                 "   0.6 CAN 1 Status:chip status error active\n"
                                 "   0.7 SV: 1 0 1 ::Var = 1\n"
+                                "   0.75 Start of measurement\n"
                                 "   0.8 1 343 Rx d 1 01\n");
   auto r = read_all(path, {}, LogFormat::asc);
   ASSERT_EQ(r.frames.size(), 1u);
@@ -324,9 +325,10 @@ TEST(AscRead, FrameLikeLinesItCannotReadAreNamed) {
   EXPECT_EQ(r.errors[1].message, kAscExpected + "expected Rx or Tx after the id, got 'Rz'");
   EXPECT_EQ(r.errors[2].line, 4u);
   EXPECT_EQ(r.errors[2].message, kAscExpected + "expected Rx or Tx after the CAN FD channel, got 'Rq'");
-  // The known events are skipped without a word, and counted.
+  // The known events are skipped without a word, and counted; the measurement's start
+  // marker is skipped like a header.
   EXPECT_EQ(r.stats.events_skipped, 4u);
-  EXPECT_EQ(r.stats.skipped, 5u);  // and the date line
+  EXPECT_EQ(r.stats.skipped, 6u);  // and the date line and the marker
   EXPECT_EQ(r.stats.bad_lines, 3u);
   LogReadOptions strict;
   strict.strict = true;

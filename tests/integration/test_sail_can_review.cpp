@@ -10,6 +10,7 @@
 #include <chrono>
 #include <fstream>
 #include <future>
+#include <string>
 #include <thread>
 
 #include "test_support.hpp"
@@ -191,15 +192,20 @@ TEST(SailCanReview, RecordReportsMalformedDatagramsAndTransportLosses) {
   auto recorder = std::async(std::launch::async, [&] {
     return sail_can("record --bus " + uri + " --duration 1.5 -o " + (d / "r.log"));
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  // Junk until the recorder ends: datagrams before it binds are lost, so how many it
+  // saw is read from its report, which must hold at least one.
   const unsigned char junk[] = {0xFF, 0x00, 0x01};
-  for (int i = 0; i < 2; ++i)
+  while (recorder.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready)
     ::sendto(sock, junk, sizeof junk, 0, reinterpret_cast<sockaddr*>(&rec), sizeof rec);
   RunResult r = recorder.get();
   ::close(sock);
   EXPECT_EQ(r.status, 0) << r.err;
+  const std::string lost = "sail-can: 0 frame(s) lost in transport (sequence gaps), ";
+  auto at = r.err.find(lost);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const unsigned long malformed = std::stoul(r.err.substr(at + lost.size()));
+  EXPECT_GE(malformed, 1u) << r.err;
   EXPECT_EQ(r.err, "sail-can: recorded 0 frames from udp://127.0.0.1:" + std::to_string(ntohs(rec.sin_port)) +
-                       "?peer=127.0.0.1:" + std::to_string(peer_port) + "\n"
-                       "sail-can: 0 frame(s) lost in transport (sequence gaps), 2 malformed datagram(s), "
-                       "0 frame(s) left out that candump cannot hold\n");
+                       "?peer=127.0.0.1:" + std::to_string(peer_port) + "\n" + lost + std::to_string(malformed) +
+                       " malformed datagram(s), 0 frame(s) left out that candump cannot hold\n");
 }

@@ -15,9 +15,12 @@
 //            LogReadOptions::default_bus: "can<N>"); writing takes the decimal number
 //            that ends the bus name ("can1" -> 1, "vcan3" -> 3) and 0 for names without.
 //            A payload of decimal digits only that is shorter than MessageLength lost its
-//            leading zeros to a spreadsheet; they are restored and counted as repaired.
+//            leading zeros to a spreadsheet; they are restored, counted as repaired and
+//            named through LogReadOptions::on_warning.
 //   asc      classic and CAN FD frames, time to the microsecond; error frames are written
-//            as "ErrorFrame" events and skipped on reading. Channel N reads as bus N-1
+//            as "ErrorFrame" events and skipped on reading, counted with the other
+//            non-frame events (Statistic, Status, SV:) in LogReadStats::events_skipped;
+//            a line that looks like a frame but cannot be read is a bad line. Channel N reads as bus N-1
 //            ("can0" is channel 1). Dates are written and read as UTC; offsets count
 //            from the "Begin Triggerblock" date when it has one, else from the "date"
 //            line (python-can stamps "date" with the time of writing).
