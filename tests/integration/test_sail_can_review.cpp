@@ -70,6 +70,15 @@ TEST(SailCanReview, GenNamesTheDbcMessageWhoseCycleIsOutOfRange) {
   EXPECT_EQ(dur.err, "sail-can: --duration: 1e+300 is out of range: expected 0 to 3155760000 s\n");
 }
 
+namespace {
+// The three count lines check prints on stderr.
+std::string counts(const std::string& log, const std::string& dbc, const std::string& frames, const std::string& lines,
+                   const std::string& dbc_counts = "0 warning(s), 0 unsupported statement(s) skipped") {
+  return "sail-can: " + log + ": frames: " + frames + "\nsail-can: " + log + ": lines: " + lines + "\nsail-can: " + dbc +
+         ": " + dbc_counts + "\n";
+}
+}  // namespace
+
 TEST(SailCanReview, CheckPassesACleanLogStampedFromZeroAndPrintsTheCounts) {
   TempDir d;
   std::string dbc = write(d / "m.dbc", small_dbc());
@@ -78,26 +87,28 @@ TEST(SailCanReview, CheckPassesACleanLogStampedFromZeroAndPrintsTheCounts) {
                           "(0.000000) can0 100#0100\n(0.010000) can0 100#0200\n(0.020000) can0 100#0300\n");
   RunResult r = sail_can("check --dbc " + dbc + " " + log);
   EXPECT_EQ(r.status, 0) << r.out << r.err;
-  EXPECT_EQ(r.err, "");
-  EXPECT_NE(r.out.find("\nM                                   3    150.00    10.000        10     0.000"),
-            std::string::npos)
-      << r.out;
-  EXPECT_NE(r.out.find("\nframes: 3 read, 3 of DBC messages, 0 of ids not in the DBC, 0 faulty\n"
-                       "lines: 3 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped\n"
-                       "dbc: 0 warning(s), 0 unsupported statement(s) skipped\n"),
-            std::string::npos)
-      << r.out;
+  EXPECT_EQ(r.err, counts(log, dbc, "3 read, 3 of DBC messages, 0 of ids not in the DBC, 0 faulty",
+                          "3 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped"));
+  // stdout stays the table alone.
+  EXPECT_EQ(r.out.substr(r.out.find('\n') + 1),
+            "M                                   3    150.00    10.000        10     0.000      0      0      0      -\n");
 }
 
 TEST(SailCanReview, CheckFailsOnALogWithNothingToJudge) {
   TempDir d;
   std::string dbc = write(d / "m.dbc", small_dbc());
-  RunResult empty = sail_can("check --dbc " + dbc + " " + write(d / "e.log", ""));
+  std::string e = write(d / "e.log", "");
+  RunResult empty = sail_can("check --dbc " + dbc + " " + e);
   EXPECT_EQ(empty.status, 1);
-  EXPECT_EQ(empty.err, "sail-can: check failed: no frames in the log: nothing was checked\n");
-  RunResult other = sail_can("check --dbc " + dbc + " " + write(d / "o.log", "(1.000000) can0 200#01\n"));
+  EXPECT_EQ(empty.err, counts(e, dbc, "0 read, 0 of DBC messages, 0 of ids not in the DBC, 0 faulty",
+                              "0 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped") +
+                           "sail-can: check failed: no frames in the log: nothing was checked\n");
+  std::string o = write(d / "o.log", "(1.000000) can0 200#01\n");
+  RunResult other = sail_can("check --dbc " + dbc + " " + o);
   EXPECT_EQ(other.status, 1);
-  EXPECT_EQ(other.err, "sail-can: check failed: no frame of a message in the DBC: nothing was checked\n");
+  EXPECT_EQ(other.err, counts(o, dbc, "1 read, 0 of DBC messages, 1 of ids not in the DBC, 0 faulty",
+                              "1 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped") +
+                           "sail-can: check failed: no frame of a message in the DBC: nothing was checked\n");
   EXPECT_NE(other.out.find("0x200                               1   (not in the DBC)"), std::string::npos) << other.out;
 }
 
@@ -107,28 +118,32 @@ TEST(SailCanReview, CheckFailsOnDbcWarningsAndBadRepairedOrSkippedLines) {
   std::string warned = write(d / "w.dbc", small_dbc("10", "BO_ 257 N: 1 A\n SG_ X : 0|8@1+ (1,0) [0|0] \"\" A\n"
                                                           " SG_ X : 0|8@1+ (1,0) [0|0] \"\" A\n"));
   std::string log = write(d / "g.log", "(1.000000) can0 100#0100\n(1.010000) can0 100#0200\n");
+  const std::string clean_frames = "2 read, 2 of DBC messages, 0 of ids not in the DBC, 0 faulty";
   RunResult w = sail_can("check --dbc " + warned + " " + log);
   EXPECT_EQ(w.status, 1);
-  EXPECT_EQ(w.err, "sail-can: warning: " + warned + ":9:2: duplicate signal X in message N; the later definition is ignored\n"
-                   "sail-can: check failed: 1 DBC warning(s)\n");
+  EXPECT_EQ(w.err, "sail-can: warning: " + warned + ":9:2: duplicate signal X in message N; the later definition is ignored\n" +
+                       counts(log, warned, clean_frames, "2 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped",
+                              "1 warning(s), 0 unsupported statement(s) skipped") +
+                       "sail-can: check failed: 1 DBC warning(s)\n");
 
   std::string dbc = write(d / "m.dbc", small_dbc());
   std::string bad = write(d / "b.log", "(1.000000) can0 100#0100\n(1.010000) can0 100#0200 junk\n");
   RunResult b = sail_can("check --dbc " + dbc + " " + bad);
   EXPECT_EQ(b.status, 1);
   EXPECT_EQ(b.err, "sail-can: " + bad + ":2: expected '(seconds.micros) iface ID#DATA', unexpected 'junk' after the "
-                   "data: only a ' R' or ' T' direction may follow (line skipped)\n"
-                   "sail-can: " + bad + ": 1 frames read, 1 bad line(s) skipped, 0 repaired, 0 non-frame event(s) skipped\n"
-                   "sail-can: check failed: 1 bad line(s) skipped\n");
+                   "data: only a ' R' or ' T' direction may follow (line skipped)\n" +
+                       counts(bad, dbc, "1 read, 1 of DBC messages, 0 of ids not in the DBC, 0 faulty",
+                              "2 read, 1 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped") +
+                       "sail-can: check failed: 1 bad line(s) skipped\n");
 
   // A payload a spreadsheet took for a number: read, but named and failing.
   std::string panda = write(d / "p.csv", "Time,Bus,MessageID,Message,MessageLength\n1.0,0,256,0100,2\n1.01,0,256,200,2\n");
   RunResult p = sail_can("check --dbc " + dbc + " " + panda);
   EXPECT_EQ(p.status, 1);
   EXPECT_EQ(p.err, "sail-can: warning: " + panda + ":3: Message '200' repaired: 3 hex digits for MessageLength 2, "
-                   "read as 0200 (a spreadsheet dropped its leading zeros)\n"
-                   "sail-can: " + panda + ": 2 frames read, 0 bad line(s) skipped, 1 repaired, 0 non-frame event(s) skipped\n"
-                   "sail-can: check failed: 1 repaired line(s)\n");
+                   "read as 0200 (a spreadsheet dropped its leading zeros)\n" +
+                       counts(panda, dbc, clean_frames, "3 read, 0 bad, 1 repaired, 0 non-frame events skipped, 1 other skipped") +
+                       "sail-can: check failed: 1 repaired line(s)\n");
 
   std::string asc = write(d / "a.asc", "date Fri Jul 10 06:17:32 2015\nbase hex  timestamps absolute\n"
                                        "   0.000000 1  100             Rx   d 2 01 00\n"
@@ -136,23 +151,25 @@ TEST(SailCanReview, CheckFailsOnDbcWarningsAndBadRepairedOrSkippedLines) {
                                        "   0.010000 1  100             Rx   d 2 02 00\n");
   RunResult a = sail_can("check --dbc " + dbc + " " + asc);
   EXPECT_EQ(a.status, 1);
-  EXPECT_EQ(a.err, "sail-can: " + asc + ": 2 frames read, 0 bad line(s) skipped, 0 repaired, 1 non-frame event(s) skipped\n"
-                   "sail-can: check failed: 1 non-frame event(s) skipped (error frames, statistics, status)\n");
-  EXPECT_NE(a.out.find("lines: 5 read, 0 bad, 0 repaired, 1 non-frame events skipped, 2 other skipped\n"), std::string::npos)
-      << a.out;
+  EXPECT_EQ(a.err, counts(asc, dbc, clean_frames, "5 read, 0 bad, 0 repaired, 1 non-frame events skipped, 2 other skipped") +
+                       "sail-can: check failed: 1 non-frame event(s) skipped (error frames, statistics, status)\n");
 }
 
 TEST(SailCanReview, CheckNotesUnsupportedDbcStatementsWithoutFailing) {
   TempDir d;
   std::string dbc = write(d / "m.dbc", small_dbc("10", "SIG_GROUP_ 256 G 1 : S;\nSIG_GROUP_ 256 H 1 : S;\n"));
   std::string log = write(d / "g.log", "(1.000000) can0 100#0100\n(1.010000) can0 100#0200\n");
+  const std::string expected =
+      "sail-can: note: " + dbc + ": 2 SIG_GROUP_ statement(s) skipped (not supported), the first at " + dbc + ":7:1\n" +
+      counts(log, dbc, "2 read, 2 of DBC messages, 0 of ids not in the DBC, 0 faulty",
+             "2 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped",
+             "0 warning(s), 2 unsupported statement(s) skipped");
   RunResult r = sail_can("check --dbc " + dbc + " " + log);
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(r.err, "sail-can: note: " + dbc + ": 2 SIG_GROUP_ statement(s) skipped (not supported), the first at " + dbc +
-                       ":7:1\n");
-  EXPECT_NE(r.out.find("dbc: 0 warning(s), 2 unsupported statement(s) skipped\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, expected);
   RunResult strict = sail_can("check --strict --dbc " + dbc + " " + log);
   EXPECT_EQ(strict.status, 0) << "SIG_GROUP_ is standard: --strict reads past it too\n" << strict.err;
+  EXPECT_EQ(strict.err, expected);
 }
 
 TEST(SailCanReview, ConvertToDecodedCsvCountsWhatItLeavesOut) {

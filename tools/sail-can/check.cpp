@@ -61,7 +61,6 @@ int run_check(const CheckArgs& a) {
     }
     t.prev = f->t_ns;
   }
-  report_read_stats(*reader, a.log);
   double span = first ? seconds_between(*first, last) : 0;
   std::printf("%-28s %8s %9s %9s %9s %9s %6s %6s %6s %6s\n", "message", "count", "rate_hz", "period_ms",
               "dbc_ms", "jitter_ms", "len", "cksum", "counter", "cksum?");
@@ -84,12 +83,16 @@ int run_check(const CheckArgs& a) {
                 static_cast<unsigned long long>(n));
   const LogReadStats& rs = reader->stats();
   auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  std::printf("frames: %llu read, %llu of DBC messages, %llu of ids not in the DBC, %llu faulty\n", u(frames),
-              u(known), u(frames - known), u(faulty));
-  std::printf("lines: %llu read, %llu bad, %llu repaired, %llu non-frame events skipped, %llu other skipped\n",
-              u(rs.lines), u(rs.bad_lines), u(rs.repaired), u(rs.events_skipped), u(rs.skipped - rs.events_skipped));
-  std::printf("dbc: %llu warning(s), %llu unsupported statement(s) skipped\n", u(dbc_load.warnings),
-              u(dbc_load.skipped_statements));
+  // The counts on stderr, so stdout stays the table scripts read.
+  std::fprintf(stderr, "sail-can: %s: frames: %llu read, %llu of DBC messages, %llu of ids not in the DBC, %llu faulty\n",
+               a.log.c_str(), u(frames), u(known), u(frames - known), u(faulty));
+  std::fprintf(stderr,
+               "sail-can: %s: lines: %llu read, %llu bad, %llu repaired, %llu non-frame events skipped, %llu other "
+               "skipped\n",
+               a.log.c_str(), u(rs.lines), u(rs.bad_lines), u(rs.repaired), u(rs.events_skipped),
+               u(rs.skipped - rs.events_skipped));
+  std::fprintf(stderr, "sail-can: %s: %llu warning(s), %llu unsupported statement(s) skipped\n", a.dbc.c_str(),
+               u(dbc_load.warnings), u(dbc_load.skipped_statements));
   // Each reason the log cannot be called good, on its own line.
   std::vector<std::string> failures;
   if (frames == 0) failures.push_back("no frames in the log: nothing was checked");
