@@ -63,3 +63,83 @@ TEST(VmScenario, ErrorsNameTheKey) {
   EXPECT_EQ(error_of("[1, 2]"), "s.json: expected an object, got a list");
   EXPECT_THROW(load_scenario("/nonexistent.json"), ScenarioError);
 }
+
+namespace {
+std::string error_with(const std::string& text, const std::vector<ScenarioSet>& sets) {
+  try {
+    parse_scenario(text, "s.json", sets);
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+constexpr const char* kLead = R"({"duration_s": 60, "start": {"speed_mps": 20},
+  "traffic": {"vehicles": 0, "pilot": true, "lead": {"gap_m": 16, "gap_s": 2, "brake": {"t_s": 15, "decel_mps2": -6}}},
+  "vsl": {"mode": "none"}})";
+}  // namespace
+
+TEST(VmScenario, ScriptedLeadAndCutInsAreReadInSi) {
+  Scenario s = parse_scenario(kLead, "s.json");
+  EXPECT_DOUBLE_EQ(s.start_speed_mps, 20.0);
+  ASSERT_TRUE(s.traffic.lead);
+  EXPECT_DOUBLE_EQ(s.traffic.lead->speed_mps, 20.0);  // the start speed by default
+  EXPECT_DOUBLE_EQ(s.traffic.lead->gap_m, 16.0);
+  EXPECT_DOUBLE_EQ(s.traffic.lead->gap_s, 2.0);
+  EXPECT_TRUE(s.traffic.lead->brake);
+  EXPECT_DOUBLE_EQ(s.traffic.lead->brake_t_s, 15.0);
+  EXPECT_DOUBLE_EQ(s.traffic.lead->decel_mps2, -6.0);
+  EXPECT_DOUBLE_EQ(s.traffic.lead->to_speed_mps, 0.0);
+  Scenario c = parse_scenario(R"({"duration_s": 30, "traffic": {"vehicles": 2,
+      "cut_ins": [{"t_s": 10, "gap_m": 5, "relative_speed_mps": -3}, {"t_s": 20, "gap_m": 12}]}})", "c.json");
+  ASSERT_EQ(c.traffic.cut_ins.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.traffic.cut_ins[0].gap_m, 5.0);
+  EXPECT_DOUBLE_EQ(c.traffic.cut_ins[0].relative_speed_mps, -3.0);
+  EXPECT_DOUBLE_EQ(c.traffic.cut_ins[1].relative_speed_mps, 0.0);
+}
+
+TEST(VmScenario, ScriptedTrafficErrorsNameTheKey) {
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"vehicles": 0, "pilot": false, "lead": {}}})"),
+            "s.json: traffic.lead: needs a vehicle ahead of the ego (pilot true or vehicles >= 1)");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"lead": {"brake": {"t_s": 5, "decel_mps2": 3}}}})"),
+            "s.json: traffic.lead.brake.decel_mps2: expected a number -12..-0.1, got 3");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"lead": {"brake": {"t_s": 70, "decel_mps2": -3}}}})"),
+            "s.json: traffic.lead.brake.t_s: expected a number 0..60, got 70");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"lead": {"brake": {"decel_mps2": -3}}}})"),
+            "s.json: traffic.lead.brake.t_s: missing (a number 0..60)");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "start": {"speed_mps": 10},
+      "traffic": {"lead": {"brake": {"t_s": 5, "decel_mps2": -3, "to_speed_mps": 12}}}})"),
+            "s.json: traffic.lead.brake.to_speed_mps: must be below the lead's speed_mps (it brakes down to it)");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"lead": {"brake": {"t_s": 5, "decel_mps2": -3, "jerk": 1}}}})"),
+            "s.json: traffic.lead.brake.jerk: unknown key (known here: decel_mps2, t_s, to_speed_mps)");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"cut_ins": [{"t_s": 5, "gap_m": 0.2}]}})"),
+            "s.json: traffic.cut_ins[0].gap_m: expected a number 1..500, got 0.2");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"cut_ins": [{"gap_m": 5}]}})"),
+            "s.json: traffic.cut_ins[0].t_s: missing (a number 0..60)");
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "start": {"speed_mph": 30, "speed_mps": 10}})"),
+            "s.json: start.speed_mps: give speed_mph or speed_mps, not both");
+}
+
+TEST(VmScenario, SetsApplyBeforeTheChecks) {
+  Scenario s = parse_scenario(kLead, "s.json",
+                              {{"traffic.lead.brake.decel_mps2", -8.0}, {"start.speed_mps", std::int64_t{35}}, {"seed", std::int64_t{9}}});
+  EXPECT_DOUBLE_EQ(s.traffic.lead->decel_mps2, -8.0);
+  EXPECT_DOUBLE_EQ(s.start_speed_mps, 35.0);
+  EXPECT_DOUBLE_EQ(s.traffic.lead->speed_mps, 35.0);
+  EXPECT_EQ(s.seed, 9u);
+  // Missing objects are created; list elements are addressed with [N].
+  Scenario c = parse_scenario(R"({"duration_s": 30, "traffic": {"cut_ins": [{"t_s": 10, "gap_m": 5}]}})", "c.json",
+                              {{"traffic.cut_ins[0].gap_m", 25.0}, {"sensors.radar_noise_m", 0.0}});
+  EXPECT_DOUBLE_EQ(c.traffic.cut_ins[0].gap_m, 25.0);
+  EXPECT_DOUBLE_EQ(c.sensors.radar_noise_m, 0.0);
+  // The scenario's checks judge the set values; a bad path names the set.
+  EXPECT_EQ(error_with(kLead, {{"traffic.lead.brake.decel_mps2", std::string("hard")}}),
+            "s.json: traffic.lead.brake.decel_mps2: expected a number -12..-0.1, got the string \"hard\"");
+  EXPECT_EQ(error_with(kLead, {{"traffic.lead.brake.decle_mps2", -3.0}}),
+            "s.json: traffic.lead.brake.decle_mps2: unknown key (known here: decel_mps2, t_s, to_speed_mps)");
+  EXPECT_EQ(error_with(kLead, {{"traffic.cut_ins[0].gap_m", 5.0}}),
+            "s.json: set traffic.cut_ins[0].gap_m: cut_ins has no element [0] (not a list)");
+  EXPECT_EQ(error_with(kLead, {{"duration_s.x", 5.0}}), "s.json: set duration_s.x: \"x\" is inside a value that is not an object");
+  EXPECT_EQ(error_with(kLead, {{"traffic..lead", 5.0}}), "s.json: set traffic..lead: empty key between dots");
+  EXPECT_EQ(error_with(kLead, {{"vsl.schedule[x].mph", 5.0}}),
+            "s.json: set vsl.schedule[x].mph: expected NAME[N] with a whole number N, got \"schedule[x]\"");
+}

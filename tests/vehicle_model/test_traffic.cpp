@@ -593,3 +593,91 @@ TEST(VmTraffic, TheFollowerBehindTheEgoSeesItBrake) {
     EXPECT_NEAR(t.vehicles()[0].a, -25.0 * 25 / (2 * (gap - 1.0 + 25.0 * 25 / 14)), 1e-9);
   }
 }
+
+// ----------------------------------------------------------------------------- scripted
+
+TEST(VmTraffic, ScriptedLeadDrivesItsProfileFromItsStartGap) {
+  // The lead (pilot, not the head) brakes from 25 to 5 m/s at 5 m/s^2 from t = 10 s, and
+  // starts 16 m + 2 s x 25 m/s = 66 m ahead of the ego.
+  TrafficConfig c;
+  c.vehicles_ahead = 3;
+  c.vehicles_behind = 0;
+  c.head.kind = HeadKind::profile;
+  c.head.profile = SpeedProfile({0}, {25}, false);
+  c.lead_script = SpeedProfile({0, 10, 14}, {25, 25, 5}, false);
+  c.lead_gap_m = 16;
+  c.lead_gap_s = 2;
+  const EgoState ego{500, 25};
+  Traffic tr(c, ego);
+  ASSERT_NEAR(tr.leader_of_ego(ego)->gap_m, 66.0, 1e-9);
+  const Vehicle lead0 = tr.vehicles()[2];
+  EXPECT_TRUE(lead0.pilot);
+  for (int k = 1; k <= 200; ++k) {
+    tr.step(0.1, ego);
+    const double t = 0.1 * k;
+    const Vehicle& lead = tr.vehicles()[2];
+    ASSERT_EQ(lead.id, lead0.id);
+    ASSERT_NEAR(lead.v, c.lead_script.speed_at(t), 1e-9) << t;
+    ASSERT_NEAR(lead.s, lead0.s + c.lead_script.distance_at(t), 1e-9) << t;
+  }
+  // The ego held still: the gap grew by the profile's distance.
+  EXPECT_NEAR(tr.leader_of_ego(ego)->gap_m, 66.0 + c.lead_script.distance_at(20.0), 1e-9);
+}
+
+TEST(VmTraffic, ScriptedCutInAppearsAtItsGapAndHoldsItsSpeed) {
+  TrafficConfig c;
+  c.vehicles_ahead = 1;
+  c.vehicles_behind = 0;
+  c.head.kind = HeadKind::profile;
+  c.head.profile = SpeedProfile({0}, {20}, false);
+  c.lead_gap_m = 100;
+  c.scripted_cut_ins = {{5.0, 12.0, -4.0}};
+  EgoState ego{1000, 20};
+  Traffic tr(c, ego);
+  const int lead_id = tr.leader_of_ego(ego)->id;
+  for (int k = 1; k <= 100; ++k) {
+    ego.s += ego.v * 0.05;
+    tr.step(0.05, ego);
+    const auto l = tr.leader_of_ego(ego);
+    ASSERT_TRUE(l);
+    if (k < 100) {  // 5 s is the 100th step
+      ASSERT_EQ(l->id, lead_id) << k;
+    }
+  }
+  auto l = tr.leader_of_ego(ego);
+  ASSERT_NE(l->id, lead_id);
+  EXPECT_NEAR(l->gap_m, 12.0, 1e-9);
+  EXPECT_NEAR(l->speed_mps, 16.0, 1e-9);
+  ASSERT_EQ(tr.cut_ins().size(), 1u);
+  EXPECT_NEAR(tr.cut_ins()[0].t, 5.0, 1e-9);
+  EXPECT_NEAR(tr.cut_ins()[0].rear_gap_m, 12.0, 1e-9);
+  for (int k = 0; k < 20; ++k) {
+    ego.s += ego.v * 0.05;
+    tr.step(0.05, ego);
+  }
+  l = tr.leader_of_ego(ego);
+  EXPECT_NEAR(l->speed_mps, 16.0, 1e-9);      // scripted: it holds its speed
+  EXPECT_NEAR(l->gap_m, 12.0 - 4.0, 1e-9);    // 1 s closing at 4 m/s
+}
+
+TEST(VmTraffic, ScriptedCutInThatDoesNotFitIsAnError) {
+  TrafficConfig c;
+  c.vehicles_ahead = 1;
+  c.vehicles_behind = 0;
+  c.head.kind = HeadKind::profile;
+  c.head.profile = SpeedProfile({0}, {5}, false);
+  c.lead_gap_m = 20;
+  c.scripted_cut_ins = {{1.0, 15.0, 0.0}};
+  const EgoState ego{1000, 0};
+  Traffic tr(c, ego);
+  std::string what = "(no error)";
+  try {
+    for (int k = 0; k < 30; ++k) tr.step(0.05, ego);
+  } catch (const std::runtime_error& e) {
+    what = e.what();
+  }
+  EXPECT_EQ(what, "scripted cut-in at 1 s: a vehicle 15 m ahead of the ego does not fit before its leader 25 m ahead (needs 8 m in front)");
+  c.scripted_cut_ins = {{1.0, 0.1, 0.0}};
+  EXPECT_EQ(error_of([&] { Traffic bad(c, ego); }),
+            "traffic.scripted_cut_ins[0].gap_m: expected >= traffic.min_gap_m 0.5, got 0.1");
+}

@@ -96,6 +96,19 @@ TrafficConfig traffic_config(const Scenario& sc) {
       break;
     }
   }
+  if (sc.traffic.lead) {
+    const LeadSpec& l = *sc.traffic.lead;
+    c.lead_gap_m = l.gap_m;
+    c.lead_gap_s = l.gap_s;
+    std::vector<double> t{0.0}, v{l.speed_mps};
+    if (l.brake) {
+      if (l.brake_t_s > 0) t.push_back(l.brake_t_s), v.push_back(l.speed_mps);
+      t.push_back(l.brake_t_s + (l.speed_mps - l.to_speed_mps) / -l.decel_mps2);
+      v.push_back(l.to_speed_mps);
+    }
+    c.lead_script = SpeedProfile(std::move(t), std::move(v), false, "traffic.lead");
+  }
+  for (const auto& x : sc.traffic.cut_ins) c.scripted_cut_ins.push_back({x.t_s, x.gap_m, x.relative_speed_mps});
   c.validate();
   return c;
 }

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -165,15 +166,72 @@ Fault::Kind fault_kind(Fields& f) {
   return Fault::Kind::gps_outage;
 }
 
+// Sets one value over the file's JSON (ScenarioSet).
+void apply_set(json& root, const ScenarioSet& set, const std::string& source) {
+  auto fail = [&](const std::string& what) { throw ScenarioError(source + ": set " + set.key + ": " + what); };
+  if (set.key.empty()) fail("expected a key path such as traffic.lead.decel_mps2");
+  json* at = &root;
+  std::size_t pos = 0;
+  while (pos <= set.key.size()) {
+    const std::size_t end = std::min(set.key.find('.', pos), set.key.size());
+    std::string part = set.key.substr(pos, end - pos);
+    std::optional<std::size_t> index;
+    if (const auto open = part.find('['); open != std::string::npos) {
+      const std::string digits = part.substr(open + 1, part.size() - open - 2);
+      if (part.back() != ']' || digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 6)
+        fail("expected NAME[N] with a whole number N, got \"" + part + "\"");
+      index = std::stoul(digits);
+      part.resize(open);
+    }
+    if (part.empty()) fail("empty key between dots");
+    if (at->is_null()) *at = json::object();  // a missing object on the way
+    if (!at->is_object()) fail("\"" + part + "\" is inside a value that is not an object");
+    at = &(*at)[part];
+    if (index) {
+      if (!at->is_array() || *index >= at->size())
+        fail(part + " has no element [" + std::to_string(*index) + "] (" +
+             (at->is_array() ? std::to_string(at->size()) + " elements" : std::string("not a list")) + ")");
+      at = &(*at)[*index];
+    }
+    pos = end + 1;
+  }
+  std::visit([&](const auto& v) { *at = v; }, set.value);
+}
+
+LeadSpec read_lead(Fields l, double start_speed_mps, double duration_s) {
+  l.allow({"speed_mps", "gap_m", "gap_s", "brake"});
+  LeadSpec lead;
+  lead.speed_mps = l.number("speed_mps", start_speed_mps, 0, 45);
+  lead.gap_m = l.number("gap_m", 0, 0, 1000);
+  lead.gap_s = l.number("gap_s", 0, 0, 10);
+  if (lead.gap_m + lead.gap_s > 0 && lead.gap_m + lead.gap_s * start_speed_mps < 1)
+    l.fail("gap_m", "the start gap gap_m + gap_s * start speed must be at least 1 m");
+  if (l.has("brake")) {
+    Fields b = l.object("brake");
+    b.allow({"t_s", "decel_mps2", "to_speed_mps"});
+    lead.brake = true;
+    lead.brake_t_s = b.required_number("t_s", 0, duration_s);
+    lead.decel_mps2 = b.required_number("decel_mps2", -12, -0.1);
+    lead.to_speed_mps = b.number("to_speed_mps", 0, 0, 45);
+    if (lead.to_speed_mps >= lead.speed_mps)
+      b.fail("to_speed_mps", "must be below the lead's speed_mps (it brakes down to it)");
+    b.done();
+  }
+  l.done();
+  return lead;
+}
+
 }  // namespace
 
-Scenario parse_scenario(const std::string& text, const std::string& source) {
+Scenario parse_scenario(const std::string& text, const std::string& source, const std::vector<ScenarioSet>& sets) {
   json j;
   try {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw ScenarioError(source + ": not valid JSON: " + e.what());
   }
+  if (!sets.empty() && !j.is_object()) throw ScenarioError(source + ": expected an object, got " + j.dump().substr(0, 40));
+  for (const auto& set : sets) apply_set(j, set, source);
   Scenario s;
   s.source = source;
   Fields f(j, "", source);
@@ -185,14 +243,19 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   s.params = f.string("params", "");
   if (f.has("start")) {
     Fields st = f.object("start");
-    st.allow({"mile_marker", "speed_mph"});
+    st.allow({"mile_marker", "speed_mph", "speed_mps"});
     s.start_mile_marker = st.number("mile_marker", 70.5, 53.0, 70.5);
     s.start_speed_mps = st.number("speed_mph", 0, 0, 90) * kMphToMps;
+    if (st.has("speed_mps")) {
+      if (st.has("speed_mph")) st.fail("speed_mps", "give speed_mph or speed_mps, not both");
+      s.start_speed_mps = st.number("speed_mps", 0, 0, 40);
+    }
     st.done();
   }
   if (f.has("traffic")) {
     Fields t = f.object("traffic");
-    t.allow({"head", "vehicles", "model", "driver_variation", "cut_in_rate_per_min", "pilot", "initial_gap_s", "acc_gains_file"});
+    t.allow({"head", "vehicles", "model", "driver_variation", "cut_in_rate_per_min", "pilot", "initial_gap_s", "acc_gains_file",
+             "lead", "cut_ins"});
     if (t.has("head")) s.traffic.head = read_head(t.object("head"));
     s.traffic.vehicles = static_cast<int>(t.integer("vehicles", 10, 0, 500));
     s.traffic.model = t.choice("model", "idm", {"idm", "gunter"});
@@ -204,6 +267,25 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     if (!s.traffic.acc_gains_file.empty() && s.traffic.model != "gunter")
       t.fail("acc_gains_file", "needs \"model\": \"gunter\" (the gains are the linear ACC model's), got \"" +
                                    s.traffic.model + "\"");
+    const bool has_lead = s.traffic.vehicles + (s.traffic.pilot ? 1 : 0) > 0;
+    if (t.has("lead")) {
+      if (!has_lead) t.fail("lead", "needs a vehicle ahead of the ego (pilot true or vehicles >= 1)");
+      s.traffic.lead = read_lead(t.object("lead"), s.start_speed_mps, s.duration_s);
+    }
+    if (t.has("cut_ins")) {
+      if (!has_lead) t.fail("cut_ins", "needs a lane ahead of the ego (pilot true or vehicles >= 1)");
+      const json& list = t.array("cut_ins");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        Fields c(list[i], t.child_path("cut_ins", i), source);
+        c.allow({"t_s", "gap_m", "relative_speed_mps"});
+        CutInSpec x;
+        x.t_s = c.required_number("t_s", 0, s.duration_s);
+        x.gap_m = c.required_number("gap_m", 1, 500);
+        x.relative_speed_mps = c.number("relative_speed_mps", 0, -30, 30);
+        c.done();
+        s.traffic.cut_ins.push_back(x);
+      }
+    }
     t.done();
   }
   if (f.has("vsl")) {
@@ -281,12 +363,12 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   return s;
 }
 
-Scenario load_scenario(const std::string& path) {
+Scenario load_scenario(const std::string& path, const std::vector<ScenarioSet>& sets) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path + ": cannot open scenario file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
+  return parse_scenario(ss.str(), path, sets);
 }
 
 std::string scenarios_dir() { return SAIL_VEHICLE_MODEL_SCENARIOS_DIR; }

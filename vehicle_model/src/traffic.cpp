@@ -343,6 +343,17 @@ void TrafficConfig::validate() const {
   if (c.min_rear_gap_m < min_gap_m) bad("traffic.cut_in.min_rear_gap_m", ">= traffic.min_gap_m " + error_number(min_gap_m), c.min_rear_gap_m);
   if (c.min_front_gap_m < min_gap_m)
     bad("traffic.cut_in.min_front_gap_m", ">= traffic.min_gap_m " + error_number(min_gap_m), c.min_front_gap_m);
+  need_non_negative("traffic.lead_gap_m", lead_gap_m);
+  need_non_negative("traffic.lead_gap_s", lead_gap_s);
+  if (!lead_script.empty() && vehicles_ahead == 0)
+    throw std::invalid_argument("traffic.lead_script: needs a vehicle ahead of the ego (vehicles_ahead >= 1)");
+  for (std::size_t k = 0; k < scripted_cut_ins.size(); ++k) {
+    const auto& x = scripted_cut_ins[k];
+    const std::string key = "traffic.scripted_cut_ins[" + std::to_string(k) + "]";
+    need_non_negative(key + ".t_s", x.t_s);
+    if (!(std::isfinite(x.gap_m) && x.gap_m >= min_gap_m)) bad(key + ".gap_m", ">= traffic.min_gap_m " + error_number(min_gap_m), x.gap_m);
+    need_finite(key + ".relative_speed_mps", x.relative_speed_mps);
+  }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -448,7 +459,10 @@ Traffic::Traffic(TrafficConfig config, const EgoState& ego) : config_(std::move(
     veh.pilot = k == 0;
     veh.role = k + 1 == n_ahead ? VehicleRole::head : VehicleRole::follower;
     veh.v = v0;
-    veh.s = follower_front + equilibrium_gap(follower_driver, v0) + veh.length;
+    const double gap = k == 0 && config_.lead_gap_m + config_.lead_gap_s > 0
+                           ? std::max(config_.lead_gap_m + config_.lead_gap_s * v0, config_.min_gap_m)
+                           : equilibrium_gap(follower_driver, v0);
+    veh.s = follower_front + gap + veh.length;
     follower_front = veh.s;
     follower_driver = veh.driver;
   }
@@ -470,6 +484,15 @@ Traffic::Traffic(TrafficConfig config, const EgoState& ego) : config_(std::move(
     head.v = config_.head.profile.speed_at(0.0);
     head.a = config_.head.profile.accel_at(0.0);
   }
+  if (n_ahead > 0 && !config_.lead_script.empty()) {
+    Vehicle& lead = vehicles_[n_ahead - 1];
+    lead.script = static_cast<int>(scripts_.size());
+    scripts_.push_back(config_.lead_script);
+    lead.v = config_.lead_script.speed_at(0.0);
+    lead.a = config_.lead_script.accel_at(0.0);
+  }
+  scripted_ = config_.scripted_cut_ins;
+  std::stable_sort(scripted_.begin(), scripted_.end(), [](const ScriptedCutIn& a, const ScriptedCutIn& b) { return a.t_s < b.t_s; });
   accel_.resize(vehicles_.size());
   if (config_.cut_in.rate_per_min > 0) exposure_target_s_ = exponential(rng_, 60.0 / config_.cut_in.rate_per_min);
 }
@@ -480,6 +503,7 @@ const std::vector<Vehicle>& Traffic::step(double dt, const EgoState& ego) {
   const int substeps = std::max(1, static_cast<int>(n));
   const double h = dt / substeps;
   for (int k = 0; k < substeps; ++k) substep(h, ego);
+  scripted_cut_in(ego);
   consider_cut_in(dt, ego);
   return vehicles_;
 }
@@ -494,6 +518,7 @@ void Traffic::substep(double dt, const EgoState& ego) {
   // 1. Accelerations, all from the state at the start of the sub-step.
   for (std::size_t i = 0; i < n; ++i) {
     const Vehicle& veh = vehicles_[i];
+    if (veh.script >= 0) continue;  // its profile moves it
     if (i == 0 && has_head) {
       if (config_.head.kind == HeadKind::waves) {
         const auto& h = config_.head;
@@ -517,7 +542,11 @@ void Traffic::substep(double dt, const EgoState& ego) {
     const double v_old = veh.v;
     s_start_[i] = veh.s;
     v_start_[i] = veh.v;
-    if (i == 0 && has_head && config_.head.kind == HeadKind::profile) {
+    if (veh.script >= 0) {
+      const SpeedProfile& p = scripts_[static_cast<std::size_t>(veh.script)];
+      veh.s += p.distance_at(t_new) - p.distance_at(t_);
+      veh.v = p.speed_at(t_new);
+    } else if (i == 0 && has_head && config_.head.kind == HeadKind::profile) {
       veh.s = head_s0_ + config_.head.profile.distance_at(t_new);
       veh.v = config_.head.profile.speed_at(t_new);
     } else {
@@ -584,6 +613,37 @@ void Traffic::consider_cut_in(double dt, const EgoState& ego) {
   qualifying_s_ = 0;
   exposure_s_ = 0;
   exposure_target_s_ = exponential(rng_, 60.0 / c.rate_per_min);
+}
+
+void Traffic::scripted_cut_in(const EgoState& ego) {
+  while (scripted_next_ < scripted_.size() && scripted_[scripted_next_].t_s <= t_ + 1e-9) {
+    const ScriptedCutIn& x = scripted_[scripted_next_++];
+    const double length = config_.vehicle_length_m;
+    const double v = std::max(0.0, ego.v + x.relative_speed_mps);
+    double old_gap = std::numeric_limits<double>::infinity();
+    if (ego_index_ > 0) {
+      const Vehicle& leader = vehicles_[ego_index_ - 1];
+      old_gap = leader.s - leader.length - ego.s;
+      if (old_gap - x.gap_m - length < config_.cut_in.min_front_gap_m)
+        throw std::runtime_error("scripted cut-in at " + error_number(t_) + " s: a vehicle " + error_number(x.gap_m) +
+                                 " m ahead of the ego does not fit before its leader " + error_number(old_gap) +
+                                 " m ahead (needs " + error_number(config_.cut_in.min_front_gap_m) + " m in front)");
+    }
+    Vehicle veh;
+    veh.id = next_id_++;
+    veh.role = VehicleRole::cut_in;
+    veh.length = length;
+    veh.s = ego.s + x.gap_m + length;
+    veh.v = v;
+    veh.a = 0;
+    veh.driver = config_.driver;
+    veh.script = static_cast<int>(scripts_.size());
+    scripts_.push_back(SpeedProfile({t_}, {v}, false, "scripted cut-in"));
+    vehicles_.insert(vehicles_.begin() + static_cast<std::ptrdiff_t>(ego_index_), veh);
+    ++ego_index_;
+    accel_.resize(vehicles_.size());
+    cut_ins_.push_back(CutInEvent{t_, veh.id, old_gap, x.gap_m, old_gap - x.gap_m - length});
+  }
 }
 
 std::optional<LeaderInfo> Traffic::leader_of_ego(const EgoState& ego) const {

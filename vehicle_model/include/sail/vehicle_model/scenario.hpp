@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace sail::vehicle_model {
@@ -29,6 +30,22 @@ struct HeadProfile {
   std::string file;
 };
 
+// Scripted traffic for safety tests (SI units). The lead (the vehicle directly ahead of
+// the ego: the pilot, or the head when there are no others) cruises at speed_mps and,
+// with a brake, brakes at decel_mps2 (< 0) from t_s down to to_speed_mps, then holds it.
+struct LeadSpec {
+  double speed_mps = -1;                // < 0: the start speed
+  double gap_m = 0, gap_s = 0;          // start gap gap_m + gap_s * start speed; both 0: the traffic's own
+  bool brake = false;
+  double brake_t_s = 0, decel_mps2 = -3, to_speed_mps = 0;
+};
+
+// A vehicle inserted gap_m ahead of the ego at t_s, at the ego's speed + relative_speed_mps,
+// holding that speed (vehicle_model::ScriptedCutIn).
+struct CutInSpec {
+  double t_s = 0, gap_m = 10, relative_speed_mps = 0;
+};
+
 struct TrafficSpec {
   HeadProfile head;
   int vehicles = 10;                 // followers between the head and the pilot
@@ -41,6 +58,8 @@ struct TrafficSpec {
   // ACC drivers of model "gunter": beside the scenario, else from the repository root,
   // else in calibration/params/. "" = LinearParams' defaults.
   std::string acc_gains_file;
+  std::optional<LeadSpec> lead;  // traffic.lead
+  std::vector<CutInSpec> cut_ins;  // traffic.cut_ins
 };
 
 struct Posting {
@@ -95,9 +114,19 @@ struct Scenario {
   SensorSpec sensors;
 };
 
-// Reads and validates a scenario; throws ScenarioError naming the file and key.
-Scenario load_scenario(const std::string& path);
-Scenario parse_scenario(const std::string& json_text, const std::string& source);
+// A value set over a scenario file before it is read (sweeps' set_scenario): key is a
+// path of object keys joined by '.', with [N] for an existing list element
+// ("traffic.lead.decel_mps2", "vsl.schedule[3].mph"); missing objects on the way are
+// created. The value is a JSON number (integer or not), boolean or string.
+struct ScenarioSet {
+  std::string key;
+  std::variant<std::int64_t, double, bool, std::string> value;
+};
+
+// Reads and validates a scenario; throws ScenarioError naming the file and key (a bad set
+// key: "<file>: set traffic.lead.x: ...").
+Scenario load_scenario(const std::string& path, const std::vector<ScenarioSet>& sets = {});
+Scenario parse_scenario(const std::string& json_text, const std::string& source, const std::vector<ScenarioSet>& sets = {});
 
 // Where the shipped scenarios are (vehicle_model/scenarios).
 std::string scenarios_dir();

@@ -181,6 +181,18 @@ struct CutInConfig {
   double min_front_gap_m = 8.0;
 };
 
+// A scripted cut-in (the safety sweep's hazard): at the first traffic step ending at or
+// after t_s a vehicle appears between the ego and its leader, gap_m ahead of the ego
+// (bumper to bumper), at the ego's speed + relative_speed_mps (never below 0), and then
+// holds that speed (it is scripted, not a driver; the gap floor still keeps it behind its
+// own leader). Traffic::step throws std::runtime_error when it does not fit in front of
+// the ego (its front gap to the leader would be under cut_in.min_front_gap_m).
+struct ScriptedCutIn {
+  double t_s = 0;
+  double gap_m = 10;
+  double relative_speed_mps = 0;
+};
+
 struct TrafficConfig {
   std::uint64_t seed = 1;
   int vehicles_ahead = 10;   // the head (furthest) ... the pilot (directly ahead of the ego)
@@ -205,6 +217,15 @@ struct TrafficConfig {
   // than 3 m/s^2 or the gap is inside the jam distance. Never beyond this.
   double emergency_decel_mps2 = 8.0;
   double max_substep_s = 0.1;      // longer steps are split
+  // Scripted traffic (off by default). lead_script: the vehicle directly ahead of the ego at
+  // the start drives this speed profile (over scenario time) instead of its driver model
+  // (or the head's profile when it is the head), its position the profile's integral; the
+  // gap floor still keeps it behind its own leader.
+  SpeedProfile lead_script;
+  // > 0: the vehicle directly ahead of the ego starts lead_gap_m + lead_gap_s * ego speed
+  // ahead of it (bumper to bumper) instead of at its equilibrium gap.
+  double lead_gap_m = 0, lead_gap_s = 0;
+  std::vector<ScriptedCutIn> scripted_cut_ins;  // in any order
   void validate() const;           // throws std::invalid_argument naming the key
 };
 
@@ -219,6 +240,7 @@ struct Vehicle {
   double a = 0;         // mean acceleration over the last step, m/s^2
   double length = 4.5;  // m
   FollowerParams driver;  // unused for the head in profile mode
+  int script = -1;        // >= 0: drives the traffic's scripted profile of that index
 };
 
 struct EgoState {
@@ -292,6 +314,12 @@ class Traffic {
   double exposure_target_s_ = 0;
   double last_cut_in_t_ = -1e300;
   std::vector<CutInEvent> cut_ins_;
+  // scripted traffic: the profiles vehicles drive (Vehicle::script), the scripted cut-ins
+  // by time and how many of them have happened
+  std::vector<SpeedProfile> scripts_;
+  std::vector<ScriptedCutIn> scripted_;
+  std::size_t scripted_next_ = 0;
+  void scripted_cut_in(const EgoState& ego);
 };
 
 }  // namespace sail::vehicle_model
