@@ -109,7 +109,8 @@ TEST(VmScenario, ScriptedTrafficErrorsNameTheKey) {
   EXPECT_EQ(error_of(R"({"duration_s": 60, "start": {"speed_mps": 10},
       "traffic": {"lead": {"brake": {"t_s": 5, "decel_mps2": -3, "to_speed_mps": 12}}}})"),
             "s.json: traffic.lead.brake.to_speed_mps: must be below the lead's speed_mps (it brakes down to it)");
-  EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"lead": {"brake": {"t_s": 5, "decel_mps2": -3, "jerk": 1}}}})"),
+  EXPECT_EQ(error_of(R"({"duration_s": 60, "start": {"speed_mps": 10},
+      "traffic": {"lead": {"brake": {"t_s": 5, "decel_mps2": -3, "jerk": 1}}}})"),
             "s.json: traffic.lead.brake.jerk: unknown key (known here: decel_mps2, t_s, to_speed_mps)");
   EXPECT_EQ(error_of(R"({"duration_s": 60, "traffic": {"cut_ins": [{"t_s": 5, "gap_m": 0.2}]}})"),
             "s.json: traffic.cut_ins[0].gap_m: expected a number 1..500, got 0.2");
