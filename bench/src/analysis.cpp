@@ -312,11 +312,12 @@ std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, cons
   return rows;
 }
 
-Safety safety(const std::vector<Sample>& samples) {
+Safety safety(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
   Safety sf;
   bool previous_collision = false;
   int engaged = 0, cbf = 0;
-  for (const Sample& s : samples) {
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Sample& s = samples[i];
     if (s.collision && !previous_collision) ++sf.collisions;
     previous_collision = s.collision;
     if (std::isfinite(s.lead_gap_m)) sf.min_gap_m = std::isnan(sf.min_gap_m) ? s.lead_gap_m : std::min(sf.min_gap_m, s.lead_gap_m);
@@ -325,10 +326,74 @@ Safety safety(const std::vector<Sample>& samples) {
     if (s.engaged) {
       ++engaged;
       if (s.cbf_active) ++cbf;
+      if (std::isfinite(s.lead_gap_m) && std::isfinite(s.v)) {
+        const double need = cfg.cbf_t_min_s * std::max(s.v, 0.0) + cfg.cbf_s_min_m;
+        const double depth = need - s.lead_gap_m;
+        if (depth > 0) {
+          if (depth > sf.cbf_violation_max_m) {
+            sf.cbf_violation_max_m = depth;
+            sf.cbf_violation_max_fraction = need > 0 ? depth / need : 1.0;
+          }
+          const double dt = i + 1 < samples.size() ? samples[i + 1].t_s - s.t_s : i > 0 ? s.t_s - samples[i - 1].t_s : 0.0;
+          sf.cbf_violation_s += std::max(dt, 0.0);
+        }
+      }
     }
   }
   sf.cbf_active_fraction = engaged > 0 ? static_cast<double>(cbf) / engaged : 0.0;
+  for (const Hazard& h : cfg.hazards) {
+    ++sf.hazards;
+    // The state at the hazard: the first sample at or after it with a lead.
+    auto it = std::find_if(samples.begin(), samples.end(),
+                           [&](const Sample& s) { return s.t_s >= h.t_s - 1e-9 && std::isfinite(s.lead_gap_m); });
+    if (it == samples.end()) continue;  // the run ended first: nothing to judge
+    AvoidanceCase c;
+    c.gap_m = it->lead_gap_m;
+    c.v_mps = std::max(it->v, 0.0);
+    c.lead_v_mps = std::max(it->lead_speed_mps, 0.0);
+    if (h.kind == Hazard::Kind::lead_brake) {
+      c.lead_decel_mps2 = h.lead_decel_mps2;
+      c.lead_to_speed_mps = std::min(h.lead_to_speed_mps, c.lead_v_mps);
+    }
+    c.lag_s = cfg.avoid_lag_s;
+    c.brake_mps2 = cfg.avoid_brake_mps2;
+    const double m = avoidance_min_gap_m(c);
+    if (std::isnan(sf.avoid_min_gap_m) || m < sf.avoid_min_gap_m) {
+      sf.avoid_min_gap_m = m;
+      sf.hazard_t_s = it->t_s;
+      sf.hazard_gap_m = c.gap_m;
+      sf.hazard_v_mps = c.v_mps;
+      sf.hazard_lead_v_mps = c.lead_v_mps;
+    }
+  }
   return sf;
+}
+
+double avoidance_min_gap_m(const AvoidanceCase& c) {
+  constexpr double dt = 1e-3;
+  double gap = c.gap_m, v = std::max(c.v_mps, 0.0), vl = std::max(c.lead_v_mps, 0.0);
+  const double to = std::clamp(c.lead_to_speed_mps, 0.0, vl);
+  double min_gap = gap;
+  // Advances a speed by dt at acceleration a (<= 0) not below `floor`; returns the distance.
+  auto move = [](double& speed, double a, double floor) {
+    const double next = std::max(speed + a * dt, floor);
+    const double d = a < 0 && next == floor && speed + a * dt < floor ? (speed * speed - floor * floor) / (-2.0 * a)
+                                                                        : 0.5 * (speed + next) * dt;
+    speed = next;
+    return d;
+  };
+  for (double t = 0; t < 600.0; t += dt) {
+    const bool lead_braking = c.lead_decel_mps2 < 0 && vl > to;
+    const bool ego_braking = t >= c.lag_s;
+    // Past the lag, slower than a lead that no longer brakes: the gap only grows now.
+    if (ego_braking && v <= vl && !lead_braking) break;
+    if (ego_braking && v <= 0) break;
+    const double dl = move(vl, lead_braking ? c.lead_decel_mps2 : 0.0, lead_braking ? to : vl);
+    const double de = move(v, ego_braking ? -c.brake_mps2 : 0.0, 0.0);
+    gap += dl - de;
+    min_gap = std::min(min_gap, gap);
+  }
+  return min_gap;
 }
 
 double compliance(const std::vector<Sample>& samples, double band_mps) {
@@ -364,7 +429,7 @@ Analysis analyse(const std::vector<Sample>& samples, const AnalysisConfig& cfg) 
   a.rise_from_feed = start_stats(a.events, EventKind::rise, EventTrigger::feed);
   a.fall_from_feed = start_stats(a.events, EventKind::fall, EventTrigger::feed);
   a.variability = variability(samples, cfg.segments.empty() ? default_segments(samples) : cfg.segments);
-  a.safety = safety(samples);
+  a.safety = safety(samples, cfg);
   a.compliance = compliance(samples, cfg.compliance_band_mps);
   return a;
 }

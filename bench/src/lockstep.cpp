@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <variant>
 
 #include <nlohmann/json.hpp>
 
@@ -74,7 +75,7 @@ struct PendingFetch {
 
 LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& rec) {
   keep_heap_mapped();  // see heap.hpp
-  vehicle_model::Scenario scenario = vehicle_model::load_scenario(o.scenario_path);
+  vehicle_model::Scenario scenario = vehicle_model::load_scenario(o.scenario_path, o.set_scenario);
   if (o.seed) scenario.seed = *o.seed;
   if (o.duration_s) {
     if (!(*o.duration_s > 0)) throw std::invalid_argument("duration must be > 0 s");
@@ -282,6 +283,17 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   if (cfg.gantry_mile_markers.empty()) cfg.gantry_mile_markers = gantry_mile_markers(result.gantries);
   cfg.gantry_threshold_mi = firmware.config().gps2vsl.threshold_mi;
   if (cfg.postings.empty()) cfg.postings = std::move(accepted);
+  cfg.cbf_t_min_s = firmware.config().chain.cbf.t_min_s;
+  cfg.cbf_s_min_m = firmware.config().chain.cbf.s_min_m;
+  // The car's lag before braking bites: dead time, the brake path's extra delay and its
+  // first-order lag (which, for a step, loses the same distance as a delay of tau).
+  cfg.avoid_lag_s = params.actuator_dead_time_s + params.brake_activation_delay_s + params.brake_tau_s;
+  if (cfg.hazards.empty()) {
+    if (scenario.traffic.lead && scenario.traffic.lead->brake)
+      cfg.hazards.push_back({Hazard::Kind::lead_brake, scenario.traffic.lead->brake_t_s, scenario.traffic.lead->decel_mps2,
+                             scenario.traffic.lead->to_speed_mps});
+    for (const auto& c : scenario.traffic.cut_ins) cfg.hazards.push_back({Hazard::Kind::cut_in, c.t_s, 0.0, 0.0});
+  }
   result.analysis = analyse(result.samples, cfg);
   return result;
 }
@@ -335,6 +347,11 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
     nlohmann::json set = nlohmann::json::object();
     for (const auto& [key, value] : o.set_params) set[key] = value;
     run["set_params"] = set;
+  }
+  if (!o.set_scenario.empty()) {
+    nlohmann::json set = nlohmann::json::object();
+    for (const auto& [key, value] : o.set_scenario) std::visit([&](const auto& v) { set[key] = v; }, value);
+    run["set_scenario"] = set;
   }
   std::ofstream rj(dir / "run.json", std::ios::binary);
   rj << run.dump(2) << '\n';

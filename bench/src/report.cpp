@@ -37,6 +37,25 @@ json start_json(const StartStats& st) {
   return j;
 }
 
+json safety_json(const Safety& sf) {
+  json j{{"collisions", sf.collisions},
+         {"min_gap_m", rounded(sf.min_gap_m, kFigure)},
+         {"min_time_gap_s", rounded(sf.min_time_gap_s, kFigure)},
+         {"cbf_active_fraction", rounded(sf.cbf_active_fraction, kFraction)},
+         {"cbf_violation_max_m", rounded(sf.cbf_violation_max_m, kFigure)},
+         {"cbf_violation_max_fraction", rounded(sf.cbf_violation_max_fraction, kFraction)},
+         {"cbf_violation_s", rounded(sf.cbf_violation_s, kFigure)}};
+  if (sf.hazards > 0)
+    j["hazard"] = json{{"count", sf.hazards},
+                       {"t_s", rounded(sf.hazard_t_s, kFigure)},
+                       {"gap_m", rounded(sf.hazard_gap_m, kFigure)},
+                       {"v_mps", rounded(sf.hazard_v_mps, kFigure)},
+                       {"lead_v_mps", rounded(sf.hazard_lead_v_mps, kFigure)},
+                       {"avoid_min_gap_m", rounded(sf.avoid_min_gap_m, kFigure)},
+                       {"avoidable", sf.avoidable()}};
+  return j;
+}
+
 }  // namespace
 
 std::map<int, double> gantry_mile_markers(const std::vector<Gantry>& gantries) {
@@ -92,10 +111,7 @@ json make_report_json(const RunInfo& run, const Analysis& a) {
       {"rise_from_feed", start_json(a.rise_from_feed)},
       {"fall_from_feed", start_json(a.fall_from_feed)},
       {"variability", variability},
-      {"safety", json{{"collisions", a.safety.collisions},
-                      {"min_gap_m", rounded(a.safety.min_gap_m, kFigure)},
-                      {"min_time_gap_s", rounded(a.safety.min_time_gap_s, kFigure)},
-                      {"cbf_active_fraction", rounded(a.safety.cbf_active_fraction, kFraction)}}},
+      {"safety", safety_json(a.safety)},
       {"compliance", rounded(a.compliance, kFraction)},
       {"settle_tolerance_mps", rounded(a.tolerance_mps, kFigure)},
   };

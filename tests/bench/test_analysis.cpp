@@ -385,6 +385,98 @@ TEST(BenchSafety, MinGapsCollisionEdgesAndCbfFraction) {
   EXPECT_EQ(none.cbf_active_fraction, 0.0);
 }
 
+TEST(BenchSafety, CbfGapViolationDepthFractionAndDuration) {
+  // v = 10 m/s: the CBF's gap is 2 x 10 + 15 = 35 m. Gaps 40, 30, 25, 36 and 20 m at 10 Hz,
+  // the last sample not engaged (the driver's, not the CBF's).
+  std::vector<Sample> s;
+  const double gap[] = {40, 30, 25, 36, 20};
+  for (int k = 0; k < 5; ++k) {
+    Sample x = active_sample(k, 10.0, 10.0);
+    x.lead_gap_m = gap[k];
+    x.engaged = k < 4;
+    s.push_back(x);
+  }
+  const Safety sf = safety(s);
+  EXPECT_DOUBLE_EQ(sf.cbf_violation_max_m, 10.0);
+  EXPECT_DOUBLE_EQ(sf.cbf_violation_max_fraction, 10.0 / 35.0);
+  EXPECT_NEAR(sf.cbf_violation_s, 0.2, 1e-12);
+  EXPECT_EQ(sf.hazards, 0);
+  EXPECT_TRUE(sf.avoidable());
+  // Another firmware's t_min and s_min move the gap: 1 s x 10 + 5 = 15 m is never violated.
+  AnalysisConfig cfg;
+  cfg.cbf_t_min_s = 1.0;
+  cfg.cbf_s_min_m = 5.0;
+  const Safety other = safety(s, cfg);
+  EXPECT_EQ(other.cbf_violation_max_m, 0.0);
+  EXPECT_EQ(other.cbf_violation_s, 0.0);
+}
+
+TEST(BenchSafety, AvoidanceManoeuvreKinematics) {
+  // A lead holding its speed, closing at 5 m/s: the gap shrinks by 5 x 1 s of lag and
+  // 5^2 / (2 x 3.5) while braking.
+  AvoidanceCase c;
+  c.gap_m = 20;
+  c.v_mps = 25;
+  c.lead_v_mps = 20;
+  c.lag_s = 1.0;
+  EXPECT_NEAR(avoidance_min_gap_m(c), 20 - 5 - 25.0 / 7.0, 0.02);
+  // Equal speeds, the lead stopping at 8 m/s^2 from 20 m/s 10 m ahead: it stops in 25 m,
+  // the ego in 20 + 400 / 7 m: no braking at 3.5 m/s^2 avoids it.
+  c = {};
+  c.gap_m = 10;
+  c.v_mps = 20;
+  c.lead_v_mps = 20;
+  c.lead_decel_mps2 = -8;
+  c.lag_s = 1.0;
+  EXPECT_NEAR(avoidance_min_gap_m(c), 10 + 25 - 20 - 400.0 / 7.0, 0.05);
+  // The lead stopping at 3.5 m/s^2 too: the ego loses only its lag's 20 m.
+  c.gap_m = 30;
+  c.lead_decel_mps2 = -3.5;
+  EXPECT_NEAR(avoidance_min_gap_m(c), 10.0, 0.05);
+  // Down to 15 m/s instead of a stop: closing ends once the ego is down to 15 m/s.
+  c.lead_to_speed_mps = 15;
+  c.lead_decel_mps2 = -5;
+  // lead: 1 s to 15 m/s (17.5 m), then 15 m/s; ego: 20 m/s for 1 s, then 5/3.5 s down to 15.
+  const double t_end = 1.0 + 5.0 / 3.5;
+  const double ego = 20.0 + (20.0 * 20.0 - 15.0 * 15.0) / 7.0;
+  const double lead = 17.5 + 15.0 * (t_end - 1.0);
+  EXPECT_NEAR(avoidance_min_gap_m(c), 30 + lead - ego, 0.05);
+}
+
+TEST(BenchSafety, HazardsAreJudgedFromTheStateAtTheirTime) {
+  // 25 m/s behind a lead at 25 m/s, 30 m ahead; it brakes at -8 m/s^2 to a stop at 1 s.
+  std::vector<Sample> s;
+  for (int k = 0; k < 30; ++k) {
+    Sample x = active_sample(k, 25.0, 25.0);
+    x.lead_gap_m = 30;
+    x.lead_speed_mps = 25;
+    s.push_back(x);
+  }
+  AnalysisConfig cfg;
+  cfg.hazards = {{Hazard::Kind::lead_brake, 1.0, -8.0, 0.0}};
+  cfg.avoid_lag_s = 0.5;
+  Safety sf = safety(s, cfg);
+  EXPECT_EQ(sf.hazards, 1);
+  EXPECT_DOUBLE_EQ(sf.hazard_t_s, 1.0);
+  EXPECT_DOUBLE_EQ(sf.hazard_gap_m, 30.0);
+  // lead stops in 625 / 16 = 39.06 m, the ego in 12.5 + 625 / 7 = 101.8 m
+  EXPECT_NEAR(sf.avoid_min_gap_m, 30 + 625.0 / 16 - 12.5 - 625.0 / 7, 0.05);
+  EXPECT_FALSE(sf.avoidable());
+  // The same at -3.5 m/s^2 is avoidable: the ego loses its lag's 12.5 m of 30.
+  cfg.hazards[0].lead_decel_mps2 = -3.5;
+  sf = safety(s, cfg);
+  EXPECT_NEAR(sf.avoid_min_gap_m, 17.5, 0.05);
+  EXPECT_TRUE(sf.avoidable());
+  // A cut-in holds its speed: the sample at its time gives the gap and the closing speed.
+  s[20].lead_gap_m = 5;
+  s[20].lead_speed_mps = 20;
+  cfg.hazards = {{Hazard::Kind::cut_in, 2.0, 0.0, 0.0}};
+  sf = safety(s, cfg);
+  EXPECT_DOUBLE_EQ(sf.hazard_gap_m, 5.0);
+  EXPECT_NEAR(sf.avoid_min_gap_m, 5 - 5 * 0.5 - 25.0 / 7.0, 0.02);
+  EXPECT_FALSE(sf.avoidable());
+}
+
 TEST(BenchCompliance, CountsUnconstrainedActiveSamplesWithinOneMetrePerSecond) {
   std::vector<Sample> s = {active_sample(0, 25.5, 25.0), active_sample(1, 26.0, 25.0), active_sample(2, 26.01, 25.0),
                            active_sample(3, 23.0, 25.0)};

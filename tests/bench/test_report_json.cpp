@@ -91,8 +91,11 @@ TEST(BenchReportJson, HasExactlyTheIssuesKeys) {
   for (const auto& [k, v] : j["variability"][0].items()) row_keys.push_back(k);
   EXPECT_EQ(row_keys, (std::vector<std::string>{"ego_mean_mps", "ego_std_mps", "pilot_mean_mps", "pilot_std_mps",
                                                 "reduction_pct", "samples", "segment"}));
+  // 40 m behind the lead at 24.4704 m/s where the CBF's gap is 2 x 24.4704 + 15 = 63.94 m,
+  // on every engaged sample (400 x 0.1 s); no scripted hazard, so no "hazard" object.
   EXPECT_EQ(j["safety"], json::parse(R"({"collisions": 0, "min_gap_m": 40.0, "min_time_gap_s": 1.6346,
-      "cbf_active_fraction": 0.0025})"));
+      "cbf_active_fraction": 0.0025, "cbf_violation_max_m": 23.9408, "cbf_violation_max_fraction": 0.374421,
+      "cbf_violation_s": 40.0})"));
   // 399 unconstrained active samples (the CBF one excluded); off by more than 1 m/s: the
   // rise's first 24 samples after the step (until v >= 23.4704), the fall's first 9, the
   // open rise's 100. 40 / 24.4704 is the smallest time gap.

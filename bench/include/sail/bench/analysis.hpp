@@ -27,6 +27,16 @@ struct FeedPosting {
   double t_s = 0;
 };
 
+// A scripted hazard of a scenario (traffic.lead's brake, traffic.cut_ins), for the
+// question the safety sweep asks of every collision: could the car have avoided it?
+struct Hazard {
+  enum class Kind { lead_brake, cut_in };
+  Kind kind = Kind::lead_brake;
+  double t_s = 0;                // brake onset, or the cut-in
+  double lead_decel_mps2 = 0;    // lead_brake: < 0 (a cut-in holds its speed: 0)
+  double lead_to_speed_mps = 0;  // lead_brake: it brakes down to this, then holds it
+};
+
 struct AnalysisConfig {
   // An event ends when the speed first comes within this of the new v_gr (the paper's
   // rise/fall time). Default: 0.5 m/s. A user's own bands may be defined at
@@ -48,6 +58,13 @@ struct AnalysisConfig {
   double gantry_threshold_mi = 0.15;
   // The feed's postings in time order (the feed-change start); empty: unknown.
   std::vector<FeedPosting> postings;
+  // The CBF's safe gap t_min v + s_min (the firmware config's cbf.t_min_s, cbf.s_min_m)
+  // that Safety's violation figures measure against.
+  double cbf_t_min_s = 2.0, cbf_s_min_m = 15.0;
+  // The scenario's scripted hazards and the reference manoeuvre that judges them (see
+  // avoidance_min_gap_m): braking at avoid_brake_mps2 after avoid_lag_s (the car's lag).
+  std::vector<Hazard> hazards;
+  double avoid_lag_s = 0, avoid_brake_mps2 = 3.5;
 };
 
 enum class EventKind { rise, fall };
@@ -147,7 +164,29 @@ struct Safety {
   double min_gap_m = kNaN;         // smallest lead gap over the run; NaN when never a lead
   double min_time_gap_s = kNaN;    // smallest time gap; NaN when never a lead
   double cbf_active_fraction = 0;  // engaged samples with the CBF binding / engaged samples
+  // The CBF's safe gap h = gap - (t_min v + s_min) < 0 on engaged samples with a lead: the
+  // deepest violation (m, and as a fraction of t_min v + s_min at that sample) and the
+  // time spent in violation (s, each sample standing for the interval to the next).
+  double cbf_violation_max_m = 0, cbf_violation_max_fraction = 0, cbf_violation_s = 0;
+  // The hazards (AnalysisConfig::hazards): how many, and the reference manoeuvre's
+  // smallest gap over them (NaN without one; <= 0: the car could not have avoided a
+  // collision), its hazard's time and the state there (first sample at or after it).
+  int hazards = 0;
+  double avoid_min_gap_m = kNaN, hazard_t_s = kNaN, hazard_gap_m = kNaN, hazard_v_mps = kNaN, hazard_lead_v_mps = kNaN;
+  // No hazard, or the manoeuvre avoids every one: a collision is the controller's failure.
+  [[nodiscard]] bool avoidable() const noexcept { return hazards == 0 || avoid_min_gap_m > 0; }
 };
+
+// The reference avoidance manoeuvre: from gap_m, the ego holds v_mps for lag_s and then
+// brakes at brake_mps2 (> 0) to a stop; the lead, at lead_v_mps, brakes at
+// lead_decel_mps2 (<= 0; 0 holds its speed) down to lead_to_speed_mps and holds it. The
+// smallest gap on the way (m, integrated at 1 ms; <= 0: it could not avoid a collision).
+struct AvoidanceCase {
+  double gap_m = 0, v_mps = 0, lead_v_mps = 0;
+  double lead_decel_mps2 = 0, lead_to_speed_mps = 0;
+  double lag_s = 0, brake_mps2 = 3.5;
+};
+double avoidance_min_gap_m(const AvoidanceCase& c);
 
 struct Analysis {
   std::vector<Event> events;
@@ -187,7 +226,8 @@ StartStats start_stats(const std::vector<Event>& events, EventKind kind, EventTr
 // (travel direction from the first to the last finite mile marker; westbound when equal).
 std::vector<Segment> default_segments(const std::vector<Sample>& samples);
 std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, const std::vector<Segment>& segments);
-Safety safety(const std::vector<Sample>& samples);
+// Collisions, gaps, the CBF figures against t_min v + s_min, and the hazards' avoidance.
+Safety safety(const std::vector<Sample>& samples, const AnalysisConfig& cfg = {});
 double compliance(const std::vector<Sample>& samples, double band_mps);
 
 // Throws std::invalid_argument naming `what` unless tol is a finite speed > 0 (m/s).

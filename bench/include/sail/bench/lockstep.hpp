@@ -27,6 +27,7 @@
 #include "sail/bench/report.hpp"
 #include "sail/bench/timeseries.hpp"
 #include "sail/can/frame.hpp"
+#include "sail/vehicle_model/scenario.hpp"
 
 namespace sail::bench {
 
@@ -41,6 +42,8 @@ struct LockstepOptions {
   std::string params_path;             // "" = the scenario's params file
   // Coefficients set over that file, in order (vehicle_model::set_param: model domain checked).
   std::vector<std::pair<std::string, double>> set_params;
+  // Values set over the scenario file before it is read (vehicle_model::ScenarioSet).
+  std::vector<vehicle_model::ScenarioSet> set_scenario;
   std::string firmware_config_path;    // "" = the firmware's defaults
   std::string firmware_config_text;    // JSON, applied when no path is given (sweeps)
   double snapshot_period_s = 15.0;     // the feed rebuilds its snapshot this often
