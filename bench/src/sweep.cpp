@@ -5,8 +5,10 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -15,6 +17,7 @@
 
 #include "heap.hpp"
 #include "sail/bench/lockstep.hpp"
+#include "sail/bench/analysis.hpp"
 #include "sail/bench/report.hpp"
 #include "sail/vehicle_model/params.hpp"
 
@@ -73,6 +76,31 @@ std::string quote(const std::string& s) {
   return q + "\"";
 }
 
+// A JSON scalar as a scenario set's value; throws naming `where` for lists and objects.
+vehicle_model::ScenarioSet scenario_set(const std::string& key, const nlohmann::json& v, const std::string& where) {
+  if (v.is_number_integer()) return {key, v.get<std::int64_t>()};
+  if (v.is_number()) return {key, v.get<double>()};
+  if (v.is_boolean()) return {key, v.get<bool>()};
+  if (v.is_string()) return {key, v.get<std::string>()};
+  bad(where, std::string("expected a number, true/false or a string, got ") + v.type_name());
+}
+
+// "traffic.lead.brake.decel_mps2" -> "decel_mps2"; "vsl.schedule[3].mph" -> "mph".
+std::string last_part(const std::string& key) {
+  const std::size_t dot = key.rfind('.');
+  std::string p = dot == std::string::npos ? key : key.substr(dot + 1);
+  if (const auto b = p.find('['); b != std::string::npos) p.resize(b);
+  return p;
+}
+
+// A value in a variation name: the JSON text, with what a folder name must not hold made _.
+std::string name_value(const nlohmann::json& v) {
+  std::string t = v.is_string() ? v.get<std::string>() : v.dump();
+  for (char& c : t)
+    if (c == '/' || c == '\\' || c == ' ' || c == ',' || c == '"') c = '_';
+  return t;
+}
+
 }  // namespace
 
 std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesystem::path& matrix_path,
@@ -125,6 +153,7 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
       const auto& v = j["variations"][i];
       if (!v.is_object()) bad(where, "expected an object {name, firmware?, params?, set_params?}");
       SweepVariation var;
+      const nlohmann::json* grid = nullptr;
       for (const auto& [k, val] : v.items()) {
         if (k == "name") {
           if (!val.is_string() || val.get<std::string>().empty() ||
@@ -148,22 +177,83 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
             vehicle_model::set_param(scratch, key, x.get<double>(), where + ".set_params");
             var.set_params.emplace_back(key, x.get<double>());
           }
+        } else if (k == "set_scenario") {
+          if (!val.is_object() || val.empty()) bad(where + ".set_scenario", "expected an object {\"key.path\": value, ...}");
+          for (const auto& [key, x] : val.items())
+            var.set_scenario.push_back(scenario_set(key, x, where + ".set_scenario." + key));
+        } else if (k == "scenarios") {
+          if (!val.is_array() || val.empty()) bad(where + ".scenarios", "expected a non-empty list of the matrix's scenarios");
+          for (std::size_t n = 0; n < val.size(); ++n) {
+            const std::string w = where + ".scenarios[" + std::to_string(n) + "]";
+            if (!val[n].is_string()) bad(w, "expected a string");
+            if (std::find(scenarios.begin(), scenarios.end(), val[n].get<std::string>()) == scenarios.end())
+              bad(w, "\"" + val[n].get<std::string>() + "\" is not one of the matrix's scenarios");
+            var.scenarios.push_back(val[n].get<std::string>());
+          }
+        } else if (k == "grid") {
+          if (!val.is_object() || val.empty()) bad(where + ".grid", "expected {\"set_scenario\": {key: [values]}, \"set_params\": {...}}");
+          grid = &val;
         } else {
-          bad(where, "unknown key \"" + k + "\" (known: name, firmware, params, set_params)");
+          bad(where, "unknown key \"" + k + "\" (known: name, firmware, params, set_params, set_scenario, scenarios, grid)");
         }
       }
       if (!v.contains("name")) bad(where + ".name", "missing");
-      for (const auto& other : variations)
-        if (other.name == var.name) bad(where + ".name", "\"" + var.name + "\" is used twice");
-      variations.push_back(var);
+      // The grid's product, each point a variation of its own.
+      std::vector<SweepVariation> expanded{var};
+      if (grid) {
+        for (const auto& [part, keys] : grid->items()) {
+          const std::string gw = where + ".grid." + part;
+          if (part != "set_scenario" && part != "set_params") bad(where + ".grid", "unknown key \"" + part + "\" (known: set_scenario, set_params)");
+          if (!keys.is_object() || keys.empty()) bad(gw, "expected an object {key: [values], ...}");
+          for (const auto& [key, values] : keys.items()) {
+            const std::string kw = gw + "." + key;
+            if (!values.is_array() || values.empty()) bad(kw, "expected a non-empty list of values");
+            std::vector<SweepVariation> next;
+            for (const auto& base : expanded)
+              for (std::size_t n = 0; n < values.size(); ++n) {
+                const std::string vw = kw + "[" + std::to_string(n) + "]";
+                SweepVariation x = base;
+                x.name += "_" + last_part(key) + "=" + name_value(values[n]);
+                if (part == "set_params") {
+                  if (!values[n].is_number()) bad(vw, std::string("expected a number, got ") + values[n].type_name());
+                  vehicle_model::VehicleParams scratch = vehicle_model::default_params();
+                  vehicle_model::set_param(scratch, key, values[n].get<double>(), gw);
+                  x.set_params.emplace_back(key, values[n].get<double>());
+                } else {
+                  x.set_scenario.push_back(scenario_set(key, values[n], vw));
+                }
+                next.push_back(std::move(x));
+              }
+            expanded = std::move(next);
+            if (expanded.size() > 100000) bad(where + ".grid", "more than 100000 points");
+          }
+        }
+      }
+      for (auto& x : expanded) {
+        for (const auto& other : variations)
+          if (other.name == x.name) bad(where + ".name", "\"" + x.name + "\" is used twice");
+        variations.push_back(std::move(x));
+      }
     }
   }
   std::vector<SweepJob> jobs;
   for (const auto& sc : scenarios) {
     const std::string path = resolve_scenario(sc);
-    for (const auto& var : variations)
+    for (std::size_t vi = 0; vi < variations.size(); ++vi) {
+      const auto& var = variations[vi];
+      if (!var.scenarios.empty() && std::find(var.scenarios.begin(), var.scenarios.end(), sc) == var.scenarios.end()) continue;
+      if (!var.set_scenario.empty()) {
+        // The scenario's own checks on the set values, before any job runs.
+        try {
+          (void)vehicle_model::load_scenario(path, var.set_scenario);
+        } catch (const vehicle_model::ScenarioError& e) {
+          bad(src + ": variation " + var.name + ": set_scenario", e.what());
+        }
+      }
       for (const auto& seed : seeds) jobs.push_back(SweepJob{jobs.size(), sc, path, seed, var});
+    }
   }
+  if (jobs.empty()) bad(src, "no job: no variation applies to any of the scenarios");
   return jobs;
 }
 
@@ -183,14 +273,17 @@ Shard parse_shard(const std::string& text) {
 
 std::string sweep_csv_header() {
   return "job,scenario,variation,seed,rise_count,rise_mean_s,fall_count,fall_mean_s,collisions,min_time_gap_s,"
-         "compliance,simulated_s,wall_s,error";
+         "compliance,simulated_s,min_gap_m,cbf_violation_max_m,cbf_violation_max_fraction,cbf_violation_s,hazards,"
+         "hazard_v_mps,hazard_gap_m,avoid_min_gap_m,avoidable,wall_s,error";
 }
 
 std::string sweep_csv_line(const SweepRow& r) {
   std::ostringstream o;
   o << r.job << ',' << quote(r.scenario) << ',' << quote(r.variation) << ',' << r.seed << ',' << r.rise_count << ','
     << num(r.rise_mean_s) << ',' << r.fall_count << ',' << num(r.fall_mean_s) << ',' << r.collisions << ','
-    << num(r.min_time_gap_s) << ',' << num(r.compliance) << ',' << num(r.simulated_s) << ',' << num(r.wall_s) << ','
+    << num(r.min_time_gap_s) << ',' << num(r.compliance) << ',' << num(r.simulated_s) << ',' << num(r.min_gap_m) << ','
+    << num(r.cbf_violation_max_m) << ',' << num(r.cbf_violation_max_fraction) << ',' << num(r.cbf_violation_s) << ','
+    << r.hazards << ',' << num(r.hazard_v_mps) << ',' << num(r.hazard_gap_m) << ',' << num(r.avoid_min_gap_m) << ',' << (r.avoidable ? 1 : 0) << ',' << num(r.wall_s) << ','
     << quote(r.error);
   return o.str();
 }
@@ -207,8 +300,8 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path) {
     ++n;
     if (line.empty()) continue;
     const auto f = split_csv(line);
-    if (f.size() != 14)
-      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": expected 14 fields, got " +
+    if (f.size() != 23)
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": expected 23 fields, got " +
                                std::to_string(f.size()));
     try {
       SweepRow r;
@@ -224,8 +317,18 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path) {
       r.min_time_gap_s = parse_num(f[9]);
       r.compliance = parse_num(f[10]);
       r.simulated_s = parse_num(f[11]);
-      r.wall_s = parse_num(f[12]);
-      r.error = f[13];
+      r.min_gap_m = parse_num(f[12]);
+      r.cbf_violation_max_m = parse_num(f[13]);
+      r.cbf_violation_max_fraction = parse_num(f[14]);
+      r.cbf_violation_s = parse_num(f[15]);
+      r.hazards = std::stoi(f[16]);
+      r.hazard_v_mps = parse_num(f[17]);
+      r.hazard_gap_m = parse_num(f[18]);
+      r.avoid_min_gap_m = parse_num(f[19]);
+      if (f[20] != "0" && f[20] != "1") throw std::invalid_argument("avoidable");
+      r.avoidable = f[20] == "1";
+      r.wall_s = parse_num(f[21]);
+      r.error = f[22];
       rows.push_back(r);
     } catch (const std::exception&) {
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": bad number");
@@ -255,6 +358,7 @@ std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& s
       o.params_path = job.variation.params_path;
       o.set_params = job.variation.set_params;
       o.firmware_config_text = job.variation.firmware_config_text;
+      o.set_scenario = job.variation.set_scenario;
       const std::string name = std::filesystem::path(job.scenario_path).stem().string();
       try {
         const auto t0 = std::chrono::steady_clock::now();
@@ -281,11 +385,23 @@ std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& s
         row.min_time_gap_s = r.analysis.safety.min_time_gap_s;
         row.compliance = r.analysis.compliance;
         row.simulated_s = r.run.simulated_s;
+        const Safety& sf = r.analysis.safety;
+        row.min_gap_m = sf.min_gap_m;
+        row.cbf_violation_max_m = sf.cbf_violation_max_m;
+        row.cbf_violation_max_fraction = sf.cbf_violation_max_fraction;
+        row.cbf_violation_s = sf.cbf_violation_s;
+        row.hazards = sf.hazards;
+        row.hazard_v_mps = sf.hazard_v_mps;
+        row.hazard_gap_m = sf.hazard_gap_m;
+        row.avoid_min_gap_m = sf.avoid_min_gap_m;
+        row.avoidable = sf.avoidable();
         row.wall_s = r.run.wall_s;
       } catch (const std::exception& e) {
         row.seed = job.seed.value_or(0);
         row.error = e.what();
         row.rise_mean_s = row.fall_mean_s = row.min_time_gap_s = row.compliance = std::nan("");
+        row.min_gap_m = row.cbf_violation_max_m = row.cbf_violation_max_fraction = row.cbf_violation_s = std::nan("");
+        row.avoid_min_gap_m = row.hazard_v_mps = row.hazard_gap_m = std::nan("");
       }
     }
   };
@@ -299,7 +415,136 @@ std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& s
   if (!csv) throw std::runtime_error("cannot write " + (out / "sweep.csv").string());
   csv << sweep_csv_header() << '\n';
   for (const auto& r : rows) csv << sweep_csv_line(r) << '\n';
+  std::ofstream summary(out / "safety.json", std::ios::binary);
+  summary << safety_summary_json(summarise_safety(rows), rows);
   return rows;
+}
+
+namespace {
+
+void add_to_bound(SafetyBound& b, const SweepRow& r) {
+  ++b.avoidable_runs;
+  if (r.cbf_violation_max_m > b.worst_depth_m || !b.worst_depth_job) b.worst_depth_m = r.cbf_violation_max_m, b.worst_depth_job = r.job;
+  if (r.cbf_violation_max_fraction > b.worst_depth_fraction || !b.worst_fraction_job)
+    b.worst_depth_fraction = r.cbf_violation_max_fraction, b.worst_fraction_job = r.job;
+  if (r.cbf_violation_s > b.worst_duration_s || !b.worst_duration_job) b.worst_duration_s = r.cbf_violation_s, b.worst_duration_job = r.job;
+}
+
+}  // namespace
+
+SafetySummary summarise_safety(const std::vector<SweepRow>& rows) {
+  SafetySummary s;
+  for (const SweepRow& r : rows) {
+    ++s.runs;
+    if (!r.error.empty()) {
+      ++s.errors;
+      continue;
+    }
+    if (r.hazards > 0) ++s.with_hazard;
+    if (std::isfinite(r.min_gap_m)) s.min_gap_m = std::isnan(s.min_gap_m) ? r.min_gap_m : std::min(s.min_gap_m, r.min_gap_m);
+    if (!r.avoidable) {
+      ++s.unavoidable;
+      s.collisions_unavoidable += r.collisions > 0;
+      continue;
+    }
+    if (r.collisions > 0) {
+      ++s.collisions_avoidable;
+      s.failures.push_back(r.job);
+    }
+    add_to_bound(s.bound, r);
+    auto it = std::find_if(s.by_scenario.begin(), s.by_scenario.end(), [&](const SafetyBound& b) { return b.scenario == r.scenario; });
+    if (it == s.by_scenario.end()) {
+      s.by_scenario.emplace_back();
+      it = std::prev(s.by_scenario.end());
+      it->scenario = r.scenario;
+    }
+    add_to_bound(*it, r);
+  }
+  return s;
+}
+
+namespace {
+
+const SweepRow* row_of(const std::vector<SweepRow>& rows, const std::optional<std::size_t>& job) {
+  if (!job) return nullptr;
+  for (const auto& r : rows)
+    if (r.job == *job) return &r;
+  return nullptr;
+}
+
+std::string describe(const SweepRow* r) {
+  if (!r) return "-";
+  return "job " + std::to_string(r->job) + " (" + r->scenario + ", " + r->variation + ", seed " + std::to_string(r->seed) + ")";
+}
+
+std::string fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "-";
+  char b[48];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+}  // namespace
+
+namespace {
+
+std::string bound_text(const SafetyBound& b, const std::vector<SweepRow>& rows) {
+  return std::to_string(b.avoidable_runs) + " avoidable runs" + (b.scenario.empty() ? "" : " of " + b.scenario) +
+         ": the CBF gap t_min v + s_min violated by at most " + fixed(b.worst_depth_m, 2) + " m (" +
+         describe(row_of(rows, b.worst_depth_job)) + "), at most " + fixed(100.0 * b.worst_depth_fraction, 1) + "% of the gap (" +
+         describe(row_of(rows, b.worst_fraction_job)) + "), for at most " + fixed(b.worst_duration_s, 1) + " s (" +
+         describe(row_of(rows, b.worst_duration_job)) + ")\n";
+}
+
+}  // namespace
+
+std::string safety_summary_text(const SafetySummary& s, const std::vector<SweepRow>& rows) {
+  std::string t;
+  const int ran = s.runs - s.errors;
+  t += "safety: " + std::to_string(ran) + " runs (" + std::to_string(s.with_hazard) + " with a scripted hazard, " +
+       std::to_string(s.unavoidable) + " of them unavoidable at -3.5 m/s^2 after the car's lag), " +
+       std::to_string(s.errors) + " failed to run; smallest gap " + fixed(s.min_gap_m, 2) + " m\n";
+  t += "collisions: " + std::to_string(s.collisions_avoidable) + " avoidable (failures), " +
+       std::to_string(s.collisions_unavoidable) + " unavoidable\n";
+  t += "bound over the " + bound_text(s.bound, rows);
+  if (s.by_scenario.size() > 1)
+    for (const auto& b : s.by_scenario) t += "  " + bound_text(b, rows);
+  for (std::size_t job : s.failures) t += "FAIL: avoidable collision in " + describe(row_of(rows, job)) + "\n";
+  return t;
+}
+
+std::string safety_summary_json(const SafetySummary& s, const std::vector<SweepRow>& rows) {
+  auto figure = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  auto job = [&](const std::optional<std::size_t>& j) {
+    const SweepRow* r = row_of(rows, j);
+    if (!r) return nlohmann::json(nullptr);
+    return nlohmann::json{{"job", r->job}, {"scenario", r->scenario}, {"variation", r->variation}, {"seed", r->seed}};
+  };
+  auto bound = [&](const SafetyBound& b) {
+    return nlohmann::json{{"avoidable_runs", b.avoidable_runs},
+                          {"cbf_violation_max_m", figure(b.worst_depth_m)},
+                          {"cbf_violation_max_fraction", figure(b.worst_depth_fraction)},
+                          {"cbf_violation_s", figure(b.worst_duration_s)},
+                          {"worst_depth_job", job(b.worst_depth_job)},
+                          {"worst_fraction_job", job(b.worst_fraction_job)},
+                          {"worst_duration_job", job(b.worst_duration_job)}};
+  };
+  nlohmann::json failures = nlohmann::json::array();
+  for (std::size_t j : s.failures) failures.push_back(job(j));
+  nlohmann::json by = nlohmann::json::object();
+  for (const auto& b : s.by_scenario) by[b.scenario] = bound(b);
+  const nlohmann::json out{{"format", "sail.bench_safety/1"},
+                           {"runs", s.runs},
+                           {"errors", s.errors},
+                           {"with_hazard", s.with_hazard},
+                           {"unavoidable", s.unavoidable},
+                           {"collisions_avoidable", s.collisions_avoidable},
+                           {"collisions_unavoidable", s.collisions_unavoidable},
+                           {"min_gap_m", figure(s.min_gap_m)},
+                           {"bound", bound(s.bound)},
+                           {"bound_by_scenario", by},
+                           {"failures", failures}};
+  return out.dump(2) + "\n";
 }
 
 }  // namespace sail::bench

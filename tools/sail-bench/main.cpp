@@ -84,6 +84,14 @@ void print_summary(std::FILE* out, const bench::LockstepResult& r, const fs::pat
   std::fprintf(out, "\nsafety: %d collisions, min gap %s m, min time gap %s s, CBF active %s%% of engaged time\n",
                a.safety.collisions, fmt(a.safety.min_gap_m).c_str(), fmt(a.safety.min_time_gap_s).c_str(),
                fmt(100.0 * a.safety.cbf_active_fraction, 1).c_str());
+  std::fprintf(out, "CBF gap t_min v + s_min: violated by at most %s m (%s%%), for %s s\n",
+               fmt(a.safety.cbf_violation_max_m).c_str(), fmt(100.0 * a.safety.cbf_violation_max_fraction, 1).c_str(),
+               fmt(a.safety.cbf_violation_s, 1).c_str());
+  if (a.safety.hazards > 0)
+    std::fprintf(out, "hazard at %s s (gap %s m, %s -> %s m/s): braking at -3.5 m/s^2 after the car's lag keeps %s m: %s\n",
+                 fmt(a.safety.hazard_t_s).c_str(), fmt(a.safety.hazard_gap_m).c_str(), fmt(a.safety.hazard_v_mps).c_str(),
+                 fmt(a.safety.hazard_lead_v_mps).c_str(), fmt(a.safety.avoid_min_gap_m).c_str(),
+                 a.safety.avoidable() ? "avoidable" : "unavoidable");
   std::fprintf(out, "compliance: %s%% of unconstrained in-corridor engaged time within 1 m/s of v_gr\n",
                fmt(100.0 * a.compliance, 1).c_str());
   if (!dir.empty()) std::fprintf(out, "\nreport: %s\n", (dir / "report.html").c_str());
@@ -496,8 +504,10 @@ int cmd_sweep(const SweepArgs& a) {
   for (const auto& r : rows)
     if (!r.error.empty()) std::fprintf(stderr, "sail-bench: job %zu (%s, %s, seed %llu): %s\n", r.job, r.scenario.c_str(),
                                        r.variation.c_str(), static_cast<unsigned long long>(r.seed), r.error.c_str());
-  std::printf("rows: %s\n", (fs::path(a.out) / "sweep.csv").c_str());
-  return errors ? 1 : 0;
+  const bench::SafetySummary safety = bench::summarise_safety(rows);
+  std::fputs(bench::safety_summary_text(safety, rows).c_str(), stdout);
+  std::printf("rows: %s, safety bound: %s\n", (fs::path(a.out) / "sweep.csv").c_str(), (fs::path(a.out) / "safety.json").c_str());
+  return errors || !safety.failures.empty() ? 1 : 0;
 }
 
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
@@ -519,7 +529,9 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
   }
   int errors = 0;
   for (const auto& r : rows) errors += !r.error.empty();
-  return errors ? 1 : 0;
+  const bench::SafetySummary safety = bench::summarise_safety(rows);
+  std::fputs(bench::safety_summary_text(safety, rows).c_str(), stdout);
+  return errors || !safety.failures.empty() ? 1 : 0;
 }
 
 }  // namespace
@@ -534,7 +546,7 @@ int main(int argc, char** argv) {
       "  sail-bench check                           every scenario of bench/bands.json against its bands\n"
       "  sail-bench replay bench-out/i24_morning     the recorded inputs through the firmware again, diffed\n"
       "  sail-bench sweep --matrix m.json --jobs 2 --out sweep/   scenarios x seeds x variations\n\n"
-      "Exit status: 0 ok, 1 a check or replay failed (or a sweep job did), 2 bad input, 3 a collision in run.\n"};
+      "Exit status: 0 ok, 1 a check or replay failed (or a sweep job did, or a sweep had an avoidable collision), 2 bad input, 3 a collision in run.\n"};
   app.set_version_flag("--version", std::string("sail-bench ") + SAIL_VERSION);
   app.require_subcommand(1);
 
@@ -627,7 +639,9 @@ int main(int argc, char** argv) {
                "across machines: GNU parallel, Slurm array jobs, Kubernetes indexed jobs); rows in OUT/sweep.csv");
   sweep->add_option("--matrix", sa.matrix, "matrix JSON: {\"scenarios\": [...], \"seeds\": [...] or {\"from\", \"count\"},\n"
                                            "\"variations\": [{\"name\", \"firmware\": {...}, \"params\": FILE,\n"
-                                           "\"set_params\": {\"powertrain_tau_s\": 1.0, ...}}]}")
+                                           "\"set_params\": {\"powertrain_tau_s\": 1.0, ...}, \"set_scenario\": {\"start.speed_mps\": 25},\n"
+                                           "\"scenarios\": [...], \"grid\": {\"set_scenario\": {KEY: [values]}, \"set_params\": {...}}}]}\n"
+                                           "(bench/include/sail/bench/sweep.hpp); exit 1 when a job fails or a collision was avoidable")
       ->required()
       ->check(CLI::ExistingFile);
   sweep->add_option("--jobs", sa.jobs, "threads")->capture_default_str()->check(CLI::Range(1u, 1024u));
