@@ -24,3 +24,14 @@ set_tests_properties(bench_check_standard_scenarios bench_check_i24_morning benc
 add_test(NAME install_layout
   COMMAND ${CMAKE_COMMAND} -E env CMAKE=${CMAKE_COMMAND} bash ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_layout PROPERTIES LABELS integration TIMEOUT 120)
+
+# The reduced safety sweep (bench/sweeps/safety_ci.json: 20 short runs of lead braking,
+# cut-ins and a speed step) in the Release tree: no avoidable collision, a finite bound on
+# the CBF gap's violation. The full sweep (bench/sweeps/safety.json) is run by hand (README).
+if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT SAIL_SANITIZE AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME bench_safety_sweep_ci
+    COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:sail-bench>
+      -DMATRIX=${CMAKE_SOURCE_DIR}/bench/sweeps/safety_ci.json
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/safety_sweep_ci -P ${CMAKE_CURRENT_SOURCE_DIR}/check_safety_sweep.cmake)
+  set_tests_properties(bench_safety_sweep_ci PROPERTIES LABELS "sweep;closed-loop" TIMEOUT 300)
+endif()

@@ -1,0 +1,30 @@
+# The reduced safety sweep (bench/sweeps/safety_ci.json) as a ctest test: it must run
+# every job, have no collision that braking at -3.5 m/s^2 after the car's lag could have
+# avoided (sail-bench exits 1 then), and state a finite bound in OUT/safety.json.
+#   cmake -DBENCH=sail-bench -DMATRIX=safety_ci.json -DOUT=dir -P check_safety_sweep.cmake
+file(REMOVE_RECURSE "${OUT}")
+execute_process(COMMAND "${BENCH}" sweep --matrix "${MATRIX}" --jobs 1 --out "${OUT}"
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}${err}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "sail-bench sweep exited ${rc}: a job failed or a collision was avoidable")
+endif()
+file(READ "${OUT}/safety.json" summary)
+foreach(key errors collisions_avoidable)
+  string(JSON n GET "${summary}" ${key})
+  if(NOT n EQUAL 0)
+    message(FATAL_ERROR "safety.json: ${key} = ${n}, expected 0")
+  endif()
+endforeach()
+string(JSON runs GET "${summary}" runs)
+if(runs LESS 20)
+  message(FATAL_ERROR "safety.json: runs = ${runs}, expected the matrix's 20")
+endif()
+foreach(key cbf_violation_max_m cbf_violation_max_fraction cbf_violation_s)
+  string(JSON type TYPE "${summary}" bound ${key})
+  if(NOT type STREQUAL "NUMBER")
+    message(FATAL_ERROR "safety.json: bound.${key} is ${type}, expected a finite number")
+  endif()
+  string(JSON v GET "${summary}" bound ${key})
+  message("bound.${key} = ${v}")
+endforeach()
