@@ -313,6 +313,7 @@ std::vector<VariabilityRow> variability(const std::vector<Sample>& samples, cons
 }
 
 Safety safety(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
+  constexpr double kMovingMps = 0.1;
   Safety sf;
   bool previous_collision = false;
   int engaged = 0, cbf = 0;
@@ -334,8 +335,9 @@ Safety safety(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
             sf.cbf_violation_max_m = depth;
             sf.cbf_violation_max_fraction = need > 0 ? depth / need : 1.0;
           }
+          // Standing behind a stopped lead inside s_min would count to the end of the run.
           const double dt = i + 1 < samples.size() ? samples[i + 1].t_s - s.t_s : i > 0 ? s.t_s - samples[i - 1].t_s : 0.0;
-          sf.cbf_violation_s += std::max(dt, 0.0);
+          if (s.v >= kMovingMps) sf.cbf_violation_s += std::max(dt, 0.0);
         }
       }
     }

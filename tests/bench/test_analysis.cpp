@@ -402,6 +402,12 @@ TEST(BenchSafety, CbfGapViolationDepthFractionAndDuration) {
   EXPECT_NEAR(sf.cbf_violation_s, 0.2, 1e-12);
   EXPECT_EQ(sf.hazards, 0);
   EXPECT_TRUE(sf.avoidable());
+  // Standing still inside s_min counts in the depth but not in the time.
+  std::vector<Sample> stopped = s;
+  for (auto& x : stopped) x.v = 0.0, x.lead_gap_m = 10.0;
+  const Safety st = safety(stopped);
+  EXPECT_DOUBLE_EQ(st.cbf_violation_max_m, 5.0);
+  EXPECT_EQ(st.cbf_violation_s, 0.0);
   // Another firmware's t_min and s_min move the gap: 1 s x 10 + 5 = 15 m is never violated.
   AnalysisConfig cfg;
   cfg.cbf_t_min_s = 1.0;

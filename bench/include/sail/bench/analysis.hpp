@@ -166,7 +166,8 @@ struct Safety {
   double cbf_active_fraction = 0;  // engaged samples with the CBF binding / engaged samples
   // The CBF's safe gap h = gap - (t_min v + s_min) < 0 on engaged samples with a lead: the
   // deepest violation (m, and as a fraction of t_min v + s_min at that sample) and the
-  // time spent in violation (s, each sample standing for the interval to the next).
+  // time spent in violation while moving (s, v >= 0.1 m/s, each sample standing for the
+  // interval to the next: standing behind a stopped lead inside s_min is not counted).
   double cbf_violation_max_m = 0, cbf_violation_max_fraction = 0, cbf_violation_s = 0;
   // The hazards (AnalysisConfig::hazards): how many, and the reference manoeuvre's
   // smallest gap over them (NaN without one; <= 0: the car could not have avoided a
