@@ -146,26 +146,6 @@ HeadProfile read_head(Fields f) {
   return h;
 }
 
-Event::Kind event_kind(Fields& f) {
-  std::string k = f.choice("kind", "", {"main_on", "main_off", "set", "resume", "cancel", "brake_tap", "gas_override"});
-  if (k == "main_on") return Event::Kind::main_on;
-  if (k == "main_off") return Event::Kind::main_off;
-  if (k == "set") return Event::Kind::set;
-  if (k == "resume") return Event::Kind::resume;
-  if (k == "cancel") return Event::Kind::cancel;
-  if (k == "brake_tap") return Event::Kind::brake_tap;
-  return Event::Kind::gas_override;
-}
-
-Fault::Kind fault_kind(Fields& f) {
-  std::string k = f.choice("kind", "", {"frame_drop", "frame_delay", "frame_corrupt", "radar_outage", "gps_outage"});
-  if (k == "frame_drop") return Fault::Kind::frame_drop;
-  if (k == "frame_delay") return Fault::Kind::frame_delay;
-  if (k == "frame_corrupt") return Fault::Kind::frame_corrupt;
-  if (k == "radar_outage") return Fault::Kind::radar_outage;
-  return Fault::Kind::gps_outage;
-}
-
 // Sets one value over the file's JSON (ScenarioSet).
 void apply_set(json& root, const ScenarioSet& set, const std::string& source) {
   auto fail = [&](const std::string& what) { throw ScenarioError(source + ": set " + set.key + ": " + what); };
@@ -219,6 +199,26 @@ LeadSpec read_lead(Fields l, double start_speed_mps, double duration_s) {
   }
   l.done();
   return lead;
+}
+
+Event::Kind event_kind(Fields& f) {
+  std::string k = f.choice("kind", "", {"main_on", "main_off", "set", "resume", "cancel", "brake_tap", "gas_override"});
+  if (k == "main_on") return Event::Kind::main_on;
+  if (k == "main_off") return Event::Kind::main_off;
+  if (k == "set") return Event::Kind::set;
+  if (k == "resume") return Event::Kind::resume;
+  if (k == "cancel") return Event::Kind::cancel;
+  if (k == "brake_tap") return Event::Kind::brake_tap;
+  return Event::Kind::gas_override;
+}
+
+Fault::Kind fault_kind(Fields& f) {
+  std::string k = f.choice("kind", "", {"frame_drop", "frame_delay", "frame_corrupt", "radar_outage", "gps_outage"});
+  if (k == "frame_drop") return Fault::Kind::frame_drop;
+  if (k == "frame_delay") return Fault::Kind::frame_delay;
+  if (k == "frame_corrupt") return Fault::Kind::frame_corrupt;
+  if (k == "radar_outage") return Fault::Kind::radar_outage;
+  return Fault::Kind::gps_outage;
 }
 
 }  // namespace
