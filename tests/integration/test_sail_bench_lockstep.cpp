@@ -469,6 +469,79 @@ TEST(SailBench, SetParamRefusesBadKeysValuesAndModes) {
   EXPECT_FALSE(std::filesystem::exists(d.path / "s")) << "a refused matrix runs no job";
 }
 
+TEST(SailBench, SweepGridSetsScenarioValuesAndJudgesEachCollision) {
+  TempDir d;
+  std::ofstream(d / "m.json") << R"({"scenarios": ["safety_lead_brake", "safety_cut_in"], "seeds": [1],
+    "variations": [
+      {"name": "b", "scenarios": ["safety_lead_brake"], "set_scenario": {"duration_s": 25, "start.speed_mps": 15},
+       "grid": {"set_scenario": {"traffic.lead.brake.decel_mps2": [-1, -3.5]}}},
+      {"name": "c", "scenarios": ["safety_cut_in"], "firmware": {"mux": {"cap_vsl_at_set_speed": true}},
+       "set_scenario": {"duration_s": 20, "traffic.cut_ins[0].gap_m": 5, "traffic.cut_ins[0].relative_speed_mps": -5}}]})";
+  const auto r = run(kBench + " sweep --matrix " + (d / "m.json") + " --out " + (d / "s"));
+  EXPECT_NE(r.out.find("3 of 3 jobs"), std::string::npos) << r.out << r.err;
+  const std::string csv = slurp(d / "s/sweep.csv");
+  EXPECT_NE(csv.find("0,safety_lead_brake,b_decel_mps2=-1,1,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("1,safety_lead_brake,b_decel_mps2=-3.5,1,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("2,safety_cut_in,c,1,"), std::string::npos) << csv;
+  // Each job's run used its values: the lead braked at 15 s from 15 m/s, the cut-in came 5 m ahead.
+  auto soft = read_json((d.path / "s/safety_lead_brake/b_decel_mps2=-1/seed-1/report.json").string());
+  EXPECT_EQ(soft["simulated_s"], 25.0);
+  EXPECT_EQ(soft["safety"]["hazard"]["t_s"], 15.0);
+  EXPECT_NEAR(soft["safety"]["hazard"]["v_mps"].get<double>(), 15.0, 0.5);
+  EXPECT_EQ(soft["safety"]["hazard"]["avoidable"], true);
+  EXPECT_EQ(soft["safety"]["collisions"], 0);
+  auto cut = read_json((d.path / "s/safety_cut_in/c/seed-1/report.json").string());
+  EXPECT_NEAR(cut["safety"]["hazard"]["gap_m"].get<double>(), 5.0, 0.5);
+  EXPECT_NEAR(cut["safety"]["hazard"]["v_mps"].get<double>(), 20.0, 0.3);  // held at its set speed
+  // 5 m closing at 5 m/s: 5 x the car's lag plus 25 / 7 m of braking is more than 5 m.
+  EXPECT_EQ(cut["safety"]["hazard"]["avoidable"], false);
+  EXPECT_GT(cut["safety"]["cbf_violation_max_m"].get<double>(), 30.0);  // 5 m where 2 x 20 + 15 m is safe
+  const auto summary = read_json((d.path / "s/safety.json").string());
+  EXPECT_EQ(summary["runs"], 3);
+  EXPECT_EQ(summary["unavoidable"], 1);
+  EXPECT_EQ(summary["bound"]["avoidable_runs"], 2);
+  EXPECT_TRUE(summary["bound"]["cbf_violation_max_m"].is_number());
+  EXPECT_EQ(r.status, summary["collisions_avoidable"] == 0 ? 0 : 1) << r.out;
+  EXPECT_NE(r.out.find("bound over the 2 avoidable runs"), std::string::npos) << r.out;
+  // merge reads the new columns back and states the same bound.
+  const auto m = run(kBench + " merge " + (d / "s") + " -o " + (d / "all.csv"));
+  EXPECT_NE(m.out.find("bound over the 2 avoidable runs"), std::string::npos) << m.out << m.err;
+  EXPECT_EQ(slurp(d / "all.csv"), csv);
+}
+
+TEST(SailBench, SweepRefusesBadScenarioSetsBeforeRunning) {
+  TempDir d;
+  std::ofstream(d / "m.json") << R"({"scenarios": ["safety_lead_brake"],
+    "variations": [{"name": "b", "set_scenario": {"traffic.lead.brake.decle_mps2": -3}}]})";
+  auto r = run(kBench + " sweep --matrix " + (d / "m.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m.json: variation b: set_scenario: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("safety_lead_brake.json: traffic.lead.brake.decle_mps2: unknown key (known here: decel_mps2, t_s, "
+                       "to_speed_mps)"),
+            std::string::npos)
+      << r.err;
+  std::ofstream(d / "m2.json") << R"({"scenarios": ["safety_lead_brake"],
+    "variations": [{"name": "b", "grid": {"set_scenario": {"traffic.lead.brake.decel_mps2": [-3, 2]}}}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m2.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("traffic.lead.brake.decel_mps2: expected a number -12..-0.1, got 2"), std::string::npos) << r.err;
+  std::ofstream(d / "m3.json") << R"({"scenarios": ["safety_lead_brake"],
+    "variations": [{"name": "b", "scenarios": ["cut_in"]}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m3.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m3.json: variations[0].scenarios[0]: \"cut_in\" is not one of the matrix's scenarios"),
+            std::string::npos)
+      << r.err;
+  std::ofstream(d / "m4.json") << R"({"scenarios": ["safety_lead_brake"],
+    "variations": [{"name": "b", "grid": {"set_scenario": {"start.speed_mps": []}}}]})";
+  r = run(kBench + " sweep --matrix " + (d / "m4.json") + " --out " + (d / "s"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m4.json: variations[0].grid.set_scenario.start.speed_mps: expected a non-empty list of values"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "s")) << "a refused matrix runs no job";
+}
+
 TEST(SailBench, SweepRefusesBadMatricesAndShards) {
   TempDir d;
   std::ofstream(d / "m.json") << R"({"scenarios": ["step_up"], "seeds": [1, -2]})";
