@@ -80,8 +80,8 @@ TEST(SailPlantCli, BadScenarioNamesTheKey) {
   RunResult r = run(bin("sail-plant") + " --scenario " + (d / "bad.json"));
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "sail-plant: " + (d / "bad.json") +
-                       ": traffic.vehicels: unknown key (known here: acc_gains_file, cut_in_rate_per_min, driver_variation, head, "
-                       "initial_gap_s, model, pilot, vehicles)\n");
+                       ": traffic.vehicels: unknown key (known here: acc_gains_file, cut_in_rate_per_min, cut_ins, driver_variation, "
+                       "head, initial_gap_s, lead, model, pilot, vehicles)\n");
 }
 
 // Real time on a real transport: sail-plant on udp:// with a sail-can recorder on the
