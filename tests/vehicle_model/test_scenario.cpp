@@ -63,3 +63,73 @@ TEST(VmScenario, ErrorsNameTheKey) {
   EXPECT_EQ(error_of("[1, 2]"), "s.json: expected an object, got a list");
   EXPECT_THROW(load_scenario("/nonexistent.json"), ScenarioError);
 }
+
+TEST(VmScenario, FaultKindsTakeTheirOwnKeys) {
+  Scenario s = parse_scenario(R"({"duration_s": 10, "faults": [
+      {"kind": "frame_duplicate", "message": "SPEED", "start_s": 1, "end_s": 2, "probability": 0.5},
+      {"kind": "gps_jump", "start_s": 1, "end_s": 2, "jump_north_m": 3000},
+      {"kind": "radar_ghost", "start_s": 1, "end_s": 2, "ghost_distance_m": 25, "ghost_rel_speed_mps": -1},
+      {"kind": "vsl_down", "start_s": 1, "end_s": 2},
+      {"kind": "vsl_slow", "start_s": 1, "end_s": 2},
+      {"kind": "vsl_error", "start_s": 1, "end_s": 2},
+      {"kind": "vsl_malformed", "start_s": 1, "end_s": 2}]})",
+                              "s.json");
+  ASSERT_EQ(s.faults.size(), 7u);
+  EXPECT_EQ(s.faults[0].kind, Fault::Kind::frame_duplicate);
+  EXPECT_TRUE(is_frame_fault(s.faults[0].kind));
+  EXPECT_DOUBLE_EQ(s.faults[0].probability, 0.5);
+  EXPECT_EQ(s.faults[1].kind, Fault::Kind::gps_jump);
+  EXPECT_DOUBLE_EQ(s.faults[1].jump_north_m, 3000);
+  EXPECT_DOUBLE_EQ(s.faults[1].jump_east_m, 0);
+  EXPECT_EQ(s.faults[2].kind, Fault::Kind::radar_ghost);
+  EXPECT_DOUBLE_EQ(s.faults[2].ghost_distance_m, 25);
+  EXPECT_DOUBLE_EQ(s.faults[2].ghost_rel_speed_mps, -1);
+  EXPECT_EQ(s.faults[3].kind, Fault::Kind::vsl_down);
+  EXPECT_EQ(s.faults[4].kind, Fault::Kind::vsl_slow);
+  EXPECT_DOUBLE_EQ(s.faults[4].delay_s, 5.0);  // past the firmware's 3 s fetch timeout
+  EXPECT_EQ(s.faults[5].kind, Fault::Kind::vsl_error);
+  EXPECT_EQ(s.faults[5].http_status, 500);
+  EXPECT_EQ(s.faults[6].kind, Fault::Kind::vsl_malformed);
+  for (std::size_t i = 3; i < 7; ++i) EXPECT_TRUE(is_vsl_fault(s.faults[i].kind)) << i;
+  EXPECT_FALSE(is_vsl_fault(Fault::Kind::gps_jump));
+  EXPECT_EQ(active_fault(s.faults, Fault::Kind::gps_jump, 1.5), &s.faults[1]);
+  EXPECT_EQ(active_fault(s.faults, Fault::Kind::gps_jump, 2.0), nullptr);  // end_s is outside
+  EXPECT_EQ(active_fault(s.faults, Fault::Kind::gps_outage, 1.5), nullptr);
+
+  auto fault = [](const std::string& body) { return error_of(R"({"duration_s": 10, "faults": [)" + body + "]}"); };
+  EXPECT_EQ(fault(R"({"kind": "vsl_flaky", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].kind: expected one of frame_drop, frame_delay, frame_corrupt, frame_duplicate, radar_outage, "
+            "radar_ghost, gps_outage, gps_jump, vsl_down, vsl_slow, vsl_error, vsl_malformed, process_restart, got \"vsl_flaky\"");
+  EXPECT_EQ(fault(R"({"start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].kind: missing (frame_drop, frame_delay, frame_corrupt, frame_duplicate, radar_outage, "
+            "radar_ghost, gps_outage, gps_jump, vsl_down, vsl_slow, vsl_error, vsl_malformed, process_restart)");
+  EXPECT_EQ(fault(R"({"kind": "gps_jump", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].jump_north_m: missing: a gps_jump moves the position (jump_north_m and/or jump_east_m, m, not both 0)");
+  EXPECT_EQ(fault(R"({"kind": "radar_ghost", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].ghost_distance_m: missing (a number 1..200, m)");
+  EXPECT_EQ(fault(R"({"kind": "radar_ghost", "start_s": 1, "end_s": 2, "ghost_distance_m": 0})"),
+            "s.json: faults[0].ghost_distance_m: expected a number 1..200, got 0");
+  EXPECT_EQ(fault(R"({"kind": "vsl_error", "start_s": 1, "end_s": 2, "http_status": 200})"),
+            "s.json: faults[0].http_status: expected an error status (not 200 or 304), got 200");
+  EXPECT_EQ(fault(R"({"kind": "vsl_error", "start_s": 1, "end_s": 2, "http_status": 700})"),
+            "s.json: faults[0].http_status: expected a whole number 100..599, got 700");
+  EXPECT_EQ(fault(R"({"kind": "vsl_down", "start_s": 1, "end_s": 2, "delay_s": 3})"),
+            "s.json: faults[0].delay_s: only frame_delay and vsl_slow take it (this fault is vsl_down)");
+  EXPECT_EQ(fault(R"({"kind": "gps_outage", "start_s": 1, "end_s": 2, "probability": 0.5})"),
+            "s.json: faults[0].probability: only frame_drop, frame_corrupt and frame_duplicate take it (this fault is gps_outage)");
+  EXPECT_EQ(fault(R"({"kind": "vsl_down", "start_s": 1, "end_s": 2, "http_status": 503})"),
+            "s.json: faults[0].http_status: only vsl_error faults take it (this fault is vsl_down)");
+  EXPECT_EQ(fault(R"({"kind": "vsl_down", "message": "SPEED", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].message: only frame faults name a message");
+  EXPECT_EQ(fault(R"({"kind": "frame_duplicate", "message": "SPEED", "start_s": 1, "end_s": 2, "jump_m": 1})"),
+            "s.json: faults[0].jump_m: unknown key (known here: delay_s, end_s, ghost_distance_m, ghost_rel_speed_mps, "
+            "http_status, jump_east_m, jump_north_m, kind, message, probability, process, start_s)");
+  EXPECT_EQ(fault(R"({"kind": "process_restart", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].process: missing (firmware or vsl: the program to kill and start again)");
+  EXPECT_EQ(fault(R"({"kind": "process_restart", "process": "plant", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].process: expected one of firmware, vsl, got \"plant\"");
+  EXPECT_EQ(fault(R"({"kind": "gps_outage", "process": "vsl", "start_s": 1, "end_s": 2})"),
+            "s.json: faults[0].process: only process_restart faults take it (this fault is gps_outage)");
+  EXPECT_EQ(parse_scenario(R"({"duration_s": 10, "faults": [{"kind": "process_restart", "process": "firmware", "start_s": 1, "end_s": 2}]})",
+                           "s.json").faults[0].process, "firmware");
+}

@@ -156,13 +156,74 @@ Event::Kind event_kind(Fields& f) {
   return Event::Kind::gas_override;
 }
 
+const std::vector<std::string>& fault_kind_names() {
+  static const std::vector<std::string> names = {"frame_drop", "frame_delay", "frame_corrupt", "frame_duplicate",
+                                                 "radar_outage", "radar_ghost", "gps_outage", "gps_jump",
+                                                 "vsl_down", "vsl_slow", "vsl_error", "vsl_malformed",
+                                                 "process_restart"};
+  return names;
+}
+
 Fault::Kind fault_kind(Fields& f) {
-  std::string k = f.choice("kind", "", {"frame_drop", "frame_delay", "frame_corrupt", "radar_outage", "gps_outage"});
-  if (k == "frame_drop") return Fault::Kind::frame_drop;
-  if (k == "frame_delay") return Fault::Kind::frame_delay;
-  if (k == "frame_corrupt") return Fault::Kind::frame_corrupt;
-  if (k == "radar_outage") return Fault::Kind::radar_outage;
-  return Fault::Kind::gps_outage;
+  const std::vector<std::string>& names = fault_kind_names();
+  const std::string k = f.choice("kind", "", names);
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == k) return static_cast<Fault::Kind>(i);  // the enum's order is the names'
+  return Fault::Kind::frame_drop;
+}
+
+std::string fault_kind_list() {
+  std::string out;
+  for (const auto& n : fault_kind_names()) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// One entry of "faults": the keys each kind takes, validated, with clear errors.
+Fault read_fault(Fields& x) {
+  x.allow({"kind", "message", "start_s", "end_s", "probability", "delay_s", "jump_north_m", "jump_east_m",
+           "ghost_distance_m", "ghost_rel_speed_mps", "http_status", "process"});
+  if (!x.has("kind")) x.fail("kind", "missing (" + fault_kind_list() + ")");
+  Fault fl;
+  fl.kind = fault_kind(x);
+  using K = Fault::Kind;
+  const bool frame = is_frame_fault(fl.kind);
+  const std::string kind = fault_kind_names()[static_cast<std::size_t>(fl.kind)];
+  auto only = [&](const char* key, const char* who, bool allowed) {
+    if (!allowed && x.has(key)) x.fail(key, std::string("only ") + who + " take it (this fault is " + kind + ")");
+  };
+  fl.message = x.string("message", "");
+  if (frame && fl.message.empty()) x.fail("message", "missing: a frame fault names a DBC message (e.g. ACC_CONTROL)");
+  if (!frame && !fl.message.empty()) x.fail("message", "only frame faults name a message");
+  fl.start_s = x.required_number("start_s", 0, 86400);
+  fl.end_s = x.required_number("end_s", 0, 86400);
+  if (fl.end_s <= fl.start_s) x.fail("end_s", "must be after start_s");
+  only("probability", "frame_drop, frame_corrupt and frame_duplicate",
+       fl.kind == K::frame_drop || fl.kind == K::frame_corrupt || fl.kind == K::frame_duplicate);
+  fl.probability = x.number("probability", 1, 0, 1);
+  only("delay_s", "frame_delay and vsl_slow", fl.kind == K::frame_delay || fl.kind == K::vsl_slow);
+  fl.delay_s = x.number("delay_s", fl.kind == K::frame_delay ? 0.1 : fl.kind == K::vsl_slow ? 5.0 : 0, 0, 60);
+  only("jump_north_m", "gps_jump faults", fl.kind == K::gps_jump);
+  only("jump_east_m", "gps_jump faults", fl.kind == K::gps_jump);
+  fl.jump_north_m = x.number("jump_north_m", 0, -100000, 100000);
+  fl.jump_east_m = x.number("jump_east_m", 0, -100000, 100000);
+  if (fl.kind == K::gps_jump && fl.jump_north_m == 0 && fl.jump_east_m == 0)
+    x.fail("jump_north_m", "missing: a gps_jump moves the position (jump_north_m and/or jump_east_m, m, not both 0)");
+  only("ghost_distance_m", "radar_ghost faults", fl.kind == K::radar_ghost);
+  only("ghost_rel_speed_mps", "radar_ghost faults", fl.kind == K::radar_ghost);
+  if (fl.kind == K::radar_ghost && !x.has("ghost_distance_m")) x.fail("ghost_distance_m", "missing (a number 1..200, m)");
+  fl.ghost_distance_m = x.number("ghost_distance_m", 0, 1, 200);
+  fl.ghost_rel_speed_mps = x.number("ghost_rel_speed_mps", 0, -50, 50);
+  only("http_status", "vsl_error faults", fl.kind == K::vsl_error);
+  fl.http_status = static_cast<int>(x.integer("http_status", 500, 100, 599));
+  if (fl.kind == K::vsl_error && (fl.http_status == 200 || fl.http_status == 304))
+    x.fail("http_status", "expected an error status (not 200 or 304), got " + std::to_string(fl.http_status));
+  only("process", "process_restart faults", fl.kind == K::process_restart);
+  if (fl.kind == K::process_restart) {
+    if (!x.has("process")) x.fail("process", "missing (firmware or vsl: the program to kill and start again)");
+    fl.process = x.choice("process", "", {"firmware", "vsl"});
+  }
+  x.done();
+  return fl;
 }
 
 }  // namespace
@@ -251,21 +312,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     const json& list = f.array("faults");
     for (std::size_t i = 0; i < list.size(); ++i) {
       Fields x(list[i], f.child_path("faults", i), source);
-      x.allow({"kind", "message", "start_s", "end_s", "probability", "delay_s"});
-      if (!x.has("kind")) x.fail("kind", "missing (frame_drop, frame_delay, frame_corrupt, radar_outage, gps_outage)");
-      Fault fl;
-      fl.kind = fault_kind(x);
-      bool frame = fl.kind == Fault::Kind::frame_drop || fl.kind == Fault::Kind::frame_delay || fl.kind == Fault::Kind::frame_corrupt;
-      fl.message = x.string("message", "");
-      if (frame && fl.message.empty()) x.fail("message", "missing: a frame fault names a DBC message (e.g. ACC_CONTROL)");
-      if (!frame && !fl.message.empty()) x.fail("message", "only frame faults name a message");
-      fl.start_s = x.required_number("start_s", 0, 86400);
-      fl.end_s = x.required_number("end_s", 0, 86400);
-      if (fl.end_s <= fl.start_s) x.fail("end_s", "must be after start_s");
-      fl.probability = x.number("probability", 1, 0, 1);
-      fl.delay_s = x.number("delay_s", fl.kind == Fault::Kind::frame_delay ? 0.1 : 0, 0, 60);
-      x.done();
-      s.faults.push_back(fl);
+      s.faults.push_back(read_fault(x));
     }
   }
   if (f.has("sensors")) {
@@ -279,6 +326,22 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   }
   f.done();
   return s;
+}
+
+bool is_frame_fault(Fault::Kind k) noexcept {
+  return k == Fault::Kind::frame_drop || k == Fault::Kind::frame_delay || k == Fault::Kind::frame_corrupt ||
+         k == Fault::Kind::frame_duplicate;
+}
+
+bool is_vsl_fault(Fault::Kind k) noexcept {
+  return k == Fault::Kind::vsl_down || k == Fault::Kind::vsl_slow || k == Fault::Kind::vsl_error ||
+         k == Fault::Kind::vsl_malformed;
+}
+
+const Fault* active_fault(const std::vector<Fault>& faults, Fault::Kind kind, double t) noexcept {
+  for (const auto& f : faults)
+    if (f.kind == kind && t >= f.start_s && t < f.end_s) return &f;
+  return nullptr;
 }
 
 Scenario load_scenario(const std::string& path) {

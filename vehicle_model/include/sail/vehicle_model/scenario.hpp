@@ -64,13 +64,32 @@ struct Event {
 };
 
 struct Fault {
-  enum class Kind { frame_drop, frame_delay, frame_corrupt, radar_outage, gps_outage };
+  enum class Kind {
+    frame_drop, frame_delay, frame_corrupt, frame_duplicate,  // CAN frames of one DBC message
+    radar_outage, radar_ghost,                                 // the radar
+    gps_outage, gps_jump,                                      // the GPS receiver
+    vsl_down, vsl_slow, vsl_error, vsl_malformed,              // the VSL feed (lockstep's in-process feed)
+    process_restart,  // processes mode: a program SIGKILLed at start_s and started again at end_s
+  };
   Kind kind = Kind::frame_drop;
   std::string message;     // frame_*: a DBC message name
   double start_s = 0, end_s = 0;
-  double probability = 1;  // frame_drop, frame_corrupt
-  double delay_s = 0;      // frame_delay
+  double probability = 1;  // frame_drop, frame_corrupt, frame_duplicate
+  double delay_s = 0;      // frame_delay (default 0.1 s), vsl_slow (default 5 s: past the firmware's fetch timeout)
+  // gps_jump: the reported position is moved this far (m) north and east of the truth.
+  double jump_north_m = 0, jump_east_m = 0;
+  // radar_ghost: a target that is not there, in the lane at this distance (m), moving at the
+  // ego's speed plus rel_speed_mps, reported as the lead (DSU_CRUISE and a TRACK_A track).
+  double ghost_distance_m = 0, ghost_rel_speed_mps = 0;
+  int http_status = 500;   // vsl_error: the status every fetch gets
+  std::string process;     // process_restart: "firmware" or "vsl"
 };
+
+// Which kinds a fault is (frame faults name a message; VSL faults act on the feed, not the plant).
+bool is_frame_fault(Fault::Kind kind) noexcept;
+bool is_vsl_fault(Fault::Kind kind) noexcept;
+// The active fault of `kind` at scenario time t (start_s <= t < end_s), or null.
+const Fault* active_fault(const std::vector<Fault>& faults, Fault::Kind kind, double t) noexcept;
 
 struct SensorSpec {
   double gps_noise_m = 1.0;
