@@ -128,3 +128,111 @@ TEST(VmPlant, UnknownFaultMessageIsRefusedNamingIt) {
     EXPECT_NE(std::string(e.what()).find("faults: message ACC_CONTROLL is not in the project DBC"), std::string::npos) << e.what();
   }
 }
+
+namespace {
+Scenario with_fault(const std::string& fault_json) {
+  return parse_scenario(R"({"duration_s": 20, "start": {"mile_marker": 70.5, "speed_mph": 50},
+      "traffic": {"head": {"kind": "constant", "free_speed_mph": 50}, "vehicles": 0, "pilot": true},
+      "vsl": {"mode": "none"}, "sensors": {"gps_noise_m": 0, "radar_noise_m": 0},
+      "faults": [)" + fault_json + "]}",
+                        "fault.json");
+}
+Scenario without_faults() {
+  Scenario s = with_fault(R"({"kind": "gps_outage", "start_s": 100, "end_s": 101})");
+  s.faults.clear();
+  return s;
+}
+}  // namespace
+
+TEST(VmPlant, DuplicateFaultSendsTheSameFrameTwice) {
+  Scenario sc = with_fault(R"({"kind": "frame_duplicate", "message": "SPEED", "start_s": 5, "end_s": 6})");
+  Plant plant(sc, params_for(sc), default_route());
+  int before = 0, during = 0;
+  while (plant.time_s() < 7.0) {
+    const PlantStep& ps = plant.step();
+    const double t = plant.time_s();
+    for (std::size_t i = 0; i < ps.frames.size(); ++i) {
+      if (ps.frames[i].id != 180) continue;
+      if (t >= 4 && t < 5) ++before;
+      if (t >= 5 && t < 6) {
+        ++during;
+        if (during % 2 == 0) {  // the copy follows its original, byte for byte
+          ASSERT_GT(i, 0u);
+          EXPECT_EQ(ps.frames[i - 1].id, 180u);
+          EXPECT_EQ(std::vector<int>(ps.frames[i].data, ps.frames[i].data + 8), std::vector<int>(ps.frames[i - 1].data, ps.frames[i - 1].data + 8));
+        }
+      }
+    }
+  }
+  EXPECT_EQ(before, 50);  // SPEED at 50 Hz
+  EXPECT_EQ(during, 100);
+}
+
+TEST(VmPlant, GpsJumpMovesTheReportedPositionOnly) {
+  Scenario sc = with_fault(R"({"kind": "gps_jump", "start_s": 5, "end_s": 6, "jump_north_m": 1000, "jump_east_m": -500})");
+  Scenario clean = without_faults();
+  Plant a(sc, params_for(sc), default_route()), b(clean, params_for(clean), default_route());
+  int jumped = 0;
+  while (a.time_s() < 7.0) {
+    const PlantStep& pa = a.step();
+    const PlantStep& pb = b.step();
+    ASSERT_EQ(pa.fixes.size(), pb.fixes.size());
+    for (std::size_t i = 0; i < pa.fixes.size(); ++i) {
+      const double t = a.time_s();
+      const double north = (pa.fixes[i].lat_deg - pb.fixes[i].lat_deg) * 6371008.8 * 3.14159265358979323846 / 180.0;
+      const double east = (pa.fixes[i].lon_deg - pb.fixes[i].lon_deg) * 6371008.8 * 3.14159265358979323846 / 180.0 *
+                          std::cos(pb.fixes[i].lat_deg * 3.14159265358979323846 / 180.0);
+      if (t >= 5 && t < 6) {
+        EXPECT_NEAR(north, 1000, 1e-3);
+        EXPECT_NEAR(east, -500, 1e-3);
+        ++jumped;
+      } else {
+        EXPECT_EQ(north, 0);
+        EXPECT_EQ(east, 0);
+      }
+    }
+    EXPECT_EQ(a.state().s_m, b.state().s_m);  // the car is where it was
+  }
+  EXPECT_EQ(jumped, 10);  // 10 Hz
+}
+
+TEST(VmPlant, RadarGhostIsReportedAsTheLeadWhenNearer) {
+  Scenario sc = with_fault(R"({"kind": "radar_ghost", "start_s": 5, "end_s": 6, "ghost_distance_m": 12})");
+  Plant plant(sc, params_for(sc), default_route());
+  while (plant.time_s() < 7.0) {
+    plant.step();
+    const double t = plant.time_s();
+    if (t >= 5.06 && t < 6) EXPECT_EQ(plant.state().lead_distance_can, 12) << t;
+    if (t >= 6.06) EXPECT_GT(plant.state().lead_distance_can, 12) << t;  // the pilot, about 2 s ahead
+  }
+  // A ghost farther than the real lead does not hide it.
+  Scenario far = with_fault(R"({"kind": "radar_ghost", "start_s": 5, "end_s": 6, "ghost_distance_m": 150})");
+  Plant p2(far, params_for(far), default_route());
+  while (p2.time_s() < 5.5) p2.step();
+  EXPECT_LT(p2.state().lead_distance_can, 100);
+}
+
+// A delayed frame is released once: before, the frames released by a frame_delay were
+// passed through the faults again and delayed again while the fault lasted, so a 100 ms
+// delay held every SPEED frame until the fault ended (the fault matrix's delay_speed: the
+// firmware saw SPEED stale for the whole 30 s).
+TEST(VmPlant, DelayFaultDelaysEachFrameOnce) {
+  Scenario sc = with_fault(R"({"kind": "frame_delay", "message": "SPEED", "start_s": 5, "end_s": 8, "delay_s": 0.1})");
+  Plant plant(sc, params_for(sc), default_route());
+  int during = 0;
+  double max_late_s = 0;
+  std::int64_t last_seen_ns = 0;
+  while (plant.time_s() < 9.0) {
+    const PlantStep& ps = plant.step();
+    const double t = plant.time_s();
+    for (const auto& f : ps.frames) {
+      if (f.id != 180) continue;
+      if (t >= 5.2 && t < 8) ++during;
+      if (t >= 5.2 && last_seen_ns > 0) max_late_s = std::max(max_late_s, static_cast<double>(f.t_ns - last_seen_ns) * 1e-9);
+      last_seen_ns = f.t_ns;
+    }
+  }
+  EXPECT_GE(during, 139);  // still 50 Hz, 100 ms later (2.8 s)
+  EXPECT_LE(during, 141);
+  EXPECT_LT(max_late_s, 0.025);  // never a gap longer than the cycle
+}

@@ -154,8 +154,7 @@ Plant::Plant(const Scenario& scenario, VehicleParams params, Route route, std::i
       acc_reader_(project_codec()),
       noise_rng_(scenario.seed * 2654435761u + 11) {
   for (const auto& f : scenario_.faults)
-    if ((f.kind == Fault::Kind::frame_drop || f.kind == Fault::Kind::frame_delay || f.kind == Fault::Kind::frame_corrupt) &&
-        !project_codec()->find(f.message))
+    if (is_frame_fault(f.kind) && !project_codec()->find(f.message))
       throw ScenarioError(scenario_.source + ": faults: message " + f.message + " is not in the project DBC");
   double s0 = route_.s_of_mile_marker(scenario_.start_mile_marker);
   double v0 = scenario_.start_speed_mps;
@@ -194,8 +193,32 @@ void Plant::on_frame(const can::Frame& f) {
       delayed_.push_back({g.t_ns, g});
       return;
     }
+    if (const Fault* d = frame_fault(Fault::Kind::frame_duplicate, "ACC_CONTROL", t))
+      if (std::uniform_real_distribution<double>(0, 1)(fault_rng_) < d->probability) acc_reader_.on_frame(f);  // twice
   }
   acc_reader_.on_frame(f);
+}
+
+void Plant::add_ghost(const Fault& g, double t) {
+  // A target that is not there, in the lane ahead, reported as the lead: DSU_CRUISE's lead
+  // distance and a track (the lead's own, else the first free one, else track 0).
+  const double d = std::clamp(g.ghost_distance_m + g.ghost_rel_speed_mps * (t - g.start_s), 1.0, 200.0);
+  // A real lead nearer than the ghost stays the lead; the ghost then takes a free track.
+  const bool nearer_lead = radar_out_.lead_track >= 0 && radar_out_.lead_distance_m <= d;
+  int k = nearer_lead ? -1 : radar_out_.lead_track;
+  for (int i = 0; k < 0 && i < kRadarTracks; ++i)
+    if (!radar_out_.tracks[static_cast<std::size_t>(i)].valid) k = i;
+  if (k < 0) k = nearer_lead ? (radar_out_.lead_track + 1) % kRadarTracks : 0;
+  RadarTrack& tr = radar_out_.tracks[static_cast<std::size_t>(k)];
+  tr.new_track = !(tr.valid && tr.object_id == -1);
+  tr.valid = true;
+  tr.long_dist_m = d;
+  tr.lat_dist_m = 0.0;
+  tr.rel_speed_mps = g.ghost_rel_speed_mps;
+  tr.object_id = -1;  // no object: a ghost
+  if (nearer_lead) return;
+  radar_out_.lead_track = k;
+  radar_out_.lead_distance_m = static_cast<int>(std::lround(d));
 }
 
 const Fault* Plant::frame_fault(Fault::Kind kind, const std::string& message, double t) const {
@@ -204,12 +227,13 @@ const Fault* Plant::frame_fault(Fault::Kind kind, const std::string& message, do
   return nullptr;
 }
 
-void Plant::apply_outgoing_faults(std::vector<can::Frame>& frames, double t) {
+void Plant::apply_outgoing_faults(std::vector<can::Frame>& frames, double t, std::size_t from) {
   if (scenario_.faults.empty()) return;
   auto codec = project_codec();
-  std::vector<can::Frame> kept;
+  std::vector<can::Frame> kept(frames.begin(), frames.begin() + static_cast<std::ptrdiff_t>(from));
   kept.reserve(frames.size());
-  for (auto& f : frames) {
+  for (std::size_t i = from; i < frames.size(); ++i) {
+    can::Frame& f = frames[i];
     const auto* m = codec->find(f);
     const std::string& name = m ? m->message->name : std::string();
     if (const Fault* d = frame_fault(Fault::Kind::frame_drop, name, t))
@@ -217,13 +241,17 @@ void Plant::apply_outgoing_faults(std::vector<can::Frame>& frames, double t) {
     if (const Fault* c = frame_fault(Fault::Kind::frame_corrupt, name, t))
       if (std::uniform_real_distribution<double>(0, 1)(fault_rng_) < c->probability && f.len > 0)
         f.data[fault_rng_() % f.len] ^= static_cast<std::uint8_t>(1u << (fault_rng_() % 8));
+    // A duplicate: the same frame (same counter and checksum) sent twice, as a gateway that retransmits.
+    int copies = 1;
+    if (const Fault* d = frame_fault(Fault::Kind::frame_duplicate, name, t))
+      if (std::uniform_real_distribution<double>(0, 1)(fault_rng_) < d->probability) copies = 2;
     if (const Fault* d = frame_fault(Fault::Kind::frame_delay, name, t)) {
       can::Frame g = f;
       g.t_ns += static_cast<std::int64_t>(d->delay_s * 1e9);
-      delayed_.push_back({g.t_ns, g});
+      for (int k = 0; k < copies; ++k) delayed_.push_back({g.t_ns, g});
       continue;
     }
-    kept.push_back(f);
+    for (int k = 0; k < copies; ++k) kept.push_back(f);
   }
   frames.swap(kept);
 }
@@ -336,8 +364,19 @@ const PlantStep& Plant::step() {
     }
     scene_.ego_speed_mps = dyn_.v;
     radar_.step(t, 0.05, scene_, radar_out_);
+    if (const Fault* g = active_fault(scenario_.faults, Fault::Kind::radar_ghost, t)) add_ghost(*g, t);
   }
   gps_.step(GpsInput{dyn_.s, dyn_.v}, kStepS, out_.fixes);
+  if (const Fault* j = active_fault(scenario_.faults, Fault::Kind::gps_jump, t)) {
+    // The receiver reports a position off the truth by the jump (a multipath or a bad fix).
+    constexpr double kMetersPerDegree = 6371008.8 * 3.14159265358979323846 / 180.0;
+    for (GpsFix& fix : out_.fixes) {
+      if (fix.fix_quality == 0) continue;
+      const double lat0 = fix.lat_deg;
+      fix.lat_deg += j->jump_north_m / kMetersPerDegree;
+      fix.lon_deg += j->jump_east_m / (kMetersPerDegree * std::cos(lat0 * 3.14159265358979323846 / 180.0));
+    }
+  }
 
   // What the car says on the bus.
   CarBusState& bus = bus_;
@@ -367,10 +406,12 @@ const PlantStep& Plant::step() {
     }
   }
   // The emitter's frames come in time order; only delayed ones released above may not.
-  const bool released = !out_.frames.empty();
+  const std::size_t released = out_.frames.size();
   emitter_.step(now_ns, bus, out_.frames);
-  apply_outgoing_faults(out_.frames, t);
-  if (released)
+  // The faults act on the new frames only: a released frame already had its delay (and
+  // delaying it again while the fault lasts would hold every frame until the fault ends).
+  apply_outgoing_faults(out_.frames, t, released);
+  if (released > 0)
     std::stable_sort(out_.frames.begin(), out_.frames.end(), [](const can::Frame& a, const can::Frame& b) { return a.t_ns < b.t_ns; });
 
   // New postings since the last step.

@@ -92,7 +92,8 @@ class Plant {
     can::Frame frame;
   };
   const Fault* frame_fault(Fault::Kind kind, const std::string& message, double t) const;
-  void apply_outgoing_faults(std::vector<can::Frame>& frames, double t);
+  void apply_outgoing_faults(std::vector<can::Frame>& frames, double t, std::size_t from);  // frames[from..]
+  void add_ghost(const Fault& ghost, double t);  // a radar_ghost fault's target into radar_out_
   CruiseInputs cruise_inputs(double t);
 
   Scenario scenario_;
