@@ -31,6 +31,16 @@ std::string_view to_string(Gps2VslReason r) noexcept {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMetresPerDegree = 6371000.0 * kPi / 180.0;
+// Faster than any car on the corridor (157 mph): a fix that moved more than this since the
+// previous one (plus the receiver's noise) jumped.
+constexpr double kMaxPlausibleSpeedMps = 70.0;
+constexpr double kJumpNoiseM = 2.0;
+
+double distance_m(const LatLon& a, const LatLon& b) {
+  const double dx = (b.lon_deg - a.lon_deg) * kMetresPerDegree * std::cos(b.lat_deg * kPi / 180.0);
+  const double dy = (b.lat_deg - a.lat_deg) * kMetresPerDegree;
+  return std::hypot(dx, dy);
+}
 }  // namespace
 
 Gps2Vsl::Gps2Vsl(Gps2VslConfig cfg, const Corridor& corridor) : cfg_(cfg), corridor_(&corridor) {
@@ -86,7 +96,10 @@ Gps2VslOutputs Gps2Vsl::step(const Gps2VslInputs& in, double dt_s) {
     out_.mile_marker = proj.mile_marker;
     out_.offset_m = proj.offset_m;
     out_.inside_polygon = corridor_->inside(p);
-    if (!ref_) {
+    const bool jumped = last_fix_ && distance_m(*last_fix_, p) > kMaxPlausibleSpeedMps * (t_s_ - last_fix_t_s_) + kJumpNoiseM;
+    last_fix_ = p;
+    last_fix_t_s_ = t_s_;
+    if (!ref_ || jumped) {
       ref_ = p;
       ref_mile_marker_ = proj.mile_marker;
     } else {

@@ -10,6 +10,8 @@
 namespace sail::firmware {
 namespace {
 
+constexpr double kMetresPerDegreeForTests = 6371000.0 * M_PI / 180.0;
+
 struct Change {
   int gantry;
   double mile_marker;  // where it became relevant
@@ -202,11 +204,46 @@ TEST(FwGps2Vsl, HeadingFromSuccessiveFixes) {
   const LatLon a{36.0, -86.6};
   g.step(Gps2VslInputs{a}, 0.1);
   EXPECT_FALSE(g.last().heading_deg.has_value());
-  g.step(Gps2VslInputs{LatLon{36.0 + 20.0 / 111194.9, -86.6}}, 0.1);  // 20 m north
+  g.step(Gps2VslInputs{LatLon{36.0 + 20.0 / 111194.9, -86.6}}, 0.5);  // 20 m north in 0.5 s
   ASSERT_TRUE(g.last().heading_deg.has_value());
   EXPECT_NEAR(*g.last().heading_deg, 0.0, 0.01);
-  g.step(Gps2VslInputs{LatLon{36.0 + 20.0 / 111194.9, -86.6 - 20.0 / (111194.9 * std::cos(36.0 * M_PI / 180))}}, 0.1);
+  g.step(Gps2VslInputs{LatLon{36.0 + 20.0 / 111194.9, -86.6 - 20.0 / (111194.9 * std::cos(36.0 * M_PI / 180))}}, 0.5);
   EXPECT_NEAR(*g.last().heading_deg, 270.0, 0.01);  // then 20 m west
+}
+
+// The fault matrix's gps_jump_small: a 15 m multipath jump (and the jump back) while
+// westbound read as movement made a southward jump look like driving east, a reversal:
+// gps2vsl went Idle and the firmware left the VSL speed until the next gantry's threshold
+// (18 s on the set speed, above the posted limit). A jump now restarts the heading
+// reference instead.
+TEST(FwGps2Vsl, APositionJumpIsNotAReversal) {
+  const Corridor& c = Corridor::embedded();
+  Gps2Vsl g(Gps2VslConfig{}, c);
+  drive(g, c, 60.40, 60.20, 22.0);
+  ASSERT_EQ(g.last().gantry_id, 74);
+  ASSERT_EQ(g.last().direction, Direction::west);
+  const double step_mi = 22.0 * 0.1 / kMetresPerMile;
+  double mm = 60.20;
+  for (int k = 0; k < 50; ++k, mm -= step_mi) {
+    LatLon p = c.point_at(mm);
+    if (k >= 10 && k < 30) p.lat_deg -= 15.0 / kMetresPerDegreeForTests;  // 15 m south for 2 s, then back
+    g.step(Gps2VslInputs{p}, 0.1);
+    ASSERT_EQ(g.last().direction, Direction::west) << k;
+    ASSERT_EQ(g.last().gantry_id, 74) << k;
+    ASSERT_TRUE(g.last().in_corridor) << k;
+  }
+  // A real movement of the same size is still one: 15 m south over 1 s moves the reference.
+  Gps2Vsl h(Gps2VslConfig{}, c);
+  const LatLon a{36.0, -86.6};
+  h.step(Gps2VslInputs{a}, 0.1);
+  h.step(Gps2VslInputs{LatLon{36.0 - 15.0 / kMetresPerDegreeForTests, -86.6}}, 1.0);
+  ASSERT_TRUE(h.last().heading_deg.has_value());
+  EXPECT_NEAR(*h.last().heading_deg, 180.0, 0.01);
+  // The same 15 m in 0.1 s (150 m/s, past 70 m/s + 2 m) is a jump: no heading from it.
+  Gps2Vsl j(Gps2VslConfig{}, c);
+  j.step(Gps2VslInputs{a}, 0.1);
+  j.step(Gps2VslInputs{LatLon{36.0 - 15.0 / kMetresPerDegreeForTests, -86.6}}, 0.1);
+  EXPECT_FALSE(j.last().heading_deg.has_value());
 }
 
 }  // namespace

@@ -15,6 +15,9 @@ namespace sail::firmware {
 //   Idle (start) -> Active(g) when the next gantry ahead in the direction of travel is
 //   within threshold_mi; g is held until the next gantry qualifies; back to Idle when the
 //   car leaves the polygon, reverses, drives a direction not followed, or the GPS is lost.
+//   A position that jumps (farther from the previous fix than 70 m/s allows, plus 2 m of
+//   noise) is used for the mile marker and polygon but not for heading or direction: the
+//   reference restarts there, so a multipath jump is never read as a reversal.
 struct Gps2VslConfig {
   double threshold_mi = 0.15;       // a gantry becomes relevant this far before it
   bool westbound = true;            // directions followed (westbound is the paper's)
@@ -89,6 +92,10 @@ class Gps2Vsl {
   mutable const Gantry* next_ = nullptr;
   std::optional<LatLon> ref_;     // reference fix for heading and direction
   double ref_mile_marker_ = NAN;
+  // The previous fix and when it came: a fix farther from it than a car can drive in the
+  // time between is a jump (multipath, a bad fix), not a movement (see kMaxPlausibleSpeedMps).
+  std::optional<LatLon> last_fix_;
+  double last_fix_t_s_ = 0.0;
 };
 
 }  // namespace sail::firmware
