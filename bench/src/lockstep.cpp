@@ -68,6 +68,7 @@ ControlMode control_mode(const firmware::Telemetry& t) {
 struct PendingFetch {
   std::int64_t id;
   std::int64_t due_ns;
+  const vehicle_model::Fault* fault = nullptr;  // a VSL fault active when it was asked
 };
 
 }  // namespace
@@ -80,6 +81,10 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     if (!(*o.duration_s > 0)) throw std::invalid_argument("duration must be > 0 s");
     scenario.duration_s = *o.duration_s;
   }
+  for (std::size_t i = 0; i < scenario.faults.size(); ++i)
+    if (scenario.faults[i].kind == vehicle_model::Fault::Kind::process_restart)
+      throw std::invalid_argument(scenario.source + ": faults[" + std::to_string(i) +
+                                  "]: process_restart kills a program: it needs --mode processes (lockstep is one process)");
   vehicle_model::VehicleParams params = vehicle_model::params_for(scenario, o.params_path);
   for (const auto& [key, value] : o.set_params) vehicle_model::set_param(params, key, value, "set_params");
   std::string result_config_json;
@@ -132,13 +137,28 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   std::string sentence_text;
   std::vector<SentenceSpan> sentences;
 
+  auto now_s = [&](std::int64_t t_ns) { return static_cast<double>(t_ns - o.epoch_ns) * 1e-9; };
+  // The plant's cruise as a log: each change of its mode, with the fault's reason.
+  vehicle_model::CruiseMode last_cruise = vehicle_model::CruiseMode::off;
+
   // Answers the oldest fetch in flight (fetches are due in the order they were asked).
   auto answer_fetch = [&]() {
     const PendingFetch pf = fetches.front();
     fetches.erase(fetches.begin());
     firmware::VslResponse r;
     r.id = pf.id;
-    if (firmware_has_version == snapshot_version) {
+    using FK = vehicle_model::Fault::Kind;
+    const FK fault = pf.fault ? pf.fault->kind : FK::vsl_slow;  // vsl_slow only delays the answer
+    if (fault == FK::vsl_down) {
+      r.http_status = 0;  // what the shell's libcurl client reports for a server that is not there
+      r.error = "connection refused";
+    } else if (fault == FK::vsl_error) {
+      r.http_status = pf.fault->http_status;
+      r.body = "{\"error\": \"fault injected by the scenario\"}";
+    } else if (fault == FK::vsl_malformed) {
+      r.http_status = 200;  // a body cut off halfway (a proxy that dropped the connection)
+      r.body = snapshot_json.substr(0, snapshot_json.size() / 2);
+    } else if (firmware_has_version == snapshot_version) {
       r.http_status = 304;  // If-None-Match with the current ETag
       r.not_modified = true;
     } else {
@@ -230,9 +250,19 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
         ++result.frames;
       }
       if (out.fetch) {
-        fetches.push_back({out.fetch->id, d + latency_ns});
+        // The scenario's VSL faults act on the feed as the firmware sees it.
+        const vehicle_model::Fault* vf = nullptr;
+        for (const auto& f : scenario.faults)
+          if (vehicle_model::is_vsl_fault(f.kind) && now_s(d) >= f.start_s && now_s(d) < f.end_s) vf = &f;
+        std::int64_t due = d + latency_ns;
+        if (vf && vf->kind == vehicle_model::Fault::Kind::vsl_slow) due += static_cast<std::int64_t>(std::llround(vf->delay_s * 1e9));
+        // Answers are due in time order (a slow one may be overtaken by a later fetch).
+        auto at = std::upper_bound(fetches.begin(), fetches.end(), due,
+                                   [](std::int64_t t, const PendingFetch& p) { return t < p.due_ns; });
+        fetches.insert(at, PendingFetch{out.fetch->id, due, vf});
         ++result.vsl_fetches;
       }
+      for (const auto& line : out.log) result.firmware_log.push_back(line);
     }
     deliver_upto(now);
 
@@ -249,6 +279,13 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
 
     // The 10 Hz series: the plant's truth and the firmware's state at the same instant.
     const vehicle_model::PlantState& st = plant.state();
+    if (st.cruise != last_cruise) {
+      char b[48];
+      std::snprintf(b, sizeof b, "t=%.3f cruise: ", st.t_s);
+      result.plant_log.push_back(b + std::string(vehicle_model::to_string(st.cruise)) +
+                                 (st.cruise_fault.empty() ? "" : " (" + st.cruise_fault + ")"));
+      last_cruise = st.cruise;
+    }
     if (std::llround(st.t_s * 100.0) % 10 == 0) {
       const firmware::Telemetry t = firmware.telemetry(now);
       Sample s;
@@ -276,6 +313,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   }
 
   result.end_reason = plant.end_reason();
+  for (const auto& [name, value] : firmware.counters().items()) result.firmware_counters.emplace_back(std::string(name), value);
   result.collision = plant.end() == vehicle_model::PlantEnd::collision;
   result.run.simulated_s = plant.time_s();
   AnalysisConfig cfg = o.analysis;
@@ -318,6 +356,16 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
   gps.close();
   vsl.close();
   write_timeseries_file(dir / "timeseries.csv", r.samples);
+  {
+    // What the firmware said on stderr in the car ("state: ...", "VSL fetch failing: ..."),
+    // with its counters at the end, and the plant's cruise modes.
+    std::ofstream fl(dir / "firmware.log", std::ios::binary);
+    for (const auto& line : r.firmware_log) fl << line << '\n';
+    for (const auto& [name, value] : r.firmware_counters) fl << "counter " << name << '=' << value << '\n';
+    std::ofstream pl(dir / "plant.log", std::ios::binary);
+    for (const auto& line : r.plant_log) pl << line << '\n';
+    pl << "end: " << r.end_reason << '\n';
+  }
   r.run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_reports(r, dir);
   nlohmann::json run;
