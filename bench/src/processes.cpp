@@ -11,6 +11,7 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -341,6 +342,11 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   const std::string iface = socketcan ? o.bus.substr(10) : "";
 
   vehicle_model::Scenario scenario = vehicle_model::load_scenario(o.scenario_path);
+  for (std::size_t i = 0; i < scenario.faults.size(); ++i)
+    if (vehicle_model::is_vsl_fault(scenario.faults[i].kind))
+      throw std::invalid_argument(scenario.source + ": faults[" + std::to_string(i) +
+                                  "]: VSL faults act on lockstep's in-process feed; a real-time run serves the real sail-vsl "
+                                  "(stop it, or firewall its port, to fault it)");
   fs::create_directories(dir / "logs");
   TempState state;
   auto say = [&](const std::string& what) {
@@ -402,16 +408,16 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     }
   std::ostringstream period;
   period << o.snapshot_period_s;
-  children.push_back(std::make_unique<ChildProcess>(
-      "sail-vsl", std::vector<std::string>{(bin / "sail-vsl").string(), "serve", "--db", db.string(), "--listen",
-                                           o.vsl_listen, "--token-file", token.string(), "--snapshot-period",
-                                           period.str()},
-      dir / "logs" / "sail-vsl.stderr"));
-  ChildProcess& vsl = *children.back();
-  const auto serving = vsl.wait_for_line("serving http://", ms(o.startup_timeout_s));
+  std::vector<std::string> vsl_args{(bin / "sail-vsl").string(), "serve", "--db", db.string(), "--listen",
+                                    o.vsl_listen, "--token-file", token.string(), "--snapshot-period", period.str()};
+  children.push_back(std::make_unique<ChildProcess>("sail-vsl", vsl_args, dir / "logs" / "sail-vsl.stderr"));
+  ChildProcess* vsl = children.back().get();
+  const auto serving = vsl->wait_for_line("serving http://", ms(o.startup_timeout_s));
   const int http_port = serving ? port_of_serving_line(*serving) : -1;
   std::string problem;
-  if (http_port <= 0) problem = fail_result("sail-vsl serve did not start (" + vsl.status_text() + ")");
+  if (http_port <= 0) problem = fail_result("sail-vsl serve did not start (" + vsl->status_text() + ")");
+  // A restarted server listens where the first one did (the firmware and plant keep its URL).
+  vsl_args[5] = o.vsl_listen.substr(0, o.vsl_listen.rfind(':') + 1) + std::to_string(http_port);
   // The plant posts to the server on this machine: a wildcard listen is reached on loopback.
   std::string vsl_host = o.vsl_listen.substr(0, o.vsl_listen.rfind(':'));
   if (vsl_host.empty() || vsl_host == "0.0.0.0" || vsl_host == "*") vsl_host = "127.0.0.1";
@@ -446,6 +452,8 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   const fs::path gps_link = state.path / "gps";
   ChildProcess* plant = nullptr;
   ChildProcess* firmware = nullptr;
+  std::vector<std::string> firmware_args;
+  Clock::time_point plant_started = Clock::now();
   if (problem.empty()) {
     std::vector<std::string> args{(bin / "sail-plant").string(), "--realtime", "--bus", plant_bus, "--gps",
                                   external ? o.gps_out : "pty:" + gps_link.string(), "--scenario", scenario_file, "--log",
@@ -466,6 +474,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     }
     children.push_back(std::make_unique<ChildProcess>("sail-plant", args, dir / "logs" / "sail-plant.stderr"));
     plant = children.back().get();
+    plant_started = Clock::now();  // the plant's scenario clock (--realtime) starts about now
     if (external) {
       // The plant has its bus and GPS open once it says what it waits for.
       if (!plant->wait_for_line("waiting up to", ms(o.startup_timeout_s)))
@@ -483,6 +492,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
                                   "--telemetry-log", (dir / "telemetry.log").string(), "--vsl-log",
                                   (dir / "vsl.jsonl").string()};
     if (!o.firmware_config_path.empty()) args.insert(args.end(), {"--config", o.firmware_config_path});
+    firmware_args = args;
     children.push_back(std::make_unique<ChildProcess>("sail-firmware", args, dir / "logs" / "sail-firmware.stderr"));
     firmware = children.back().get();
     say("running " + scenario.name + " in real time (" + (socketcan ? o.bus + ", candump -L" : "udp:// loopback") +
@@ -490,6 +500,20 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   }
 
   // 4. Until the plant ends its scenario; any other process ending first fails the run.
+  // The scenario's process_restart faults: SIGKILL at start_s, the same command again at end_s.
+  struct Restart {
+    const vehicle_model::Fault* fault;
+    bool killed = false, started = false;
+  };
+  std::vector<Restart> restarts;
+  for (const auto& f : scenario.faults)
+    if (f.kind == vehicle_model::Fault::Kind::process_restart) {
+      if (f.process == "firmware" && external)
+        throw std::invalid_argument(scenario.source + ": faults: process_restart of the firmware: in hil mode the bench starts no firmware");
+      restarts.push_back({&f});
+    }
+  std::vector<const ChildProcess*> killed_on_purpose;
+  int restart_count = 0;
   std::vector<bool> early(children.size(), false);
   if (problem.empty()) {
     const double duration = o.duration_s.value_or(scenario.duration_s);
@@ -506,8 +530,29 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
         }
       }
       if (plant->poll()) break;
+      const double t_run = std::chrono::duration<double>(Clock::now() - plant_started).count();
+      for (Restart& r : restarts) {
+        ChildProcess*& target = r.fault->process == "firmware" ? firmware : vsl;
+        if (!r.killed && t_run >= r.fault->start_s) {
+          target->send_signal(SIGKILL);
+          target->wait_for(milliseconds(2000));
+          killed_on_purpose.push_back(target);
+          r.killed = true;
+          say("killed " + target->name() + " (SIGKILL) at t = " + fmt_seconds(t_run) + " s (scenario fault process_restart)");
+        }
+        if (r.killed && !r.started && t_run >= r.fault->end_s) {
+          const std::string name = target->name();
+          const fs::path log = dir / "logs" / (name + ".restart" + std::to_string(++restart_count) + ".stderr");
+          children.push_back(std::make_unique<ChildProcess>(name, r.fault->process == "firmware" ? firmware_args : vsl_args, log));
+          early.push_back(false);
+          target = children.back().get();
+          r.started = true;
+          say("started " + name + " again at t = " + fmt_seconds(t_run) + " s (stderr in " + log.string() + ")");
+        }
+      }
       for (std::size_t i = 0; i < children.size(); ++i)
-        if (children[i].get() != plant && children[i]->poll()) {
+        if (std::find(killed_on_purpose.begin(), killed_on_purpose.end(), children[i].get()) == killed_on_purpose.end() &&
+            children[i].get() != plant && children[i]->poll()) {
           early[i] = true;
           problem = fail_result(children[i]->name() + " ended during the run (" + children[i]->status_text() + ")");
         }
@@ -531,7 +576,7 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     std::this_thread::sleep_for(milliseconds(200));  // the kernel hands candump the last frames
     stop(recorder);
   }
-  stop(&vsl);
+  stop(vsl);
 
   result.all_ok = problem.empty();
   for (std::size_t i = 0; i < children.size(); ++i) {
@@ -544,8 +589,10 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     const bool is_plant = &c == plant;
     // candump ends on SIGINT with status 0; the plant ends by itself (3: a collision,
     // which the report counts, not a process failure).
-    out.ok = !early[i] && !killed[i] && c.term_signal() == 0 &&
-             (c.exit_code() == 0 || (is_plant && c.exit_code() == 3));
+    const bool on_purpose = std::find(killed_on_purpose.begin(), killed_on_purpose.end(), &c) != killed_on_purpose.end();
+    if (on_purpose) out.status += " (process_restart: killed on purpose)";
+    out.ok = on_purpose || (!early[i] && !killed[i] && c.term_signal() == 0 &&
+                            (c.exit_code() == 0 || (is_plant && c.exit_code() == 3)));
     out.stderr_tail = c.last_lines();
     if (!out.ok) {
       result.all_ok = false;
