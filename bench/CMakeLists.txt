@@ -4,6 +4,7 @@
 add_library(sail_bench
   src/analysis.cpp
   src/bands.cpp
+  src/faults.cpp
   src/from_log.cpp
   src/heap.cpp
   src/html.cpp

@@ -24,3 +24,10 @@ set_tests_properties(bench_check_standard_scenarios bench_check_i24_morning benc
 add_test(NAME install_layout
   COMMAND ${CMAKE_COMMAND} -E env CMAKE=${CMAKE_COMMAND} bash ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_layout PROPERTIES LABELS integration TIMEOUT 120)
+
+# The fault matrix (bench/faults/matrix.json): each fault alone and in pairs, in lockstep,
+# each variant's expected fallback, log lines and invariants checked; the table in
+# faults/faults.md of this folder (label faults; about 50 runs of 90 simulated s).
+add_test(NAME bench_fault_matrix
+  COMMAND sail-bench faults --out ${CMAKE_CURRENT_BINARY_DIR}/faults)
+set_tests_properties(bench_fault_matrix PROPERTIES LABELS "faults;closed-loop" TIMEOUT 240)

@@ -20,6 +20,7 @@
 #include "sail/bench/processes.hpp"
 #include "sail/bench/lockstep.hpp"
 #include "sail/bench/replay.hpp"
+#include "sail/bench/faults.hpp"
 #include "sail/bench/sweep.hpp"
 #include "sail/cli/exit.hpp"
 #include "sail/cli/signals.hpp"
@@ -500,6 +501,35 @@ int cmd_sweep(const SweepArgs& a) {
   return errors ? 1 : 0;
 }
 
+struct FaultsArgs {
+  std::string matrix = SAIL_FAULT_MATRIX_FILE, out = "bench-out/faults", table;
+  std::vector<std::string> only;
+};
+
+// The fault matrix: each variant in lockstep, its expected behaviour checked; the table
+// (fault, expected, observed, result) on stdout and in OUT/faults.md.
+int cmd_faults(const FaultsArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto checks = bench::run_fault_matrix(a.matrix, a.out, a.only);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string table = bench::fault_table_markdown(checks);
+  std::printf("%s", table.c_str());
+  int failed = 0;
+  for (const auto& c : checks) failed += !c.failures.empty();
+  std::printf("%zu fault variants, %d failed, %.1f s wall (matrix %s; logs in %s/<name>/)\n", checks.size(), failed, wall,
+              a.matrix.c_str(), a.out.c_str());
+  fs::create_directories(a.out);
+  for (const fs::path& p : {fs::path(a.out) / "faults.md", a.table.empty() ? fs::path() : fs::path(a.table)}) {
+    if (p.empty()) continue;
+    std::ofstream o(p, std::ios::binary);
+    if (!o) throw std::runtime_error("cannot write " + p.string());
+    o << table;
+  }
+  for (const auto& c : checks)
+    for (const auto& f : c.failures) std::fprintf(stderr, "sail-bench: %s: %s\n", c.name.c_str(), f.c_str());
+  return failed ? 1 : 0;
+}
+
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
   std::vector<bench::SweepRow> rows;
   for (const auto& d : dirs) {
@@ -533,7 +563,8 @@ int main(int argc, char** argv) {
       "  sail-bench run step_up --seed 7 --out DIR  any shipped scenario name or a scenario file\n"
       "  sail-bench check                           every scenario of bench/bands.json against its bands\n"
       "  sail-bench replay bench-out/i24_morning     the recorded inputs through the firmware again, diffed\n"
-      "  sail-bench sweep --matrix m.json --jobs 2 --out sweep/   scenarios x seeds x variations\n\n"
+      "  sail-bench sweep --matrix m.json --jobs 2 --out sweep/   scenarios x seeds x variations\n"
+      "  sail-bench faults                          the fault matrix: each fault's fallback and invariants checked\n\n"
       "Exit status: 0 ok, 1 a check or replay failed (or a sweep job did), 2 bad input, 3 a collision in run.\n"};
   app.set_version_flag("--version", std::string("sail-bench ") + SAIL_VERSION);
   app.require_subcommand(1);
@@ -634,6 +665,15 @@ int main(int argc, char** argv) {
   sweep->add_option("--shard", sa.shard, "run the jobs whose number modulo N is I (I/N, from 0/N)")->capture_default_str();
   sweep->add_option("--out", sa.out, "output folder: sweep.csv and <scenario>/<variation>/seed-<N>/report.json")->required();
   sweep->add_flag("--record", sa.record, "write every output of each run (bus.log, ...), not only report.json");
+  FaultsArgs fa;
+  auto* faults = app.add_subcommand(
+      "faults", "run the fault matrix (bench/faults/matrix.json: each fault alone and in pairs) in lockstep and\n"
+                "check each variant's expected fallback, log lines and invariants; the table in OUT/faults.md");
+  faults->add_option("--matrix", fa.matrix, "fault matrix JSON (sail.fault_matrix/1)")->capture_default_str();
+  faults->add_option("--out", fa.out, "output folder: faults.md and <name>/ (scenario.json, firmware.log, plant.log)")
+      ->capture_default_str();
+  faults->add_option("--table", fa.table, "also write the Markdown table here");
+  faults->add_option("--only", fa.only, "run only these entries (by name)");
   std::vector<std::string> merge_dirs;
   std::string merge_out;
   auto* merge = app.add_subcommand("merge", "merge the sweep.csv of shards (folders or files) into one table");
@@ -652,6 +692,7 @@ int main(int argc, char** argv) {
         if (*replay) return cmd_replay(pa);
         if (*sweep) return cmd_sweep(sa);
         if (*merge) return cmd_merge(merge_dirs, merge_out);
+        if (*faults) return cmd_faults(fa);
         return 0;
       },
       {.failure_code = 2});
