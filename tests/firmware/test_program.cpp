@@ -164,14 +164,15 @@ TEST(FwIntegrationProgram, VslLogRecordsEveryResponseTheFirmwareGets) {
   auto car = can::open_bus("udp://127.0.0.1:0");
   const std::string peer = car->uri().substr(6);
   sail::test::TempDir d;
-  // 0.3 mile of fixes towards the first westbound gantry's 0.15-mile threshold and past it.
+  // 0.17 mile of fixes towards the first westbound gantry's 0.15-mile threshold and past it,
+  // 0.8 m per fix at 50 a second (40 m/s: gps2vsl takes a faster fix for a jump, not a movement).
   std::vector<std::string> fixes;
   {
     const Corridor corridor = Corridor::embedded();
     const auto west = corridor.in_travel_order(Direction::west);
     ASSERT_FALSE(west.empty());
     const double mm_gantry = west.front().mile_marker;
-    for (double mm = mm_gantry + 0.35; mm > mm_gantry + 0.05; mm -= 0.005) {
+    for (double mm = mm_gantry + 0.22; mm > mm_gantry + 0.05; mm -= 0.0005) {
       const LatLon p = corridor.point_at(mm);
       fixes.push_back(test::rmc(p.lat_deg, p.lon_deg) + "\r\n");
     }
