@@ -22,7 +22,7 @@ namespace {
 using nlohmann::json;
 
 struct Expect {
-  std::vector<std::string> states, only_states, log, plant_log;
+  std::vector<std::string> states, only_states, log, cruise_log;
   std::string final_state;
   std::map<std::string, std::uint64_t> counters_min;
   bool cbf = false;
@@ -126,7 +126,7 @@ std::vector<Entry> read_matrix(const json& m, const std::string& src, double set
       if (k == "states") en.expect.states = strings(v, w);
       else if (k == "only_states") en.expect.only_states = strings(v, w);
       else if (k == "log") en.expect.log = strings(v, w);
-      else if (k == "plant_log") en.expect.plant_log = strings(v, w);
+      else if (k == "cruise_log") en.expect.cruise_log = strings(v, w);
       else if (k == "final_state") {
         if (!v.is_string()) fail(w, "expected a string (engagement setpoint vsl)");
         en.expect.final_state = v;
@@ -140,7 +140,7 @@ std::vector<Entry> read_matrix(const json& m, const std::string& src, double set
           en.expect.counters_min[c] = n.get<std::uint64_t>();
         }
       } else {
-        fail(w, "unknown key (known here: states, only_states, final_state, log, plant_log, counters_min, cbf)");
+        fail(w, "unknown key (known here: states, only_states, final_state, log, cruise_log, counters_min, cbf)");
       }
     }
     out.push_back(std::move(en));
@@ -181,8 +181,8 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
     std::ofstream fl(dir / "firmware.log", std::ios::binary);
     for (const auto& line : r.firmware_log) fl << line << '\n';
     for (const auto& [name, value] : r.firmware_counters) fl << "counter " << name << '=' << value << '\n';
-    std::ofstream pl(dir / "plant.log", std::ios::binary);
-    for (const auto& line : r.plant_log) pl << line << '\n';
+    std::ofstream pl(dir / "cruise.log", std::ios::binary);
+    for (const auto& line : r.cruise_log) pl << line << '\n';
     pl << "end: " << r.end_reason << '\n';
   }
 
@@ -236,8 +236,8 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
     if (find_line(r.firmware_log, want, epoch_s).empty()) c.failures.push_back("no firmware line \"" + want + "\" in the window");
     else lines_found.push_back("`" + want + "`");
   }
-  for (const auto& want : en.expect.plant_log) {
-    if (find_line(r.plant_log, want, 0).empty()) c.failures.push_back("no plant line \"" + want + "\" in the window");
+  for (const auto& want : en.expect.cruise_log) {
+    if (find_line(r.cruise_log, want, 0).empty()) c.failures.push_back("no cruise line \"" + want + "\" in the window");
     else lines_found.push_back("`" + want + "`");
   }
   std::vector<std::string> counters_seen;
@@ -260,6 +260,7 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
 
   // The table's cells.
   std::string expected = en.expected;
+  if (!expected.empty() && expected.back() != '.') expected += '.';
   if (!en.expect.states.empty()) expected += " Enters: " + join(en.expect.states, ", ") + ".";
   if (!en.expect.only_states.empty()) expected += " Only: " + join(en.expect.only_states, ", ") + ".";
   if (!en.expect.final_state.empty()) expected += " Ends: " + en.expect.final_state + ".";
