@@ -55,7 +55,7 @@ add("radar_ghost", [{"kind": "radar_ghost", "start_s": W0, "end_s": 33, "ghost_d
 REENGAGE = [{"kind": "main_on", "t_s": 1}, {"kind": "set", "t_s": 2}, {"kind": "main_off", "t_s": 40}, {"kind": "main_on", "t_s": 41}, {"kind": "set", "t_s": 43}]
 add("acc_control_lost", [{"kind": "frame_drop", "message": "ACC_CONTROL", "start_s": W0, "end_s": 32}],
     "ACC_CONTROL does not reach the car for 2 s: its cruise faults after 1 s (the plant says why); the firmware sees CRUISE_STATE drop and stops commanding (controls not allowed, the ramp on the measured speed); after main off/on and SET it re-engages through the 1 s engage hold with the ramp starting at the measured speed.",
-    {"plant_log": ["cruise: faulted (ACC_CONTROL missing for 1.0 s)", "cruise: engaged"], "states": ["cruise_not_engaged controls_not_allowed fresh", "engage_hold vsl fresh"], "final_state": FRESH},
+    {"cruise_log": ["cruise: faulted (ACC_CONTROL missing for 1.0 s)", "cruise: engaged"], "states": ["cruise_not_engaged controls_not_allowed fresh", "engage_hold vsl fresh"], "final_state": FRESH},
     events=REENGAGE)
 # --- CAN faults on each input the firmware reads
 MSGS = {"SPEED": ("stale_speed", True), "PCM_CRUISE": ("stale_cruise", True), "PCM_CRUISE_2": ("stale_cruise", True),
@@ -71,7 +71,9 @@ for m, (stale, checksum) in MSGS.items():
             txt += "the input never goes 10 cycles without a frame" + why + ", so nothing changes."
         else:
             only.append(stale + " vsl fresh")
-            txt += f"10 cycles in a row may be lost (a run of 10 is likely about once in 30 s at 50 Hz): then {stale} zeroes the command until the next frame, the setpoint keeps its ramp."
+            cycle_ms = {"SPEED": 20, "PCM_CRUISE": 30, "PCM_CRUISE_2": 30, "DSU_CRUISE": 200}[m]
+            runs = 30000 / cycle_ms * 0.5 ** 11  # expected runs of 10 or more losses in a row
+            txt += f"10 cycles in a row may be lost (expected {runs:.2f} times in 30 s at its {cycle_ms} ms cycle): then {stale} zeroes the command until the next frame, the setpoint keeps its ramp."
         add(f"drop{int(p*100)}_{low}", [{"kind": "frame_drop", "message": m, "start_s": W0, "end_s": W1, "probability": p}], txt,
             {"only_states": only, "final_state": FRESH})
     add(f"delay_{low}", [{"kind": "frame_delay", "message": m, "start_s": W0, "end_s": W1, "delay_s": 0.1}],
@@ -99,7 +101,7 @@ add("pair_vsl_down+gps_outage", [{"kind": "vsl_down", "start_s": W0, "end_s": W1
     {"states": ["active vsl_stale fetch_failures", "active outside_corridor gps_lost"], "log": ["VSL fetch failing: connection refused", "GPS lost: no fix for 2 s, leaving VSL mode"], "final_state": FRESH})
 add("pair_vsl_500+acc_lost", [{"kind": "vsl_error", "start_s": W0, "end_s": W1}, {"kind": "frame_drop", "message": "ACC_CONTROL", "start_s": 35, "end_s": 37}],
     "HTTP 500 from the feed while the car's cruise faults: the set-speed fallback, then controls not allowed; after the driver re-engages, the engage hold, then the set speed until the feed recovers.",
-    {"plant_log": ["cruise: faulted (ACC_CONTROL missing for 1.0 s)"], "states": ["active vsl_stale fetch_failures", "cruise_not_engaged controls_not_allowed fetch_failures"], "log": ["VSL fetch failing: HTTP 500"], "final_state": FRESH},
+    {"cruise_log": ["cruise: faulted (ACC_CONTROL missing for 1.0 s)"], "states": ["active vsl_stale fetch_failures", "cruise_not_engaged controls_not_allowed fetch_failures"], "log": ["VSL fetch failing: HTTP 500"], "final_state": FRESH},
     events=REENGAGE)
 add("pair_gps_jump+vsl_malformed", [{"kind": "gps_jump", "start_s": W0, "end_s": 45, "jump_north_m": 3000}, {"kind": "vsl_malformed", "start_s": 35, "end_s": W1}],
     "Off the corridor by a GPS jump, then bad bodies from the feed: the set speed throughout, VSL again when both end.",
