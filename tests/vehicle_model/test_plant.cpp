@@ -159,7 +159,8 @@ TEST(VmPlant, DuplicateFaultSendsTheSameFrameTwice) {
         if (during % 2 == 0) {  // the copy follows its original, byte for byte
           ASSERT_GT(i, 0u);
           EXPECT_EQ(ps.frames[i - 1].id, 180u);
-          EXPECT_EQ(std::vector<int>(ps.frames[i].data, ps.frames[i].data + 8), std::vector<int>(ps.frames[i - 1].data, ps.frames[i - 1].data + 8));
+          EXPECT_EQ(ps.frames[i].data, ps.frames[i - 1].data);
+          EXPECT_EQ(ps.frames[i].t_ns, ps.frames[i - 1].t_ns);
         }
       }
     }
@@ -202,8 +203,12 @@ TEST(VmPlant, RadarGhostIsReportedAsTheLeadWhenNearer) {
   while (plant.time_s() < 7.0) {
     plant.step();
     const double t = plant.time_s();
-    if (t >= 5.06 && t < 6) EXPECT_EQ(plant.state().lead_distance_can, 12) << t;
-    if (t >= 6.06) EXPECT_GT(plant.state().lead_distance_can, 12) << t;  // the pilot, about 2 s ahead
+    if (t >= 5.06 && t < 6) {
+      EXPECT_EQ(plant.state().lead_distance_can, 12) << t;
+    }
+    if (t >= 6.06) {
+      EXPECT_GT(plant.state().lead_distance_can, 12) << t;  // the pilot, about 2 s ahead
+    }
   }
   // A ghost farther than the real lead does not hide it.
   Scenario far = with_fault(R"({"kind": "radar_ghost", "start_s": 5, "end_s": 6, "ghost_distance_m": 150})");
