@@ -282,7 +282,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     if (st.cruise != last_cruise) {
       char b[48];
       std::snprintf(b, sizeof b, "t=%.3f cruise: ", st.t_s);
-      result.plant_log.push_back(b + std::string(vehicle_model::to_string(st.cruise)) +
+      result.cruise_log.push_back(b + std::string(vehicle_model::to_string(st.cruise)) +
                                  (st.cruise_fault.empty() ? "" : " (" + st.cruise_fault + ")"));
       last_cruise = st.cruise;
     }
@@ -362,8 +362,8 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
     std::ofstream fl(dir / "firmware.log", std::ios::binary);
     for (const auto& line : r.firmware_log) fl << line << '\n';
     for (const auto& [name, value] : r.firmware_counters) fl << "counter " << name << '=' << value << '\n';
-    std::ofstream pl(dir / "plant.log", std::ios::binary);
-    for (const auto& line : r.plant_log) pl << line << '\n';
+    std::ofstream pl(dir / "cruise.log", std::ios::binary);
+    for (const auto& line : r.cruise_log) pl << line << '\n';
     pl << "end: " << r.end_reason << '\n';
   }
   r.run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

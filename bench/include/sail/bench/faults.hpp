@@ -13,13 +13,13 @@
 //                 "expect": {"states": ["active vsl_stale fetch_failures"],
 //                            "only_states": [...], "final_state": "active vsl fresh",
 //                            "log": ["VSL fetch failing: connection refused"],
-//                            "plant_log": ["cruise: faulted (ACC_CONTROL missing for 1 s)"],
+//                            "cruise_log": ["cruise: faulted (ACC_CONTROL missing for 1 s)"],
 //                            "counters_min": {"bad_checksum": 1}, "cbf": true}}]}
 //
 // A state is the firmware's "state:" log line's three words (engagement, setpoint source,
 // VSL status). "states" must each be entered inside the fault window (the first fault's
 // start to the last one's end + settle_s); "only_states": no other state is entered in
-// it; "final_state": the state at the end of the run (the recovery); "log"/"plant_log":
+// it; "final_state": the state at the end of the run (the recovery); "log"/"cruise_log":
 // substrings of a line logged inside the window; "counters_min": firmware counters at
 // least this; "cbf": the CBF was active inside the window. Every entry is also held to
 // the invariants: no collision, the run reaches its end, and the ramp's setpoint never
@@ -43,7 +43,7 @@ struct FaultCheck {
 
 // Reads a matrix; throws std::invalid_argument naming the file and key for a bad one.
 // Runs every entry (or those named in `only`) in lockstep; the scenario variants and each
-// run's firmware.log and plant.log go into out/<name>/.
+// run's firmware.log and cruise.log go into out/<name>/.
 std::vector<FaultCheck> run_fault_matrix(const std::filesystem::path& matrix, const std::filesystem::path& out,
                                          const std::vector<std::string>& only = {});
 

@@ -71,10 +71,10 @@ struct LockstepResult {
   std::uint64_t vsl_fetches = 0, vsl_snapshots = 0, postings = 0, rejected_postings = 0;
   // The firmware's log lines (FirmwareOutputs::log: "t=12.340 state: ...") and its counters
   // at the end; the plant's cruise mode changes ("t=61.000 cruise: faulted (ACC_CONTROL
-  // missing for 1 s)"). run_lockstep_to_dir writes them as firmware.log and plant.log.
+  // missing for 1 s)"). run_lockstep_to_dir writes them as firmware.log and cruise.log.
   std::vector<std::string> firmware_log;
   std::vector<std::pair<std::string, std::uint64_t>> firmware_counters;
-  std::vector<std::string> plant_log;
+  std::vector<std::string> cruise_log;
 };
 
 // Runs a scenario to its end. Throws std::runtime_error / std::invalid_argument with a
@@ -82,7 +82,7 @@ struct LockstepResult {
 LockstepResult run_lockstep(const LockstepOptions& options, const LockstepRecorders& recorders = {});
 
 // The files of a run in `dir` (created): bus.log (candump -L), gps.nmea, vsl.jsonl,
-// firmware.log, plant.log, timeseries.csv, report.json, report.html, and run.json (epoch, seed, scenario, the
+// firmware.log, cruise.log, timeseries.csv, report.json, report.html, and run.json (epoch, seed, scenario, the
 // effective firmware config: what `sail-bench replay` needs). Times the run for wall_s.
 LockstepResult run_lockstep_to_dir(const LockstepOptions& options, const std::filesystem::path& dir);
 
