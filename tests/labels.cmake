@@ -6,6 +6,10 @@
 foreach(t IN LISTS SAIL_TESTS)
   if(t MATCHES "^integration\\." OR t MATCHES "^[a-z_]+\\.[A-Za-z0-9_]*Integration")
     set_tests_properties("${t}" PROPERTIES LABELS integration)
+    # The fault matrix's real-process case: also under ctest -L faults, with bench_fault_matrix.
+    if(t MATCHES "^integration\\.BenchProcesses\\.FirmwareKilledAndRestarted")
+      set_tests_properties("${t}" PROPERTIES LABELS "integration;faults")
+    endif()
   else()
     set_tests_properties("${t}" PROPERTIES LABELS unit)
   endif()

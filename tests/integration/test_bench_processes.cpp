@@ -191,3 +191,49 @@ TEST(BenchProcesses, SailPlantPostsToTheFeedButNeverStopsForIt) {
   EXPECT_NE(r.err.find("sail-plant: VSL postings: 0 POSTs accepted, 1 failed, 0 not sent\n"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("sail-plant: ended: scenario done after 2 s"), std::string::npos) << r.err;
 }
+
+// The fault matrix's processes-mode case: sail-firmware SIGKILLed at t = 10 s and started
+// again at 12 s. Without ACC_CONTROL the car's cruise faults after 1 s (plant.csv says
+// why); the new firmware comes up on a faulted cruise and must not command until the
+// driver re-engages (main off/on, SET at 19 s), then passes the 1 s engage hold and drives
+// again. 35 s of real time.
+TEST(BenchProcesses, FirmwareKilledAndRestartedReengagesCleanly) {
+  if (!have_programs()) GTEST_SKIP() << "sail-bench, sail-plant, sail-firmware or sail-vsl is not built";
+  TempDir d;
+  json s = read_json_file(source("bench/faults/matrix.json"))["base"];
+  s["name"] = "firmware_restart";
+  s["duration_s"] = 35;
+  s["events"] = json::parse(R"([{"kind": "main_on", "t_s": 1}, {"kind": "set", "t_s": 2},
+      {"kind": "main_off", "t_s": 16}, {"kind": "main_on", "t_s": 17}, {"kind": "set", "t_s": 19}])");
+  s["faults"] = json::parse(R"([{"kind": "process_restart", "process": "firmware", "start_s": 10, "end_s": 12}])");
+  std::ofstream(d.path / "firmware_restart.json") << s.dump(1);
+  const fs::path out = d.path / "out";
+  const auto r = run(bin("sail-bench") + " run " + (d / "firmware_restart.json") + " --mode processes --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("sail-bench: killed sail-firmware (SIGKILL) at t = 10"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sail-bench: started sail-firmware again at t = 12"), std::string::npos) << r.err;
+
+  // The car: engaged, faulted by the missing ACC_CONTROL, engaged again after SET.
+  const std::string plant = slurp(out / "plant.csv");
+  const auto faulted = plant.find(",faulted,");
+  ASSERT_NE(faulted, std::string::npos) << plant.substr(0, 2000);
+  EXPECT_NE(plant.find("ACC_CONTROL missing for 1.0 s", faulted), std::string::npos);
+  EXPECT_NE(plant.find(",engaged,", faulted), std::string::npos);
+
+  // The new firmware: first the faulted cruise (no command), then the engage hold, then active.
+  const std::string fw = slurp(out / "logs/sail-firmware.restart1.stderr");
+  const auto not_engaged = fw.find("state: cruise_not_engaged controls_not_allowed");
+  const auto hold = fw.find("state: engage_hold", not_engaged == std::string::npos ? 0 : not_engaged);
+  const auto active = fw.find("state: active vsl", hold == std::string::npos ? 0 : hold);
+  EXPECT_NE(not_engaged, std::string::npos) << fw;
+  EXPECT_NE(hold, std::string::npos) << fw;
+  EXPECT_NE(active, std::string::npos) << fw;
+  EXPECT_EQ(fw.find("state: active"), active) << "active before the driver re-engaged:\n" << fw;
+
+  // A process_restart in lockstep is refused with the reason.
+  const auto l = run(bin("sail-bench") + " run " + (d / "firmware_restart.json") + " --out " + (d / "lockstep"));
+  EXPECT_EQ(l.status, 2) << l.err;
+  EXPECT_NE(l.err.find("faults[0]: process_restart kills a program: it needs --mode processes (lockstep is one process)"),
+            std::string::npos)
+      << l.err;
+}
