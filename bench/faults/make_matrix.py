@@ -6,7 +6,7 @@ base = {
   "seed": 17,
   "duration_s": 90,
   "start": {"mile_marker": 70.5, "speed_mph": 50},
-  "traffic": {"head": {"kind": "constant", "free_speed_mph": 50}, "vehicles": 0, "pilot": True, "initial_gap_s": 2.0},
+  "traffic": {"head": {"kind": "constant", "free_speed_mph": 45}, "vehicles": 0, "pilot": True, "initial_gap_s": 2.0},
   "vsl": {"mode": "schedule", "schedule": [{"t_s": 0, "gantry": g, "mph": 45} for g in range(73, 63, -1)]},
   "events": [{"kind": "main_on", "t_s": 1}, {"kind": "set", "t_s": 2}],
   "sensors": {"gps_noise_m": 0.5, "radar_noise_m": 0.1}
@@ -116,7 +116,7 @@ add("pair_pcm_delay+speed_corrupt", [{"kind": "frame_delay", "message": "PCM_CRU
     "Late PCM_CRUISE with a corrupted SPEED: stale_speed zeroes the command for the corruption, then active again.",
     {"states": ["stale_speed vsl fresh"], "counters_min": {"bad_checksum": 50}, "final_state": FRESH})
 m = {"format": "sail.fault_matrix/1",
-     "description": "Issue 17's fault matrix: each fault alone and a chosen set of pairs on one short base (50 mph behind a 50 mph pilot through the first gantries, 45 mph posted), each with its expected behaviour. Run: sail-bench faults. Fault windows 30-60 s unless said; checks look at 30 s to the last fault's end + settle_s.",
+     "description": "Issue 17's fault matrix: each fault alone and a chosen set of pairs on one short base (50 mph at the start behind a 45 mph pilot, through the first gantries, 45 mph posted), each with its expected behaviour. Run: sail-bench faults. Fault windows 30-60 s unless said; checks look at 30 s to the last fault's end + settle_s.",
      "settle_s": 15, "base": base, "entries": E}
 open('bench/faults/matrix.json', 'w').write(json.dumps(m, indent=1) + "\n")
 print(len(E))

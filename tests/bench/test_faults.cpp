@@ -55,15 +55,15 @@ TEST(BenchFaults, ChecksTheEntryAgainstTheRun) {
   // Wrong expectations fail, each with its reason.
   const auto bad = run_fault_matrix(write(d, small_matrix(json::parse(R"({
       "only_states": ["active vsl fresh"], "log": ["GPS lost"], "cruise_log": ["cruise: faulted"],
-      "counters_min": {"vsl_http_errors": 1}, "cbf": true})"))),
+      "counters_min": {"vsl_http_errors": 1}, "final_state": "active outside_corridor idle"})"))),
                                     d.path / "out");
   ASSERT_EQ(bad.size(), 1u);
   const std::vector<std::string> want = {
       "unexpected state \"active vsl_stale fetch_failures\" in 10..40 s",
+      "final state \"active vsl fresh\", expected \"active outside_corridor idle\"",
       "no firmware line \"GPS lost\" in the window",
       "no cruise line \"cruise: faulted\" in the window",
-      "counter vsl_http_errors = 0 < 1",
-      "the CBF was never active in the window"};
+      "counter vsl_http_errors = 0 < 1"};
   EXPECT_EQ(bad[0].failures, want);
   EXPECT_NE(fault_table_markdown(bad).find("| FAIL: unexpected state"), std::string::npos);
 }
