@@ -32,6 +32,10 @@ set(sail_tsan_tests
 foreach(t IN LISTS SAIL_TESTS)
   if(t MATCHES "^integration\\." OR t MATCHES "^[a-z_]+\\.[A-Za-z0-9_]*Integration")
     set(labels integration)
+    # The fault matrix's real-process case: also under ctest -L faults, with bench_fault_matrix.
+    if(t MATCHES "^integration\\.BenchProcesses\\.FirmwareKilledAndRestarted")
+      list(APPEND labels faults)
+    endif()
   else()
     set(labels unit)
   endif()

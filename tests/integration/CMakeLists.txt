@@ -37,3 +37,10 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT SAIL_SANITIZE AND NOT CMAKE_CROSS
       -DOUT=${CMAKE_CURRENT_BINARY_DIR}/safety_sweep_ci -P ${CMAKE_CURRENT_SOURCE_DIR}/check_safety_sweep.cmake)
   set_tests_properties(bench_safety_sweep_ci PROPERTIES LABELS "sweep;closed-loop" TIMEOUT 300)
 endif()
+
+# The fault matrix (bench/faults/matrix.json): each fault alone and in pairs, in lockstep,
+# each variant's expected fallback, log lines and invariants checked; the table in
+# faults/faults.md of this folder (label faults; about 50 runs of 90 simulated s).
+add_test(NAME bench_fault_matrix
+  COMMAND sail-bench faults --out ${CMAKE_CURRENT_BINARY_DIR}/faults)
+set_tests_properties(bench_fault_matrix PROPERTIES LABELS "faults;closed-loop" TIMEOUT 240)
