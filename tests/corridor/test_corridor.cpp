@@ -57,7 +57,8 @@ TEST(Corridor, ErrorsNameTheFileAndTheKey) {
   EXPECT_EQ(error_of(R"({"format":"other"})"), "t.json: corridor: format: expected \"sail.i24_corridor/1\", got \"other\"");
   EXPECT_EQ(error_of(with("\"format\": \"sail.i24_corridor/1\",", "")), "t.json: corridor: format: missing");
   EXPECT_EQ(error_of("[1]"), "t.json: corridor: (top level): expected an object");
-  EXPECT_NE(error_of("{").find("t.json: corridor: not JSON"), std::string::npos);
+  EXPECT_EQ(error_of("{"), "t.json: corridor: line 1, column 2: not valid JSON: syntax error while parsing object key - "
+                          "unexpected end of input; expected string literal");
   EXPECT_EQ(error_of(with("[53.01, 36.0001, -86.7001]", "[53.01, 36.0001, \"x\"]")),
             "t.json: corridor: centre_line[1][2]: expected a number, got \"x\"");
   EXPECT_NE(error_of(with("[53.01, 36.0001", "[52.0, 36.0001")).find("t.json: corridor: centre_line[1]: mile marker 52"),

@@ -82,7 +82,12 @@ TEST(SailCalibrateController, TheRealStockAccDriveGivesTheShippedGains) {
   const auto shipped = nlohmann::json::parse(slurp(source("calibration/params/rav4_2020_stock_acc_gains.json")));
   for (const char* k : {"k1", "k2", "tau_s", "min_gap_m"})
     EXPECT_NEAR(fitted["gains"][k].get<double>(), shipped["gains"][k].get<double>(), 1e-9) << k;
-  EXPECT_EQ(fitted["fit"], shipped["fit"]);
+  // The counts exactly; the figures to 1e-12: their last bits follow the least-squares
+  // solve's BLAS, which picks its kernels by CPU (this file's were written on another one).
+  EXPECT_EQ(fitted["fit"]["samples"], shipped["fit"]["samples"]);
+  EXPECT_EQ(fitted["fit"]["skipped"], shipped["fit"]["skipped"]);
+  for (const char* k : {"accel_sd_mps2", "r2", "rms_mps2"})
+    EXPECT_NEAR(fitted["fit"][k].get<double>(), shipped["fit"][k].get<double>(), 1e-12) << k;
   EXPECT_GT(fitted["fit"]["r2"].get<double>(), 0.6);
 }
 

@@ -232,7 +232,8 @@ TEST(VmParams, FileErrors) {
     (void)load_params(bad);
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_TRUE(std::string(e.what()).starts_with(bad + ": not JSON: ")) << e.what();
+    EXPECT_EQ(std::string(e.what()), bad + ": line 1, column 12: not valid JSON: syntax error while parsing value - "
+                                           "unexpected end of input; expected '[', '{', or a literal");
   }
   const std::string wrong = dir.file("rav4.json");
   auto j = default_json();

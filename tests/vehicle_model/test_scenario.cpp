@@ -40,8 +40,8 @@ TEST(VmScenario, ShippedScenariosLoad) {
 
 TEST(VmScenario, ErrorsNameTheKey) {
   EXPECT_EQ(error_of("{"),
-            "s.json: not valid JSON: [json.exception.parse_error.101] parse error at line 1, column 2: syntax error "
-            "while parsing object key - unexpected end of input; expected string literal");
+            "s.json: line 1, column 2: not valid JSON: syntax error while parsing object key - unexpected end of input; "
+            "expected string literal");
   EXPECT_EQ(error_of("{}"), "s.json: duration_s: missing (a number 1..86400)");
   EXPECT_EQ(error_of(R"({"duration_s": 10, "durration": 3})"),
             "s.json: durration: unknown key (known here: description, duration_s, events, faults, name, params, seed, sensors, start, traffic, vsl)");

@@ -618,8 +618,7 @@ int main(int argc, char** argv) {
       ->check(sail::cli::finite_above(0, 86400));
   run->add_option("--settle-tolerance", ra.settle_tolerance,
                   "M/S: a rise or fall ends when the speed first comes within this of the new v_gr\n"
-                  "(default 0.5, the bands' tolerance; report.json records it as settle_tolerance_mps)")
-      ->check(sail::cli::finite_above(0, 100));
+                  "(default 0.5, the bands' tolerance; report.json records it as settle_tolerance_mps)");
   run->add_flag("--quiet", ra.quiet, "no summary table");
 
   CheckArgs ca;
@@ -662,8 +661,7 @@ int main(int argc, char** argv) {
   report->add_option("--seed", rpa.seed, "seed in report.json (default: DIR/report.json's, else 0)");
   report->add_option("--mode", rpa.mode, "mode in report.json (default: DIR/report.json's, else log)");
   report->add_option("--settle-tolerance", rpa.settle_tolerance,
-                     "M/S: rise/fall tolerance (default: DIR/report.json's settle_tolerance_mps, else 0.5)")
-      ->check(sail::cli::finite_above(0, 100));
+                     "M/S: rise/fall tolerance (default: DIR/report.json's settle_tolerance_mps, else 0.5)");
   report->add_option("--bands", rpa.bands, "also check the figures against this bands file (bench/bands.json format);\n"
                                           "exit 1 when one is out of band")->check(CLI::ExistingFile);
   report->add_flag("--quiet", rpa.quiet, "no summary table");
