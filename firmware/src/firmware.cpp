@@ -440,6 +440,7 @@ struct Firmware::Impl {
     for (std::size_t k = 0; k < kRadarTracks; ++k) tracks[k].age_s = age_s(t, track_t[k]);
     LeadInputs lin;
     lin.lead_distance_m = lead_distance_m;
+    lin.lead_age_s = std::isfinite(age_s(t, dsu_t)) ? age_s(t, dsu_t) : 0.0;
     lin.tracks = &tracks;
     lin.ego_speed_mps = v_mps;
     lead_out = lead_sel.step(lin, dt);

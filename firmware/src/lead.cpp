@@ -1,5 +1,6 @@
 #include "sail/firmware/lead.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "check.hpp"
@@ -24,7 +25,11 @@ LeadOutputs LeadSelector::step(const LeadInputs& in, double /*dt_s*/) const {
     for (std::size_t i = 0; i < in.tracks->size(); ++i) {
       const RadarTrack& t = (*in.tracks)[i];
       if (!t.valid || !(t.age_s <= cfg_.track_stale_s) || std::abs(t.lat_dist_m) > cfg_.max_lateral_m) continue;
-      const double err = std::abs(t.long_dist_m - d);
+      // The track's distance when DSU_CRUISE measured d (a positive relative speed opens the
+      // gap); ages past the staleness limit are not extrapolated further.
+      const double dt =
+          in.lead_age_s ? std::clamp(t.age_s - *in.lead_age_s, -cfg_.track_stale_s, cfg_.track_stale_s) : 0.0;
+      const double err = std::abs(t.long_dist_m + t.rel_speed_mps * dt - d);
       if (err <= cfg_.match_tolerance_m && err < best) {
         best = err;
         out.track = static_cast<int>(i);

@@ -57,6 +57,28 @@ TEST(FwLead, EdgesOfTheMatch) {
   EXPECT_EQ(s.step({40.0, &t, 10.0}).track, -1);
 }
 
+// DSU_CRUISE (5 Hz) is older than the tracks (20 Hz): closing at 10 m/s, a track 0.2 s
+// fresher is 2 m nearer. Carried back to the DSU frame's time it matches; as they stand it
+// does not, and the relative speed would fall to 0 just when the lead brakes hardest.
+TEST(FwLead, TracksAreMatchedAtTheDsuFramesTime) {
+  auto t = tracks();
+  t[2] = RadarTrack{28.0, 0.0, -10.0, true, 0.0};  // now; at the DSU frame it was 30 m
+  const LeadSelector s;
+  LeadInputs in{30.0, &t, 25.0};
+  EXPECT_EQ(s.step(in).track, -1);  // compared as they stand: 2 m apart
+  in.lead_age_s = 0.2;
+  const LeadOutputs o = s.step(in);
+  EXPECT_EQ(o.track, 2);
+  ASSERT_TRUE(o.lead);
+  EXPECT_DOUBLE_EQ(o.lead->lead_speed_mps, 15.0);
+  // A track older than the DSU frame is carried forward; an opening gap the other way.
+  t[2] = RadarTrack{31.5, 0.0, 5.0, true, 0.3};  // 0.1 s before the DSU frame: 32.0 then
+  in.lead_age_s = 0.2;
+  EXPECT_EQ(s.step(in).track, -1);  // 32.0 is 2 m from 30
+  t[2].long_dist_m = 30.5;            // 31.0 at the DSU frame: within 1 m
+  EXPECT_EQ(s.step(in).track, 2);
+}
+
 TEST(FwNmea, RmcAndGga) {
   const NmeaResult r = parse_nmea(test::rmc(36.0491722, -86.6656115, 25.0, 270.0) + "\r\n");
   ASSERT_EQ(r.status, NmeaStatus::fix) << r.error;

@@ -13,6 +13,13 @@ namespace sail::firmware {
 // from the radar track (TRACK_A) within match_tolerance_m of that distance and
 // |lateral| <= max_lateral_m. Without a matching track the relative speed is taken as 0
 // (lead speed = ego speed), so the CBF still keeps the distance term.
+//
+// The two are compared at one instant: DSU_CRUISE comes at 5 Hz and the tracks at 20 Hz,
+// so a DSU distance may be 200 ms older than a track, and closing at 10 m/s the track has
+// moved 2 m since: matched as they stand, no track is within 1 m just when the lead brakes
+// hardest, the relative speed falls to 0 and the CBF loses its braking (the safety sweep
+// found collisions -3.5 m/s^2 would have avoided). Each track is carried back to the DSU
+// distance's time with its own relative speed before the tolerance is applied.
 struct LeadConfig {
   double no_lead_distance_m = 252.0;
   double match_tolerance_m = 1.0;
@@ -34,6 +41,10 @@ struct LeadInputs {
   std::optional<double> lead_distance_m;  // DSU_CRUISE LEAD_DISTANCE; nullopt: never received
   const std::array<RadarTrack, kRadarTracks>* tracks = nullptr;
   double ego_speed_mps = 0.0;
+  // Since that DSU_CRUISE frame: each track is carried back to then before it is matched.
+  // nullopt: compared as they stand (sail-calibrate's stock-ACC fit, whose shipped gains
+  // were fitted so).
+  std::optional<double> lead_age_s = std::nullopt;
 };
 
 struct LeadOutputs {
