@@ -16,9 +16,14 @@
 //     }
 //     "variability": {"ego_below_pilot_every_segment": true}   reduction_pct > 0 in every row
 //     "safety": {"collisions_max": N, "min_time_gap_s_above": X, "min_gap_m_above": X}
-//         (a null minimum gap means no lead was ever seen: nothing to violate)
 //     "target_before_gantry": true   no counted event has reached_before_gantry false
 // Anything else in the file is ignored (room for "about" notes).
+//
+// A band handed a figure it cannot judge fails with "cannot judge", never passes: a null
+// minimum gap (no lead gap in the report: no lead seen, or no plant log), any safety band
+// when the caller says the report cannot show safety (BandsContext), a duration range over
+// zero counted events without a count_min to say whether none is fine, and a scenario
+// entry with no band at all.
 #include "sail/bench/bands.hpp"
 
 #include <algorithm>
@@ -46,12 +51,15 @@ std::string fmt(const json& v) {
 struct Checker {
   const std::string& scenario;
   const json& report;
+  const BandsContext& context;
   double factor = 1.0;  // loosening of duration ranges and mean tolerances
   std::vector<BandFailure> failures;
+  int bands = 0;  // bands looked at: none at all judges nothing
 
   void fail(const std::string& figure, const std::string& what) {
     failures.push_back(BandFailure{scenario + " " + figure, scenario + ": " + what});
   }
+  void cannot_judge(const std::string& figure, const std::string& what) { fail(figure, "cannot judge " + what); }
 
   // A bands entry that is not what the format says: the file is wrong, say where.
   void bad_band(const std::string& where, const std::string& expected) {
@@ -106,7 +114,14 @@ struct Checker {
     return out;
   }
 
-  void check_durations(const std::vector<json>& events, const std::pair<double, double>& r, const std::string& figure) {
+  // Every event in [lo, hi]. Over no event at all that says nothing, unless the band also
+  // says how many there must be (a count_min of 0 allows none).
+  void check_durations(const std::vector<json>& events, const std::pair<double, double>& r, const std::string& figure,
+                       bool counted_elsewhere, const std::string& what) {
+    ++bands;
+    if (events.empty() && !counted_elsewhere)
+      return cannot_judge(figure, figure + ": no counted " + what + ", band [" + fmt(r.first) + ", " + fmt(r.second) +
+                                      "] (a count_min says how many there must be)");
     for (const json& e : events) {
       const double d = e["duration_s"].get<double>();
       if (d < r.first || d > r.second)
@@ -120,15 +135,19 @@ struct Checker {
     if (!stats) return;
     const std::vector<json> events = counted_events(kind);
     if (const auto min = number(band, "count_min", kind)) {
+      ++bands;
       if (const json* count = field(*stats, "count", kind + ".count"); count && !(count->is_number() && count->get<double>() >= *min))
         fail(kind + ".count", kind + ".count = " + fmt(*count) + ", band >= " + fmt(*min));
     }
     if (const auto max = number(band, "count_max", kind)) {
+      ++bands;
       if (const json* count = field(*stats, "count", kind + ".count"); count && !(count->is_number() && count->get<double>() <= *max))
         fail(kind + ".count", kind + ".count = " + fmt(*count) + ", band <= " + fmt(*max));
     }
-    if (const auto r = range(band, "duration_s", kind)) check_durations(events, *r, kind + ".duration_s");
+    if (const auto r = range(band, "duration_s", kind))
+      check_durations(events, *r, kind + ".duration_s", band.contains("count_min"), kind);
     if (band.contains("mean_s")) {
+      ++bands;
       const json& m = band["mean_s"];
       if (!m.is_object() || !m.contains("target") || !m["target"].is_number() || !m.contains("tolerance_pct") ||
           !m["tolerance_pct"].is_number()) {
@@ -158,9 +177,12 @@ struct Checker {
         for (const json& e : events)
           if (std::fabs(std::fabs(e.value("to_mps", 0.0) - e.value("from_mps", 0.0)) - *step) <= tol) matching.push_back(e);
         const std::string figure = kind + " of " + fmt(*step) + " m/s";
-        if (const auto min = number(st, "count_min", where); min && static_cast<double>(matching.size()) < *min)
+        const auto min = number(st, "count_min", where);
+        if (min) ++bands;
+        if (min && static_cast<double>(matching.size()) < *min)
           fail(figure + ".count", figure + ".count = " + std::to_string(matching.size()) + ", band >= " + fmt(*min));
-        if (const auto r = range(st, "duration_s", where)) check_durations(matching, *r, figure + ".duration_s");
+        if (const auto r = range(st, "duration_s", where))
+          check_durations(matching, *r, figure + ".duration_s", min.has_value(), kind + " of that step");
       }
     }
   }
@@ -168,6 +190,7 @@ struct Checker {
   void check_variability(const json& band) {
     if (!band.is_object()) return bad_band("variability", "an object");
     if (!band.value("ego_below_pilot_every_segment", false)) return;
+    ++bands;
     const json* rows = field(report, "variability", "variability");
     if (!rows) return;
     if (!rows->is_array() || rows->empty()) return fail("variability", "variability has no segment, band: ego below pilot in every segment");
@@ -184,20 +207,34 @@ struct Checker {
     if (!band.is_object()) return bad_band("safety", "an object");
     const json* sf = field(report, "safety", "safety");
     if (!sf) return;
+    const std::string& unseen = context.safety_not_observed;
     if (const auto max = number(band, "collisions_max", "safety")) {
-      if (const json* c = field(*sf, "collisions", "safety.collisions"); c && !(c->is_number() && c->get<double>() <= *max))
+      ++bands;
+      if (!unseen.empty())
+        cannot_judge("safety.collisions", "safety.collisions: " + unseen + ", band <= " + fmt(*max));
+      else if (const json* c = field(*sf, "collisions", "safety.collisions"); c && !(c->is_number() && c->get<double>() <= *max))
         fail("safety.collisions", "safety.collisions = " + fmt(*c) + ", band <= " + fmt(*max));
     }
     for (const auto& [key, name] : {std::pair{"min_time_gap_s_above", "min_time_gap_s"}, std::pair{"min_gap_m_above", "min_gap_m"}}) {
       const auto above = number(band, key, "safety");
       if (!above) continue;
-      const json* v = field(*sf, name, std::string("safety.") + name);
-      if (v && v->is_number() && v->get<double>() <= *above)
-        fail(std::string("safety.") + name, std::string("safety.") + name + " = " + fmt(*v) + ", band > " + fmt(*above));
+      ++bands;
+      const std::string figure = std::string("safety.") + name;
+      if (!unseen.empty()) {
+        cannot_judge(figure, figure + ": " + unseen + ", band > " + fmt(*above));
+        continue;
+      }
+      const json* v = field(*sf, name, figure);
+      if (!v) continue;
+      if (!v->is_number())
+        cannot_judge(figure, figure + " = " + fmt(*v) + " (no lead gap in the report), band > " + fmt(*above));
+      else if (v->get<double>() <= *above)
+        fail(figure, figure + " = " + fmt(*v) + ", band > " + fmt(*above));
     }
   }
 
   void check_gantry() {
+    ++bands;
     const json* events = field(report, "events", "events");
     if (!events) return;
     for (const json& e : *events) {
@@ -219,8 +256,9 @@ double bands_settle_tolerance(const json& bands, const std::string& where) {
   return t.get<double>();
 }
 
-std::vector<BandFailure> check_bands(const json& bands, const std::string& scenario, const json& report) {
-  Checker c{scenario, report, 1.0, {}};
+std::vector<BandFailure> check_bands(const json& bands, const std::string& scenario, const json& report,
+                                     const BandsContext& context) {
+  Checker c{scenario, report, context, 1.0, {}};
   if (!bands.is_object() || !bands.contains("scenarios") || !bands["scenarios"].is_object())
     return {BandFailure{"bands", "bands: expected an object with \"scenarios\""}};
   if (!bands["scenarios"].contains(scenario))
@@ -263,6 +301,8 @@ std::vector<BandFailure> check_bands(const json& bands, const std::string& scena
     // A field of the wrong type (say a null from_mps): the report is not make_report_json's.
     c.fail("report", std::string("report does not have make_report_json's layout: ") + e.what());
   }
+  if (c.bands == 0 && c.failures.empty())
+    c.cannot_judge("bands", "anything: scenarios." + scenario + " in the bands file has no band (nothing would be checked)");
   return c.failures;
 }
 

@@ -141,7 +141,7 @@ TEST(BenchBands, StepsAreMatchedBySizeAndGantryMatters) {
   json ok = json::array({event("rise", 61, 40 * mph, 45 * mph, 3.5, false, true),
                          event("rise", 151, 45 * mph, 55 * mph, 5.0, false, nullptr),
                          event("rise", 241, 55 * mph, 70 * mph, 7.0, false, true)});
-  // No lead ever: null gaps pass.
+  // No lead ever: the gaps are null, and the step scenarios have no gap band to judge them.
   EXPECT_EQ(messages(check_bands(repo_bands(), "step_up", step_report("step_up", ok))), std::vector<std::string>{});
 
   json bad = ok;
@@ -186,6 +186,48 @@ TEST(BenchBands, MissingScenarioMalformedBandsAndMissingFieldsAreFailures) {
   EXPECT_EQ(fs[0].message.rfind("i24_morning: report does not have make_report_json's layout: [json.exception.type_error", 0), 0u);
   EXPECT_EQ(messages(check_bands(repo_bands(), "step_up", paper_like_report())).front(),
             "step_up: report is for scenario \"i24_morning\"");
+}
+
+// A band handed a figure it cannot judge fails, never passes: a null gap, a report that
+// cannot show safety at all (rebuilt from a bus log without the plant's log), durations
+// over no event with nothing saying how many there must be, a scenario with no band.
+TEST(BenchBands, WhatABandCannotJudgeFails) {
+  json r = step_report("lead_brake", json::array());
+  r["safety"]["min_time_gap_s"] = nullptr;
+  EXPECT_EQ(messages(check_bands(repo_bands(), "lead_brake", r)),
+            std::vector<std::string>{"lead_brake: cannot judge safety.min_time_gap_s = null (no lead gap in the report), "
+                                     "band > 1"});
+  r["safety"]["min_time_gap_s"] = 1.6;
+  EXPECT_EQ(messages(check_bands(repo_bands(), "lead_brake", r)), std::vector<std::string>{});
+  BandsContext no_plant_log;
+  no_plant_log.safety_not_observed = "no plant log";
+  const auto fs = check_bands(repo_bands(), "lead_brake", r, no_plant_log);
+  EXPECT_EQ(messages(fs), (std::vector<std::string>{"lead_brake: cannot judge safety.collisions: no plant log, band <= 0",
+                                                    "lead_brake: cannot judge safety.min_time_gap_s: no plant log, band > 1"}));
+  EXPECT_EQ(fs[0].figure, "lead_brake safety.collisions");
+
+  const json durations = json::parse(R"({"scenarios": {"s": {"rise": {"duration_s": [1, 5]},
+      "fall": {"steps": [{"step_mps": 2.2352, "duration_s": [1, 5]}]}}}})");
+  json none = step_report("s", json::array());
+  EXPECT_EQ(messages(check_bands(durations, "s", none)),
+            (std::vector<std::string>{
+                "s: cannot judge rise.duration_s: no counted rise, band [1, 5] (a count_min says how many there must be)",
+                "s: cannot judge fall of 2.2352 m/s.duration_s: no counted fall of that step, band [1, 5] (a count_min "
+                "says how many there must be)"}));
+  // With a count_min the count is judged, and 0 allowed is a band too.
+  json counted = durations;
+  counted["scenarios"]["s"]["rise"]["count_min"] = 0;
+  counted["scenarios"]["s"]["fall"]["steps"][0]["count_min"] = 0;
+  EXPECT_EQ(messages(check_bands(counted, "s", none)), std::vector<std::string>{});
+
+  const json empty = json::parse(R"({"scenarios": {"s": {}, "t": {"variability": {}, "target_before_gantry": false}}})");
+  EXPECT_EQ(messages(check_bands(empty, "s", none)),
+            std::vector<std::string>{"s: cannot judge anything: scenarios.s in the bands file has no band (nothing would "
+                                     "be checked)"});
+  none["scenario"] = "t";
+  EXPECT_EQ(messages(check_bands(empty, "t", none)),
+            std::vector<std::string>{"t: cannot judge anything: scenarios.t in the bands file has no band (nothing would "
+                                     "be checked)"});
 }
 
 // Durations measured to another tolerance are other figures: the check refuses to compare
@@ -233,9 +275,14 @@ TEST(BenchBands, ABadSettleToleranceInTheBandsFileIsNamed) {
 
 TEST(BenchBands, RepoBandsCoverTheStandardScenarios) {
   const json b = repo_bands();
-  for (const char* s : {"i24_morning", "step_up", "step_down", "lead_brake", "cut_in", "fault_acc_timeout"}) {
+  for (const char* s : {"i24_morning", "lead_brake", "cut_in", "fault_acc_timeout"}) {
     ASSERT_TRUE(b["scenarios"].contains(s)) << s;
     EXPECT_EQ(b["scenarios"][s]["safety"], json::parse(R"({"collisions_max": 0, "min_time_gap_s_above": 1.0})")) << s;
+  }
+  // No lead ever comes within range on the step scenarios: a gap band there could not be judged.
+  for (const char* s : {"step_up", "step_down"}) {
+    ASSERT_TRUE(b["scenarios"].contains(s)) << s;
+    EXPECT_EQ(b["scenarios"][s]["safety"], json::parse(R"({"collisions_max": 0})")) << s;
   }
   // i24_morning's rise and fall: regression bands around the bench's own figures; with the
   // deployed timing the rise is the paper's band.

@@ -364,6 +364,11 @@ TEST(SailBench, CheckFiguresSelectsBandGroupsAndRefusesAnEmptySelection) {
   const auto bad = run(kBench + " check --figures speed step_up");
   EXPECT_EQ(bad.status, 2) << bad.out << bad.err;
   EXPECT_NE(bad.err.find("--figures"), std::string::npos) << bad.err;
+  // A bands file of no scenario checks nothing: not a pass.
+  std::ofstream(d / "empty.json") << R"({"scenarios": {}})";
+  const auto empty = run(kBench + " check --bands " + (d / "empty.json"));
+  EXPECT_EQ(empty.status, 1) << empty.out << empty.err;
+  EXPECT_EQ(empty.out, "cannot judge anything: " + (d / "empty.json") + " has no scenario (nothing would be checked)\n");
 }
 
 TEST(SailBench, BadInputsGiveClearErrors) {

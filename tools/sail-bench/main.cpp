@@ -375,6 +375,10 @@ int cmd_check(const CheckArgs& a) {
   std::vector<std::string> names = a.scenarios;
   if (names.empty())
     for (const auto& [name, _] : bands.at("scenarios").items()) names.push_back(name);
+  if (names.empty()) {
+    std::printf("cannot judge anything: %s has no scenario (nothing would be checked)\n", a.bands.c_str());
+    return 1;
+  }
   int failures = 0;
   for (const auto& name : names) {
     RunArgs ra;
@@ -391,12 +395,14 @@ int cmd_check(const CheckArgs& a) {
       r = bench::run_lockstep_to_dir(o, fs::path(a.out) / name);
     }
     const auto report = bench::make_report_json(r.run, r.analysis);
-    auto fails = bench::check_bands(bands, name, report);
+    std::vector<bench::BandFailure> fails;
     const auto& sc = bands.at("scenarios");
     if (!a.figures.empty() && sc.contains(name) && sc[name].is_object() && sc[name].empty()) {
       std::string list;
       for (const auto& f : a.figures) list += (list.empty() ? "" : ",") + f;
       fails.push_back({name, name + ": no bands for --figures " + list + " (nothing would be checked)"});
+    } else {
+      fails = bench::check_bands(bands, name, report);
     }
     std::printf("%-20s %s  (rise %d, fall %d, collisions %d, min time gap %s s)\n", name.c_str(),
                 fails.empty() ? "ok  " : "FAIL", r.analysis.rise.count, r.analysis.fall.count,

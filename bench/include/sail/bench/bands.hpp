@@ -28,10 +28,17 @@ struct BandFailure {
 // [lo / F, hi * F] and every mean tolerance is multiplied by F (real-time noise).
 // Returns no failure when every figure is in its band. A scenario without bands, or a
 // bands file or report missing a field the band needs, is a failure too (never a silent
-// pass).
+// pass), and so is a band handed a figure it cannot judge ("SCENARIO: cannot judge ..."):
+// a null minimum gap, a safety band on a report that cannot show safety (context), a
+// duration range over no counted event without a count_min, a scenario entry with no band.
 // The report's settle_tolerance_mps (absent: 0.5) must equal the bands file's.
+struct BandsContext {
+  // Why the report cannot show collisions and the lead gap (its 0 and nulls are not
+  // figures), e.g. a report rebuilt from a bus log without the plant's log; "" when it can.
+  std::string safety_not_observed;
+};
 std::vector<BandFailure> check_bands(const nlohmann::json& bands, const std::string& scenario,
-                                     const nlohmann::json& report);
+                                     const nlohmann::json& report, const BandsContext& context = {});
 
 // The rise/fall tolerance a bands file's durations are written for: its top-level
 // "settle_tolerance_mps", else kDefaultSettleTolerance. Throws std::invalid_argument
