@@ -1,13 +1,15 @@
 #include "sail/bench/from_log.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <cstdlib>
+#include <cstdio>
 #include <fstream>
 #include <istream>
 #include <map>
 #include <stdexcept>
 #include <unordered_map>
 
+#include "bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/integrity.hpp"
 #include "sail/can/log.hpp"
@@ -115,15 +117,18 @@ std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& sou
   auto fail = [&](const std::string& what) {
     throw std::runtime_error(source + ":" + std::to_string(n) + ": " + what);
   };
-  auto number = [&](std::string_view field, const char* name, bool optional) {
+  // The whole field, a finite number (no "nan", "inf", 1e999 or spaces), >= min.
+  auto number = [&](std::string_view field, const char* name, bool optional, double min = -INFINITY,
+                    const char* range = "a finite number") {
     if (field.empty()) {
       if (!optional) fail(std::string("empty ") + name);
       return kNaN;
     }
-    const std::string text(field);
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (end != text.c_str() + text.size()) fail(std::string("bad ") + name + " \"" + text + "\"");
+    double v = 0;
+    const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
+    if (ec != std::errc() || end != field.data() + field.size() || !std::isfinite(v))
+      fail(std::string("bad ") + name + " \"" + std::string(field) + "\" (a finite number)");
+    if (v < min) fail(std::string("bad ") + name + " \"" + std::string(field) + "\" (" + range + ")");
     return v;
   };
   for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
@@ -139,15 +144,15 @@ std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& sou
     if (f.size() != kPlantLogFields)
       fail("expected " + std::to_string(kPlantLogFields) + " fields, got " + std::to_string(f.size()));
     PlantLogRow r;
-    r.t_s = number(f[0], "t_s", false);
+    r.t_s = number(f[0], "t_s", false, 0.0, "seconds >= 0");
     r.mile_marker = number(f[1], "mile_marker", true);
-    r.v_mps = number(f[3], "v_mps", false);
+    r.v_mps = number(f[3], "v_mps", false, 0.0, "m/s >= 0");
     r.cruise = std::string(f[6]);
     if (f[8] != "0" && f[8] != "1") fail("bad driver \"" + std::string(f[8]) + "\" (0 or 1)");
     r.driver = f[8] == "1";
     r.lead_gap_m = number(f[9], "lead_gap_m", true);
-    r.lead_speed_mps = number(f[10], "lead_speed_mps", true);
-    r.pilot_v_mps = number(f[11], "pilot_v_mps", true);
+    r.lead_speed_mps = number(f[10], "lead_speed_mps", true, 0.0, "m/s >= 0");
+    r.pilot_v_mps = number(f[11], "pilot_v_mps", true, 0.0, "m/s >= 0");
     rows.push_back(std::move(r));
   }
   if (n == 0) fail("empty file (no header)");
@@ -192,6 +197,15 @@ void SampleBuilder::add(const can::Frame& f) {
     next_sample_ns_ = stats_.t0_ns + period_ns_;
   }
   if (f.t_ns < next_sample_ns_ - period_ns_) ++stats_.out_of_order;
+  // One sample per period of a gap: a log stamped 0 then epoch seconds would ask for 1.6e10.
+  const std::int64_t from_ns = stats_.frames > 1 ? stats_.last_ns : stats_.t0_ns;
+  const double gap_s = (static_cast<double>(f.t_ns) - static_cast<double>(from_ns)) * 1e-9;
+  if (gap_s > kMaxLogGapS) {
+    char b[200];
+    std::snprintf(b, sizeof b, "a gap of %.6g s (from %.6f s to this frame's %.6f s): more than the %g s a log may skip",
+                  gap_s, static_cast<double>(from_ns) * 1e-9, static_cast<double>(f.t_ns) * 1e-9, kMaxLogGapS);
+    throw std::invalid_argument(b);
+  }
   emit_until(f.t_ns);
   if (f.t_ns > stats_.last_ns) stats_.last_ns = f.t_ns;
   if (f.extended || f.rtr || f.error) return;
@@ -204,7 +218,9 @@ void SampleBuilder::add(const can::Frame& f) {
       ++stats_.bad_checksum;
       return false;
     }
-    return c.decode(m, f, v, nullptr, raw) == can::DecodeStatus::ok;
+    if (c.decode(m, f, v, nullptr, raw) == can::DecodeStatus::ok) return true;
+    ++stats_.bad_length;
+    return false;
   };
   switch (f.id) {
     case kSpeedId:
@@ -302,10 +318,17 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
 
   // bus.log is candump -L when the bench wrote it; a log from the car (libpanda CSV, ASC)
   // renamed to bus.log reads too: the format is detected from the content.
-  can::LogReadOptions ro;
-  auto reader = can::open_log_reader(bus_path.string(), ro);
+  detail::BadLines bad;
+  auto reader = can::open_log_reader(bus_path.string(), detail::naming_bad_lines(bad, o.warn));
   SampleBuilder builder(o.from_log);
-  while (auto f = reader->next()) builder.add(*f);
+  while (auto f = reader->next()) {
+    try {
+      builder.add(*f);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(bus_path.string() + ":" + std::to_string(reader->stats().lines) + ": " + e.what());
+    }
+  }
+  if (bad.count > 0) throw std::runtime_error(detail::bad_lines_text(bus_path.string(), bad));
 
   std::vector<PlantLogRow> plant;
   if (o.plant_log != "none") {

@@ -134,6 +134,45 @@ TEST(BenchReport, BadInputsNameTheFileAndTheProblem) {
   EXPECT_EQ(r.status, 0) << r.err;
 }
 
+// A line of bus.log the reader cannot read is named, and the report refused rather than
+// built from a log with holes.
+TEST(BenchReport, AnUnreadableBusLogLineIsNamedAndRefused) {
+  if (!have_bench()) GTEST_SKIP() << "sail-bench is not built";
+  TempDir d;
+  fs::create_directories(d.path / "run");
+  std::ofstream(d.path / "run" / "bus.log") << "(1637062200.000000) can0 0B4#0000000000000000\n"
+                                               "garbage\n"
+                                               "(1637062200.100000) can0 0B4#0000000000000000\n";
+  const auto r = run(bin("sail-bench") + " report " + (d / "run"));
+  EXPECT_EQ(r.status, 2);
+  const std::string bus = d / "run/bus.log";
+  const std::string why =
+      bus + ":2: expected '(seconds.micros) iface ID#DATA', the line must start with '(' and the timestamp, got 'g'";
+  EXPECT_EQ(r.err, "sail-bench: " + why + "\nsail-bench: " + bus + ": 1 unreadable line (the first: " + why + ")\n");
+  EXPECT_FALSE(fs::exists(d.path / "run" / "report.json"));
+}
+
+// Without the plant's log the bus shows no collision and no lead gap: safety bands cannot
+// be judged, and say so (collisions 0 and a null gap passed them before).
+TEST(BenchReport, SafetyBandsCannotBeJudgedWithoutThePlantLog) {
+  if (!have_bench()) GTEST_SKIP() << "sail-bench is not built";
+  TempDir d;
+  const auto l = run(bin("sail-bench") + " run lead_brake --duration 40 --quiet --out " + (d / "lockstep"));
+  ASSERT_EQ(l.status, 0) << l.err;
+  fs::create_directories(d.path / "rebuilt");
+  fs::copy_file(d.path / "lockstep" / "bus.log", d.path / "rebuilt" / "bus.log");
+  const auto r = run(bin("sail-bench") + " report --quiet --scenario lead_brake " + (d / "rebuilt") + " --bands " +
+                     source("bench/bands.json"));
+  EXPECT_EQ(r.status, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("lead_brake           FAIL  (mode log, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("    lead_brake: cannot judge safety.collisions: no plant log, and the bus shows neither a "
+                       "collision nor the lead gap, band <= 0\n"
+                       "    lead_brake: cannot judge safety.min_time_gap_s: no plant log, and the bus shows neither a "
+                       "collision nor the lead gap, band > 1\n"),
+            std::string::npos)
+      << r.out;
+}
+
 TEST(BenchReport, PlantLogFillsPilotSpeedAndLeadGap) {
   if (!have_bench() || !fs::exists(bin("sail-plant"))) GTEST_SKIP() << "sail-bench or sail-plant is not built";
   // The plant alone (no controller: the car cruises on its own set speed) with a lead and

@@ -308,23 +308,33 @@ int cmd_report(const ReportArgs& a) {
   if (a.seed) o.seed = *a.seed;
   if (!a.mode.empty()) o.mode = a.mode;
   o.plant_log = a.plant_log;
+  o.warn = [](const std::string& w) { std::fprintf(stderr, "sail-bench: %s\n", w.c_str()); };
   const bench::ReportFromLog r = bench::report_from_log_dir(a.dir, o);
   if (!r.stats.has_plant_log)
     std::fprintf(stderr, "sail-bench: no plant log (%s/plant.csv or --plant-log): pilot speed and lead gap are empty\n",
                  a.dir.c_str());
   if (!a.quiet) {
-    std::printf("rebuilt from %s/bus.log: %llu frames (%llu SPEED, %llu telemetry, %llu ACC_CONTROL, %llu bad checksum)%s%s\n",
+    std::printf("rebuilt from %s/bus.log: %llu frames (%llu SPEED, %llu telemetry, %llu ACC_CONTROL, %llu bad checksum, "
+                "%llu bad length, %llu out of order)%s%s\n",
                 a.dir.c_str(), static_cast<unsigned long long>(r.stats.frames),
                 static_cast<unsigned long long>(r.stats.speed_frames),
                 static_cast<unsigned long long>(r.stats.telemetry_frames),
                 static_cast<unsigned long long>(r.stats.acc_frames),
-                static_cast<unsigned long long>(r.stats.bad_checksum), r.plant_log_path.empty() ? "" : " + ",
+                static_cast<unsigned long long>(r.stats.bad_checksum), static_cast<unsigned long long>(r.stats.bad_length),
+                static_cast<unsigned long long>(r.stats.out_of_order), r.plant_log_path.empty() ? "" : " + ",
                 r.plant_log_path.c_str());
     print_log_summary(stdout, r, a.dir, "rebuilt from the bus log");
+  } else if (r.stats.bad_checksum + r.stats.bad_length + r.stats.out_of_order > 0) {
+    std::fprintf(stderr, "sail-bench: %s/bus.log: frames dropped or late: %llu bad checksum, %llu bad length, %llu out of order\n",
+                 a.dir.c_str(), static_cast<unsigned long long>(r.stats.bad_checksum),
+                 static_cast<unsigned long long>(r.stats.bad_length), static_cast<unsigned long long>(r.stats.out_of_order));
   }
   if (a.bands.empty()) return 0;
   // The figures against the bands of the report's scenario (real-time modes loosened).
-  const auto fails = bench::check_bands(read_json(a.bands), r.run.scenario, bench::make_report_json(r.run, r.analysis));
+  bench::BandsContext context;
+  if (!r.stats.has_plant_log) context.safety_not_observed = "no plant log, and the bus shows neither a collision nor the lead gap";
+  const auto fails =
+      bench::check_bands(read_json(a.bands), r.run.scenario, bench::make_report_json(r.run, r.analysis), context);
   std::printf("%-20s %s  (mode %s, rise %d, fall %d, collisions %d, min time gap %s s)\n", r.run.scenario.c_str(),
               fails.empty() ? "ok  " : "FAIL", r.run.mode.c_str(), r.analysis.rise.count, r.analysis.fall.count,
               r.analysis.safety.collisions, fmt(r.analysis.safety.min_time_gap_s).c_str());

@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <optional>
 #include <string>
@@ -68,6 +69,7 @@ struct FromLogStats {
   std::uint64_t telemetry_frames = 0;  // SAIL_FW_* decoded
   std::uint64_t acc_frames = 0;        // ACC_CONTROL decoded
   std::uint64_t bad_checksum = 0;      // SPEED/telemetry/ACC_CONTROL frames ignored
+  std::uint64_t bad_length = 0;        // frames of a message read, shorter than its DBC length: ignored
   std::uint64_t out_of_order = 0;      // frames older than the last sample (applied late)
   bool has_plant_log = false;
   std::int64_t t0_ns = 0;
@@ -75,7 +77,11 @@ struct FromLogStats {
 };
 
 // Streams frames (in time order, as a log holds them) into 10 Hz samples. Pure: no I/O,
-// no clock; memory grows with the samples only, not with the frames.
+// no clock; memory grows with the samples only, not with the frames. A frame more than
+// kMaxLogGapS after the sample due next (a log whose first frame is stamped 0 and the
+// rest at epoch seconds) is refused: std::invalid_argument "a gap of ... s ...", since
+// the samples of such a gap would fill the memory.
+inline constexpr double kMaxLogGapS = 3600.0;
 class SampleBuilder {
  public:
   explicit SampleBuilder(FromLogOptions options = {});
@@ -118,6 +124,8 @@ struct ReportFromLogOptions {
   FromLogOptions from_log;
   AnalysisConfig analysis;
   std::string plant_log;  // "" = DIR/plant.csv when it exists; "none" = do not use one
+  // Each line of bus.log the reader cannot read, as "FILE:LINE: why" (none: not shown).
+  std::function<void(const std::string&)> warn;
 };
 
 struct ReportFromLog {
@@ -131,7 +139,10 @@ struct ReportFromLog {
 // The I/O wrapper: reads DIR/bus.log (candump -L, or any format can::open_log_reader
 // detects: libpanda CSV, ASC) and the plant log, writes
 // DIR/timeseries.csv, DIR/report.json and DIR/report.html. Throws std::runtime_error
-// naming the file on unreadable input and when the log has no SPEED frame at all.
+// naming the file on unreadable input (bus.log with any line it cannot read, after each
+// went to options.warn: "FILE: N unreadable lines (the first: FILE:LINE: why)"; a gap
+// of more than kMaxLogGapS: "FILE:LINE: a gap of ...") and when the log has no SPEED
+// frame at all.
 ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& options = {});
 
 }  // namespace sail::bench
