@@ -1,14 +1,18 @@
 #include "sail/bench/replay.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
 
+#include "bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
+#include "sail/firmware/nmea.hpp"
 #include "sail/firmware/vsl_record.hpp"
+#include "sail/firmware/vsl_snapshot.hpp"
 #include "sail/text/file.hpp"
 
 namespace sail::bench {
@@ -25,7 +29,16 @@ bool firmware_output(const can::Frame& f) {
 struct TimedLine {
   std::int64_t t_ns;
   std::string text;
+  std::size_t line = 0;  // in the file, from 1
 };
+
+// The whole of `text` as a number of at most `digits` digits, or -1.
+std::int64_t digits_of(std::string_view text, std::size_t digits) {
+  std::int64_t v = -1;
+  if (text.empty() || text.size() > digits || text.find_first_not_of("0123456789") != std::string_view::npos) return -1;
+  std::from_chars(text.data(), text.data() + text.size(), v);
+  return v;
+}
 
 // "(1637062200.100000) $GPRMC,..." -> (time, sentence); whole microseconds, exactly.
 std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
@@ -45,24 +58,25 @@ std::vector<TimedLine> read_gps(const std::filesystem::path& path) {
     if (line[0] != '(' || close == std::string::npos || dot == std::string::npos || dot > close || close - dot != 7)
       throw std::runtime_error(path.string() + ":" + std::to_string(n) +
                                ": expected \"(seconds.microseconds) sentence\"");
-    try {
-      const std::int64_t sec = std::stoll(line.substr(1, dot - 1));
-      // Seconds since 1970 that fit in int64 nanoseconds (until 2262), as a stamp must.
-      if (sec < 0 || sec > 9'000'000'000LL) throw std::out_of_range("stamp");
-      const std::int64_t usec = std::stoll(line.substr(dot + 1, 6));
-      if (usec < 0) throw std::out_of_range("stamp");
-      out.push_back({sec * 1'000'000'000LL + usec * 1000LL, line.substr(close + 2)});
-    } catch (const std::exception&) {
+    // Seconds since 1970 that fit in int64 nanoseconds (until 2262), as a stamp must.
+    const std::int64_t sec = digits_of(std::string_view(line).substr(1, dot - 1), 10);
+    const std::int64_t usec = digits_of(std::string_view(line).substr(dot + 1, 6), 6);
+    if (sec < 0 || sec > 9'000'000'000LL || usec < 0)
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": bad time stamp");
-    }
+    out.push_back({sec * 1'000'000'000LL + usec * 1000LL, line.substr(close + 2), n});
   }
   return out;
 }
 
-std::vector<firmware::VslRecord> read_vsl(const std::filesystem::path& path) {
+struct VslLine {
+  firmware::VslRecord record;
+  std::size_t line = 0;  // in the file, from 1
+};
+
+std::vector<VslLine> read_vsl(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path.string());
-  std::vector<firmware::VslRecord> out;
+  std::vector<VslLine> out;
   std::string line;
   std::size_t n = 0;
   for (sail::text::LineRead got; (got = sail::text::read_line_capped(in, line)) != sail::text::LineRead::end;) {
@@ -72,7 +86,7 @@ std::vector<firmware::VslRecord> read_vsl(const std::filesystem::path& path) {
                                sail::text::byte_size_text(sail::text::kMaxLineBytes));
     if (line.empty()) continue;
     try {
-      out.push_back(firmware::parse_vsl_record_line(line));
+      out.push_back({firmware::parse_vsl_record_line(line), n});
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": " + e.what());
     }
@@ -85,8 +99,10 @@ std::vector<firmware::VslRecord> read_vsl(const std::filesystem::path& path) {
 ReplayResult replay_firmware(const ReplayOptions& o) {
   // The recorded bus: the car's frames are inputs, the firmware's ACC_CONTROL the reference.
   std::vector<can::Frame> inputs, recorded, recorded_tel, replayed_tel;
+  ReplayResult result;
   {
-    auto reader = can::open_log_reader(o.bus_log.string());
+    detail::BadLines bad;
+    auto reader = can::open_log_reader(o.bus_log.string(), detail::naming_bad_lines(bad, o.warn));
     while (auto f = reader->next()) {
       if (firmware_output(*f)) {
         if (f->id == kAccControlId) recorded.push_back(*f);
@@ -95,12 +111,12 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
         inputs.push_back(*f);
       }
     }
+    result.bad_lines = bad.count;
   }
   const std::vector<TimedLine> sentences = o.gps ? read_gps(*o.gps) : std::vector<TimedLine>{};
-  const std::vector<firmware::VslRecord> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<firmware::VslRecord>{};
+  const std::vector<VslLine> responses = o.vsl ? read_vsl(*o.vsl) : std::vector<VslLine>{};
   if (recorded.empty() && !o.start_ns) throw std::runtime_error(o.bus_log.string() + ": no ACC_CONTROL frames to replay against");
 
-  ReplayResult result;
   result.recorded_frames = recorded.size();
   result.inputs_frames = inputs.size();
   result.inputs_sentences = sentences.size();
@@ -113,22 +129,40 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   if (!inputs.empty()) end = std::max(end, inputs.back().t_ns);
   if (!recorded.empty()) end = std::max(end, recorded.back().t_ns + 999);  // the log keeps microseconds
 
+  // What the firmware skips of the recorded inputs, named by file and line (it only counts).
+  auto warn = [&](const std::filesystem::path& file, std::size_t line, const std::string& why) {
+    if (o.warn) o.warn(file.string() + ":" + std::to_string(line) + ": " + why);
+  };
   std::size_t i_frame = 0, i_gps = 0, i_vsl = 0;
   auto deliver_upto = [&](std::int64_t t) {
     for (;;) {
       const std::int64_t tf = i_frame < inputs.size() ? inputs[i_frame].t_ns : INT64_MAX;
       const std::int64_t tg = i_gps < sentences.size() ? sentences[i_gps].t_ns : INT64_MAX;
-      const std::int64_t tv = i_vsl < responses.size() ? responses[i_vsl].t_ns : INT64_MAX;
+      const std::int64_t tv = i_vsl < responses.size() ? responses[i_vsl].record.t_ns : INT64_MAX;
       const std::int64_t first = std::min({tf, tg, tv});
       if (first > t || first == INT64_MAX) return;
       if (tf == first) {
         firmware.on_frame(inputs[i_frame], tf);
         ++i_frame;
       } else if (tg == first) {
-        firmware.on_nmea(sentences[i_gps].text, tg);
+        const TimedLine& g = sentences[i_gps];
+        const firmware::NmeaResult parsed = firmware::parse_nmea(g.text);
+        if (parsed.status == firmware::NmeaStatus::bad_checksum || parsed.status == firmware::NmeaStatus::malformed)
+          warn(*o.gps, g.line, "NMEA sentence skipped (" + std::string(firmware::to_string(parsed.status)) + "): " + parsed.error);
+        firmware.on_nmea(g.text, tg);
         ++i_gps;
       } else {
-        firmware.on_vsl_response(responses[i_vsl].response, tv);
+        const VslLine& v = responses[i_vsl];
+        const firmware::Counters before = firmware.counters();
+        firmware.on_vsl_response(v.record.response, tv);
+        const firmware::Counters& after = firmware.counters();
+        if (after.vsl_parse_errors > before.vsl_parse_errors || after.vsl_rejected_rows > before.vsl_rejected_rows) {
+          const firmware::VslParseResult parsed =
+              firmware::parse_vsl_snapshot(v.record.response.body, firmware.config().vsl_limits);
+          if (!parsed.snapshot) warn(*o.vsl, v.line, "VSL body rejected: " + parsed.error);
+          else
+            for (const auto& row : parsed.snapshot->rejected) warn(*o.vsl, v.line, "VSL row rejected: " + row.reason);
+        }
         ++i_vsl;
       }
     }
@@ -152,6 +186,7 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   }
   result.replayed_frames = replayed.size();
   if (writer) writer->close();
+  for (const auto& [name, value] : firmware.counters().items()) result.firmware_counters.emplace_back(name, value);
   // The firmware's telemetry frames say which state diverged first (gantry, VSL, mode).
   for (std::size_t k = 0; k < std::min(recorded_tel.size(), replayed_tel.size()); ++k) {
     const can::Frame& r = recorded_tel[k];

@@ -73,12 +73,29 @@ TEST(FwVslRecord, BadLinesAreRefusedWithTheReason) {
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()), "[json.exception.out_of_range.403] key 'id' not found");
   }
-  try {
-    (void)parse_vsl_record_line("{\"t_ns\":\"soon\",\"id\":1,\"status\":200}");
-    FAIL() << "a string t_ns was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "[json.exception.type_error.302] type must be number, but is string");
-  }
+  auto refused = [](const std::string& line) {
+    try {
+      (void)parse_vsl_record_line(line);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(refused("{\"t_ns\":\"soon\",\"id\":1,\"status\":200}"),
+            "t_ns: expected an integer of nanoseconds >= 0, got \"soon\"");
+  // A float does not convert (1e30 past int64 was undefined behaviour), nor a negative time,
+  // nor a status a truncation would have made 1410065408.
+  EXPECT_EQ(refused("{\"t_ns\":1e30,\"id\":1,\"status\":200}"), "t_ns: expected an integer of nanoseconds >= 0, got 1e+30");
+  EXPECT_EQ(refused("{\"t_ns\":-5,\"id\":1,\"status\":200}"), "t_ns: expected an integer of nanoseconds >= 0, got -5");
+  EXPECT_EQ(refused("{\"t_ns\":9223372036854775808,\"id\":1,\"status\":200}"),
+            "t_ns: expected an integer of nanoseconds >= 0, got 9223372036854775808");
+  EXPECT_EQ(refused("{\"t_ns\":1,\"id\":1.5,\"status\":200}"), "id: expected an integer >= 0, got 1.5");
+  EXPECT_EQ(refused("{\"t_ns\":1,\"id\":1,\"status\":1e10}"),
+            "status: expected an HTTP status 0-999 (0: the transport failed), got 10000000000.0");
+  EXPECT_EQ(refused("{\"t_ns\":1,\"id\":1,\"status\":1000}"),
+            "status: expected an HTTP status 0-999 (0: the transport failed), got 1000");
+  EXPECT_EQ(refused("[1, 2]"), "expected an object {\"t_ns\", \"id\", \"status\", ...}, got array");
+  EXPECT_EQ(refused("{\"t_ns\":9223372036854775807,\"id\":0,\"status\":0}"), "(accepted)");
   EXPECT_THROW((void)parse_vsl_record_line("not json"), std::invalid_argument);
 }
 

@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <algorithm>
 #include <fstream>
+#include <functional>
+#include <sstream>
 #include <vector>
 #include <cstdio>
 
@@ -123,6 +125,68 @@ TEST_F(BenchRun, ReplayWithAChangedGainReportsTheDivergence) {
   EXPECT_EQ(r.status, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("first divergence: frame "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(", ACCEL_CMD: recorded "), std::string::npos) << r.out;
+}
+
+// The file with line `n` (from 1) replaced by edit(line), or a line inserted before it.
+void edit_line(const std::string& path, std::size_t n, const std::function<std::string(const std::string&)>& edit,
+               bool insert = false) {
+  std::istringstream in(slurp(path));
+  std::string out, line;
+  for (std::size_t k = 1; std::getline(in, line); ++k) {
+    if (k == n && insert) out += edit(line) + "\n" + line + "\n";
+    else out += (k == n ? edit(line) : line) + "\n";
+  }
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << out;
+}
+
+// Every recorded input the replay cannot give the firmware as recorded is named by file
+// and line: a bus.log line the reader skips (then the replay is not exact), an NMEA
+// sentence or a VSL body the firmware skips (it only counts them; their counters shown).
+TEST_F(BenchRun, ReplayNamesEachInputItCannotUse) {
+  const std::string bus_dir = *dir_ / "bad_bus";
+  std::filesystem::copy(*dir_ / "a", bus_dir);
+  edit_line(bus_dir + "/bus.log", 3, [](const std::string&) { return std::string("garbage"); }, true);
+  auto r = run(kBench + " replay " + bus_dir);
+  EXPECT_EQ(r.status, 1) << r.out << r.err;
+  EXPECT_EQ(r.err, "sail-bench: " + bus_dir +
+                       "/bus.log:3: expected '(seconds.micros) iface ID#DATA', the line must start with '(' and the "
+                       "timestamp, got 'g'\n");
+  EXPECT_NE(r.out.find("not exact: 1 line(s) of " + bus_dir + "/bus.log could not be read (named on stderr): the "
+                       "firmware was not given every recorded input\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("exact: the firmware reproduces"), std::string::npos) << r.out;
+
+  const std::string in_dir = *dir_ / "bad_inputs";
+  std::filesystem::copy(*dir_ / "a", in_dir);
+  edit_line(in_dir + "/gps.nmea", 2, [](std::string l) {
+    l.back() = l.back() == '0' ? '1' : '0';  // the '*hh' no longer matches
+    return l;
+  });
+  edit_line(in_dir + "/vsl.jsonl", 2, [](const std::string& l) {
+    nlohmann::json j = nlohmann::json::parse(l);
+    j.erase("snapshot");
+    j["status"] = 200;
+    j["body"] = "<html>";
+    return j.dump();
+  });
+  r = run(kBench + " replay " + in_dir);
+  EXPECT_NE(r.err.find("sail-bench: " + in_dir + "/gps.nmea:2: NMEA sentence skipped (bad_checksum): "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("sail-bench: " + in_dir + "/vsl.jsonl:2: VSL body rejected: "), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find(", nmea_bad_checksum 1, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(", vsl_parse_errors 1, "), std::string::npos) << r.out;
+
+  // run.json's epoch must be whole nanoseconds, and the file is named.
+  const std::string epoch_dir = *dir_ / "bad_epoch";
+  std::filesystem::copy(*dir_ / "a", epoch_dir);
+  nlohmann::json run_json = read_json(epoch_dir + "/run.json");
+  run_json["epoch_ns"] = "soon";
+  std::ofstream(epoch_dir + "/run.json", std::ios::trunc) << run_json.dump();
+  r = run(kBench + " replay " + epoch_dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-bench: " + epoch_dir + "/run.json: epoch_ns: expected an integer of nanoseconds >= 0, got "
+                   "\"soon\"\n");
 }
 
 // --settle-tolerance: the same drive measured to a tighter tolerance has every counted fall

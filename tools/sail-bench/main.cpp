@@ -424,6 +424,14 @@ int cmd_check(const CheckArgs& a) {
   return failures ? 1 : 0;
 }
 
+// run.json's epoch_ns: whole nanoseconds >= 0 that fit the clock's int64.
+std::int64_t epoch_ns_of(const nlohmann::json& v, const fs::path& file) {
+  const bool ok = v.is_number_integer() && (v.is_number_unsigned() ? v.get<std::uint64_t>() <= INT64_MAX
+                                                                    : v.get<std::int64_t>() >= 0);
+  if (!ok) throw std::invalid_argument(file.string() + ": epoch_ns: expected an integer of nanoseconds >= 0, got " + v.dump());
+  return v.get<std::int64_t>();
+}
+
 struct ReplayArgs {
   std::string log, gps, vsl, firmware_config, out;
   std::optional<std::int64_t> start_ns;
@@ -446,11 +454,20 @@ int cmd_replay(const ReplayArgs& a) {
   else if (run.contains("firmware_config")) o.firmware_config_text = run["firmware_config"].dump();
   if (!a.out.empty()) o.out = a.out;
   if (a.start_ns) o.start_ns = a.start_ns;
-  else if (run.contains("epoch_ns")) o.start_ns = run["epoch_ns"].get<std::int64_t>();
+  else if (run.contains("epoch_ns")) o.start_ns = epoch_ns_of(run["epoch_ns"], dir / "run.json");
+  o.warn = [](const std::string& w) { std::fprintf(stderr, "sail-bench: %s\n", w.c_str()); };
 
   const bench::ReplayResult r = bench::replay_firmware(o);
   std::printf("replayed %s: %zu CAN frames, %zu NMEA sentences, %zu VSL responses in\n", o.bus_log.c_str(),
               r.inputs_frames, r.inputs_sentences, r.inputs_vsl);
+  std::string counters;
+  for (const auto& [name, value] : r.firmware_counters)
+    if (value > 0) counters += (counters.empty() ? "" : ", ") + name + " " + std::to_string(value);
+  std::printf("firmware counters: %s\n", counters.empty() ? "all 0" : counters.c_str());
+  if (r.bad_lines > 0)
+    std::printf("not exact: %llu line(s) of %s could not be read (named on stderr): the firmware was not given every "
+                "recorded input\n",
+                static_cast<unsigned long long>(r.bad_lines), o.bus_log.c_str());
   std::printf("ACC_CONTROL: %zu recorded, %zu replayed, %zu identical\n", r.recorded_frames, r.replayed_frames,
               r.identical_frames);
   std::printf("%-22s %14s\n", "signal", "max |error|");
@@ -464,6 +481,7 @@ int cmd_replay(const ReplayArgs& a) {
                 d.signal.c_str(), d.recorded, d.replayed);
     return 1;
   }
+  if (r.bad_lines > 0) return 1;
   std::printf("exact: the firmware reproduces the recorded ACC_CONTROL stream\n");
   return r.exact() ? 0 : 1;
 }

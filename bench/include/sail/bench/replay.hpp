@@ -12,8 +12,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sail::bench {
@@ -25,6 +27,10 @@ struct ReplayOptions {
   std::string firmware_config_text;          // JSON; "" = the firmware's defaults
   std::optional<std::int64_t> start_ns;      // first firmware step; default: first recorded ACC_CONTROL
   std::optional<std::filesystem::path> out;  // write the replayed firmware frames here (candump)
+  // Each recorded input that is not delivered as recorded, as "FILE:LINE: why": a bus.log
+  // line the reader cannot read (ReplayResult::bad_lines), an NMEA sentence or a VSL body
+  // or row the firmware skips (it only counts them). None: not shown.
+  std::function<void(const std::string&)> warn;
 };
 
 struct SignalError {
@@ -54,7 +60,12 @@ struct ReplayResult {
   std::vector<SignalError> signals;  // every ACC_CONTROL signal, in DBC order
   std::optional<Divergence> first_divergence;
   std::optional<TelemetryDivergence> first_telemetry_divergence;  // the firmware's own state frames
-  bool exact() const { return !first_divergence && recorded_frames == replayed_frames && recorded_frames > 0; }
+  std::uint64_t bad_lines = 0;  // bus.log lines the reader could not read: inputs the replay lacks
+  std::vector<std::pair<std::string, std::uint64_t>> firmware_counters;  // Counters::items() at the end
+  // The same stream from every input the log holds: a log with unreadable lines is not exact.
+  bool exact() const {
+    return !first_divergence && recorded_frames == replayed_frames && recorded_frames > 0 && bad_lines == 0;
+  }
 };
 
 // Throws std::runtime_error naming the file and line for unreadable inputs.

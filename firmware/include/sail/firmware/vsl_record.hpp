@@ -33,8 +33,10 @@ struct VslRecord {
   VslResponse response;  // not_modified when status is 304
 };
 
-// Parses one line back. Throws std::invalid_argument with nlohmann-json's message for a
-// line that is not such an object (a missing key, a wrong type, not JSON).
+// Parses one line back. t_ns, id and status must be whole numbers in range (t_ns and id
+// >= 0, status 0-999): std::invalid_argument "t_ns: expected an integer of nanoseconds
+// >= 0, got 1e+30"; for a line that is not such an object otherwise (a missing key, a
+// wrong type, not JSON) nlohmann-json's message.
 VslRecord parse_vsl_record_line(std::string_view line);
 
 }  // namespace sail::firmware
