@@ -38,9 +38,36 @@ std::string num(double v) {
   return std::string(b, p);
 }
 
-double parse_num(const std::string& s) {
+// A field of sweep.csv that is not what sweep_csv_line writes: the column and the text.
+struct FieldError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+[[noreturn]] void bad_field(const char* column, const std::string& expected, const std::string& text) {
+  throw FieldError("column " + std::string(column) + ": expected " + expected + ", got \"" + text + "\"");
+}
+
+// The whole field as an integer >= 0 that fits T (no sign, no fraction, no trailing text).
+template <class T>
+T parse_count(const std::string& s, const char* column) {
+  T v{};
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || s[0] == '-' || ec != std::errc() || p != s.data() + s.size()) bad_field(column, "an integer >= 0", s);
+  return v;
+}
+
+// The whole field as a finite number >= min, or NaN for an empty field (no figure).
+double parse_num(const std::string& s, const char* column, double min = -INFINITY, double max = INFINITY) {
   if (s.empty()) return std::nan("");
-  return std::stod(s);
+  double v = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v) || v < min || v > max) {
+    std::string want = "a finite number";
+    if (min == 0 && max == 1) want += " in [0, 1]";
+    else if (min == 0) want += " >= 0";
+    bad_field(column, want + " or an empty field", s);
+  }
+  return v;
 }
 
 // Splits a CSV line whose fields hold no quotes (error texts are quoted, commas kept).
@@ -137,10 +164,16 @@ std::vector<SweepJob> parse_matrix(const std::string& text, const std::filesyste
     if (seeds.empty()) bad(src + ": seeds", "expected at least one seed");
   } else if (j["seeds"].is_object()) {
     const auto& s = j["seeds"];
+    constexpr std::uint64_t kMaxSeeds = 1'000'000;  // a million runs per scenario and variation
     if (!s.contains("from") || !s["from"].is_number_unsigned()) bad(src + ": seeds.from", "expected an integer >= 0");
-    if (!s.contains("count") || !s["count"].is_number_unsigned() || s["count"].get<std::uint64_t>() == 0)
-      bad(src + ": seeds.count", "expected an integer >= 1");
-    for (std::uint64_t k = 0; k < s["count"].get<std::uint64_t>(); ++k) seeds.push_back(s["from"].get<std::uint64_t>() + k);
+    if (!s.contains("count") || !s["count"].is_number_unsigned() || s["count"].get<std::uint64_t>() == 0 ||
+        s["count"].get<std::uint64_t>() > kMaxSeeds)
+      bad(src + ": seeds.count", "expected an integer from 1 to " + std::to_string(kMaxSeeds));
+    const std::uint64_t from = s["from"].get<std::uint64_t>(), count = s["count"].get<std::uint64_t>();
+    if (count - 1 > UINT64_MAX - from)
+      bad(src + ": seeds", "from " + std::to_string(from) + " + count " + std::to_string(count) +
+                               " passes the largest seed, " + std::to_string(UINT64_MAX));
+    for (std::uint64_t k = 0; k < count; ++k) seeds.push_back(from + k);
   } else {
     bad(src + ": seeds", "expected a list of integers or {\"from\": N, \"count\": M}");
   }
@@ -309,33 +342,33 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path) {
                                std::to_string(f.size()));
     try {
       SweepRow r;
-      r.job = std::stoull(f[0]);
+      r.job = parse_count<std::size_t>(f[0], "job");
       r.scenario = f[1];
       r.variation = f[2];
-      r.seed = std::stoull(f[3]);
-      r.rise_count = std::stoi(f[4]);
-      r.rise_mean_s = parse_num(f[5]);
-      r.fall_count = std::stoi(f[6]);
-      r.fall_mean_s = parse_num(f[7]);
-      r.collisions = std::stoi(f[8]);
-      r.min_time_gap_s = parse_num(f[9]);
-      r.compliance = parse_num(f[10]);
-      r.simulated_s = parse_num(f[11]);
-      r.min_gap_m = parse_num(f[12]);
-      r.cbf_violation_max_m = parse_num(f[13]);
-      r.cbf_violation_max_fraction = parse_num(f[14]);
-      r.cbf_violation_s = parse_num(f[15]);
-      r.hazards = std::stoi(f[16]);
-      r.hazard_v_mps = parse_num(f[17]);
-      r.hazard_gap_m = parse_num(f[18]);
-      r.avoid_min_gap_m = parse_num(f[19]);
-      if (f[20] != "0" && f[20] != "1") throw std::invalid_argument("avoidable");
+      r.seed = parse_count<std::uint64_t>(f[3], "seed");
+      r.rise_count = parse_count<int>(f[4], "rise_count");
+      r.rise_mean_s = parse_num(f[5], "rise_mean_s", 0);
+      r.fall_count = parse_count<int>(f[6], "fall_count");
+      r.fall_mean_s = parse_num(f[7], "fall_mean_s", 0);
+      r.collisions = parse_count<int>(f[8], "collisions");
+      r.min_time_gap_s = parse_num(f[9], "min_time_gap_s");
+      r.compliance = parse_num(f[10], "compliance", 0, 1);
+      r.simulated_s = parse_num(f[11], "simulated_s", 0);
+      r.min_gap_m = parse_num(f[12], "min_gap_m");
+      r.cbf_violation_max_m = parse_num(f[13], "cbf_violation_max_m", 0);
+      r.cbf_violation_max_fraction = parse_num(f[14], "cbf_violation_max_fraction", 0);
+      r.cbf_violation_s = parse_num(f[15], "cbf_violation_s", 0);
+      r.hazards = parse_count<int>(f[16], "hazards");
+      r.hazard_v_mps = parse_num(f[17], "hazard_v_mps", 0);
+      r.hazard_gap_m = parse_num(f[18], "hazard_gap_m");
+      r.avoid_min_gap_m = parse_num(f[19], "avoid_min_gap_m");
+      if (f[20] != "0" && f[20] != "1") bad_field("avoidable", "0 or 1", f[20]);
       r.avoidable = f[20] == "1";
-      r.wall_s = parse_num(f[21]);
+      r.wall_s = parse_num(f[21], "wall_s", 0);
       r.error = f[22];
       rows.push_back(r);
-    } catch (const std::exception&) {
-      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": bad number");
+    } catch (const FieldError& e) {
+      throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": " + e.what());
     }
   }
   return rows;

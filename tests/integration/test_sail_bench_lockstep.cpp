@@ -473,6 +473,19 @@ TEST(SailBench, SweepShardsMergeToTheSameRowsAsOneRun) {
   // The gain changes the drive: the two variations' rows differ.
   EXPECT_NE(m.out.find("step_up / base"), std::string::npos) << m.out;
   EXPECT_NE(m.out.find("step_up / kp1"), std::string::npos) << m.out;
+  // A shard left out is named, and fails the merge unless --allow-missing says so.
+  auto part = run(kBench + " merge " + (d / "s0") + " -o " + (d / "part.csv"));
+  EXPECT_EQ(part.status, 1) << part.out << part.err;
+  EXPECT_EQ(part.err, "sail-bench: merge: 2 job(s) missing below job 4: 1, 3 (a shard not merged, or not run?)\n");
+  part = run(kBench + " merge " + (d / "s0") + " --allow-missing -o " + (d / "part.csv"));
+  EXPECT_EQ(part.status, 0) << part.out << part.err;
+  EXPECT_EQ(part.err, "sail-bench: merge: 2 job(s) missing below job 4: 1, 3 (a shard not merged, or not run?); "
+                      "merged without them (--allow-missing)\n");
+  // No row at all is nothing merged.
+  std::ofstream(d / "none.csv") << slurp(d / "all/sweep.csv").substr(0, slurp(d / "all/sweep.csv").find('\n') + 1);
+  const auto none = run(kBench + " merge " + (d / "none.csv") + " --allow-missing");
+  EXPECT_EQ(none.status, 1) << none.out << none.err;
+  EXPECT_EQ(none.err, "sail-bench: merge: no rows in the shards given: nothing merged\n");
 }
 
 TEST(SailBench, SetParamChangesThePlantAndSweepsGiveTheSameFigures) {

@@ -575,7 +575,23 @@ int cmd_faults(const FaultsArgs& a) {
   return failed ? 1 : 0;
 }
 
-int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
+// "3, 5-7" for the job numbers below the last row's that no row has (rows sorted by job).
+std::string missing_jobs(const std::vector<bench::SweepRow>& rows, std::size_t& count) {
+  std::string out;
+  count = 0;
+  std::size_t expected = 0;
+  for (const auto& r : rows) {
+    if (r.job > expected) {
+      out += (out.empty() ? "" : ", ") + std::to_string(expected) +
+             (r.job - 1 > expected ? "-" + std::to_string(r.job - 1) : std::string());
+      count += r.job - expected;
+    }
+    expected = r.job + 1;
+  }
+  return out;
+}
+
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool allow_missing) {
   std::vector<bench::SweepRow> rows;
   for (const auto& d : dirs) {
     const fs::path p = fs::is_directory(d) ? fs::path(d) / "sweep.csv" : fs::path(d);
@@ -585,6 +601,15 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
   for (std::size_t i = 1; i < rows.size(); ++i)
     if (rows[i].job == rows[i - 1].job)
       throw std::runtime_error("job " + std::to_string(rows[i].job) + " appears in two shards");
+  if (rows.empty()) {
+    std::fprintf(stderr, "sail-bench: merge: no rows in the shards given: nothing merged\n");
+    return 1;
+  }
+  std::size_t missing = 0;
+  const std::string gaps = missing_jobs(rows, missing);
+  if (missing > 0)
+    std::fprintf(stderr, "sail-bench: merge: %zu job(s) missing below job %zu: %s (a shard not merged, or not run?)%s\n",
+                 missing, rows.back().job, gaps.c_str(), allow_missing ? "; merged without them (--allow-missing)" : "");
   print_sweep_table(rows);
   if (!out.empty()) {
     std::ofstream o(out, std::ios::binary);
@@ -596,7 +621,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
   for (const auto& r : rows) errors += !r.error.empty();
   const bench::SafetySummary safety = bench::summarise_safety(rows);
   std::fputs(bench::safety_summary_text(safety, rows).c_str(), stdout);
-  return errors || !safety.failures.empty() ? 1 : 0;
+  return errors || !safety.failures.empty() || (missing > 0 && !allow_missing) ? 1 : 0;
 }
 
 }  // namespace
@@ -728,9 +753,12 @@ int main(int argc, char** argv) {
   faults->add_option("--only", fa.only, "run only these entries (by name)");
   std::vector<std::string> merge_dirs;
   std::string merge_out;
-  auto* merge = app.add_subcommand("merge", "merge the sweep.csv of shards (folders or files) into one table");
+  bool merge_allow_missing = false;
+  auto* merge = app.add_subcommand("merge", "merge the sweep.csv of shards (folders or files) into one table; job\n"
+                                            "numbers missing below the last one are named on stderr and exit 1");
   merge->add_option("dirs", merge_dirs, "shard output folders or sweep.csv files")->required();
   merge->add_option("-o,--out", merge_out, "write the merged sweep.csv here");
+  merge->add_flag("--allow-missing", merge_allow_missing, "merge without the missing jobs (still named) and exit 0");
 
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
   for (const char* flag : {"--bus", "--gps", "--vsl-listen", "--controller-timeout"})
@@ -743,7 +771,7 @@ int main(int argc, char** argv) {
         if (*report) return cmd_report(rpa);
         if (*replay) return cmd_replay(pa);
         if (*sweep) return cmd_sweep(sa);
-        if (*merge) return cmd_merge(merge_dirs, merge_out);
+        if (*merge) return cmd_merge(merge_dirs, merge_out, merge_allow_missing);
         if (*faults) return cmd_faults(fa);
         return 0;
       },
