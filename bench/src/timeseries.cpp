@@ -38,11 +38,15 @@ struct FieldError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What put_double writes: an empty field (NaN), to_chars' "inf" and "-inf", or a finite
+// number; from_chars' other spellings ("nan", "INF", "infinity") are not ours.
 double get_double(std::string_view f, std::string_view column) {
   if (f.empty()) return kNaN;
+  if (f == "inf") return INFINITY;
+  if (f == "-inf") return -INFINITY;
   double x = 0;
   const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), x);
-  if (ec != std::errc() || ptr != f.data() + f.size())
+  if (ec != std::errc() || ptr != f.data() + f.size() || !std::isfinite(x))
     throw FieldError("column " + std::string(column) + ": expected a number or an empty field, got \"" +
                      std::string(f) + "\"");
   return x;
@@ -153,6 +157,13 @@ std::vector<Sample> read_timeseries_csv(std::istream& in, const std::string& sou
       Sample s;
       s.t_s = get_double(f[0], "t_s");
       if (std::isnan(s.t_s)) throw FieldError("column t_s: expected a number, got an empty field");
+      if (!std::isfinite(s.t_s)) throw FieldError("column t_s: expected a finite time, got \"" + std::string(f[0]) + "\"");
+      if (!samples.empty() && !(s.t_s > samples.back().t_s)) {
+        std::string before;
+        put_double(before, samples.back().t_s);
+        throw FieldError("column t_s: expected a time after the row before's " + before + ", got \"" +
+                         std::string(f[0]) + "\"");
+      }
       s.mile_marker = get_double(f[1], "mile_marker");
       s.v = get_double(f[2], "v");
       s.v_gr = get_double(f[3], "v_gr");

@@ -128,7 +128,7 @@ TEST(BenchTimeseries, ErrorsNameFileLineAndField) {
   EXPECT_EQ(read_error("t,v\n"), "ts.csv:1: expected the header \"" + kHeader + "\", got \"t,v\"");
   EXPECT_EQ(read_error(kHeader + "\n1,2,3\n"), "ts.csv:2: expected 19 fields, got 3");
   EXPECT_EQ(read_error(kHeader + "\n1,2,3,4,5,6,7,8,off,,,,,0,0,0,0,0,,\n"), "ts.csv:2: expected 19 fields, got more");
-  EXPECT_EQ(read_error(kHeader + "\n0,,,,,,,,off,,,,,0,0,0,0,0,\n0,x,,,,,,,off,,,,,0,0,0,0,0,\n"),
+  EXPECT_EQ(read_error(kHeader + "\n0,,,,,,,,off,,,,,0,0,0,0,0,\n0.1,x,,,,,,,off,,,,,0,0,0,0,0,\n"),
             "ts.csv:3: column mile_marker: expected a number or an empty field, got \"x\"");
   EXPECT_EQ(read_error(kHeader + "\n0,1.5e,,,,,,,off,,,,,0,0,0,0,0,\n"),
             "ts.csv:2: column mile_marker: expected a number or an empty field, got \"1.5e\"");
@@ -140,6 +140,23 @@ TEST(BenchTimeseries, ErrorsNameFileLineAndField) {
             "ts.csv:2: column gantry: expected a gantry id >= 1 or an empty field, got \"0\"");
   EXPECT_EQ(read_error(kHeader + "\n0,,,,,,,,off,,,,,0,0,yes,0,0,\n"),
             "ts.csv:2: column cbf_active: expected 0 or 1, got \"yes\"");
+}
+
+// Only what the writer writes: "inf" and "-inf" (to_chars' infinities), never from_chars'
+// other spellings; and time that moves forward.
+TEST(BenchTimeseries, NonFiniteTextAndTimeThatDoesNotAdvanceAreRefused) {
+  const std::vector<Sample> inf = read_text(kHeader + "\n0,,,,,,inf,-inf,off,,,,,0,0,0,0,0,\n");
+  ASSERT_EQ(inf.size(), 1u);
+  EXPECT_EQ(inf[0].u_safe, INFINITY);
+  EXPECT_EQ(inf[0].u_cmd, -INFINITY);
+  for (const char* text : {"nan", "NaN", "INF", "infinity", "+inf", "1e999", " 1"})
+    EXPECT_EQ(read_error(kHeader + "\n0,," + text + ",,,,,,off,,,,,0,0,0,0,0,\n"),
+              std::string("ts.csv:2: column v: expected a number or an empty field, got \"") + text + "\"");
+  EXPECT_EQ(read_error(kHeader + "\ninf,,,,,,,,off,,,,,0,0,0,0,0,\n"), "ts.csv:2: column t_s: expected a finite time, got \"inf\"");
+  EXPECT_EQ(read_error(kHeader + "\n0.3,,,,,,,,off,,,,,0,0,0,0,0,\n0.2,,,,,,,,off,,,,,0,0,0,0,0,\n"),
+            "ts.csv:3: column t_s: expected a time after the row before's 0.3, got \"0.2\"");
+  EXPECT_EQ(read_error(kHeader + "\n0.3,,,,,,,,off,,,,,0,0,0,0,0,\n0.3,,,,,,,,off,,,,,0,0,0,0,0,\n"),
+            "ts.csv:3: column t_s: expected a time after the row before's 0.3, got \"0.3\"");
 }
 
 TEST(BenchTimeseries, ControlModeWords) {

@@ -57,6 +57,8 @@ std::string_view timeseries_csv_header() noexcept;
 // that reads back to the same bits (std::to_chars), so a read gives identical samples; NaN
 // is an empty field, infinities are "inf"/"-inf", booleans 0/1, mode a word.
 void write_timeseries_csv(std::ostream& out, const std::vector<Sample>& samples);
+// Reads what the writer writes and nothing looser: a number field is empty (NaN), "inf",
+// "-inf" or a finite number (not "nan", "INF", 1e999); t_s is finite and rises row by row.
 // Throws std::runtime_error "<source>:<line>: <what>" on a bad header, field count or field.
 std::vector<Sample> read_timeseries_csv(std::istream& in, const std::string& source_name);
 
