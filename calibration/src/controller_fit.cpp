@@ -11,6 +11,7 @@
 #include <ceres/ceres.h>
 #include <nlohmann/json.hpp>
 
+#include "bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/dbc.hpp"
 #include "sail/can/integrity.hpp"
@@ -225,7 +226,11 @@ void FirmwareLogBuilder::add(const can::Frame& f) {
     return;
   }
   std::array<double, 64> v{};
-  if (m->plans.size() > v.size() || p.codec.decode(*m, f, v.data()) != can::DecodeStatus::ok) return;
+  if (m->plans.size() > v.size()) return;
+  if (p.codec.decode(*m, f, v.data()) != can::DecodeStatus::ok) {
+    ++bad_length;
+    return;
+  }
   if (m == p.state) {
     cur_.cbf_active = v[static_cast<std::size_t>(p.cbf)] != 0;
     cur_.controls_allowed = v[static_cast<std::size_t>(p.allowed)] != 0;
@@ -338,7 +343,6 @@ FirmwareFitResult fit_firmware(const std::vector<FirmwareSample>& samples, const
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
 
   std::array<double, 16> cov{};
   bool have_cov = false;
@@ -372,6 +376,17 @@ FirmwareFitResult fit_firmware(const std::vector<FirmwareSample>& samples, const
     return have_cov && var >= 0 ? std::sqrt(var * sigma2) : kNaN;
   };
 
+  // Ceres' CONVERGENCE says the steps got small, not that the log pins the gains down.
+  if (summary.termination_type == ceres::CONVERGENCE) {
+    if (n <= k_free)
+      out.not_identified = std::to_string(n) + " command samples for " + std::to_string(k_free) +
+                           " gains: none left to measure the spread with";
+    else if (!have_cov)
+      out.not_identified = "the covariance could not be computed (the samples do not separate the gains)";
+    else if (!std::isfinite(sd(0)))
+      out.not_identified = "k_p has no finite standard deviation";
+    out.converged = out.not_identified.empty();
+  }
   out.gains.push_back(identified("nominal.k_p_per_s", "1/s", p[0], sd(0), out.nominal_samples));
   const char* keys[3] = {"cbf.k_cbf", "cbf.t_min_s", "cbf.s_min_m"};
   const char* units[3] = {"1/s", "s", "m"};
@@ -488,7 +503,11 @@ void AccLogBuilder::add(const can::Frame& f) {
     return;
   }
   std::array<double, 64> v{};
-  if (m->plans.size() > v.size() || p.codec->decode(*m, f, v.data()) != can::DecodeStatus::ok) return;
+  if (m->plans.size() > v.size()) return;
+  if (p.codec->decode(*m, f, v.data()) != can::DecodeStatus::ok) {
+    ++bad_length;
+    return;
+  }
   const double t = static_cast<double>(f.t_ns - t0_ns_) * 1e-9;
   auto at = [&](int i) { return v[static_cast<std::size_t>(i)]; };
   if (m == p.speed) {
@@ -626,8 +645,10 @@ std::string acc_gains_json(const AccFitResult& r, const std::string& source, con
 
 // ---------------------------------------------------------------------------------------
 
-ControllerLog read_controller_log(const std::string& path, const AccLogOptions& options) {
-  auto reader = can::open_log_reader(path);
+ControllerLog read_controller_log(const std::string& path, const AccLogOptions& options,
+                                  const std::function<void(const std::string&)>& warn) {
+  detail::BadLines bad;
+  auto reader = can::open_log_reader(path, detail::naming_bad_lines(bad, warn));
   FirmwareLogBuilder fw;
   AccLogBuilder acc(options);
   ControllerLog log;
@@ -640,6 +661,7 @@ ControllerLog read_controller_log(const std::string& path, const AccLogOptions& 
     fw.add(*f);
     acc.add(*f);
   }
+  if (bad.count > 0) throw std::runtime_error(detail::bad_lines_text(path, bad));
   log.firmware = fw.take();
   log.acc = acc.take();
   log.acc_skips = acc.skips;
@@ -649,6 +671,7 @@ ControllerLog read_controller_log(const std::string& path, const AccLogOptions& 
   log.dsu_frames = acc.dsu_frames;
   log.track_frames = acc.track_frames;
   log.bad_checksum = fw.bad_checksum + acc.bad_checksum;
+  log.bad_length = fw.bad_length + acc.bad_length;
   return log;
 }
 

@@ -4,6 +4,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/integrity.hpp"
 #include "sail/can/log.hpp"
@@ -97,7 +98,10 @@ void DriveBuilder::add(const can::Frame& f) {
     return;
   }
   double* values = values_.data();
-  if (p.codec->decode(*m, f, values) != can::DecodeStatus::ok) return;
+  if (p.codec->decode(*m, f, values) != can::DecodeStatus::ok) {
+    ++drive_.stats.bad_length;
+    return;
+  }
   const double t = static_cast<double>(f.t_ns - t0_ns_) * 1e-9;
   last_t_ = t;
 
@@ -145,14 +149,16 @@ Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& o
   return b.finish();
 }
 
-Drive read_drive(const std::string& path, const DriveOptions& options) {
-  auto reader = can::open_log_reader(path);
+Drive read_drive(const std::string& path, const DriveOptions& options, const std::function<void(const std::string&)>& warn) {
+  detail::BadLines bad;
+  auto reader = can::open_log_reader(path, detail::naming_bad_lines(bad, warn));
   DriveBuilder b(options);  // streamed: a long log is never held whole
   try {
     while (auto f = reader->next()) b.add(*f);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
+  if (bad.count > 0) throw std::runtime_error(detail::bad_lines_text(path, bad));
   Drive d = b.finish();
   if (d.stats.speed_frames == 0) throw std::runtime_error(path + ": no SPEED (0xB4) frame with a good checksum");
   if (d.stats.acc_frames == 0) throw std::runtime_error(path + ": no ACC_CONTROL (0x343) frame with a good checksum");

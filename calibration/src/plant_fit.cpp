@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -238,6 +239,20 @@ std::vector<int> fitted_indexes(const PlantFitOptions& o) {
     throw std::invalid_argument("fit: the warm-up must be a number of seconds >= 0");
   if (!(o.sample_period_s > 0) || !std::isfinite(o.sample_period_s))
     throw std::invalid_argument("fit: the sample period must be a positive number of seconds");
+  // Else the window edges do not advance (edges.back() + 1e-20 == edges.back()) or the
+  // simulation takes steps without end.
+  char buf[200];
+  if (o.sample_period_s < kMinSamplePeriodS) {
+    std::snprintf(buf, sizeof buf, "fit: the sample period must be at least %g s, got %g s", kMinSamplePeriodS,
+                  o.sample_period_s);
+    throw std::invalid_argument(buf);
+  }
+  const double min_window = std::max(kMinWindowS, kMinWindowSamples * o.sample_period_s);
+  if (o.window_s < min_window) {
+    std::snprintf(buf, sizeof buf, "fit: the window must be at least %g s and %d sample periods (%g s at %g s), got %g s",
+                  kMinWindowS, kMinWindowSamples, min_window, o.sample_period_s, o.window_s);
+    throw std::invalid_argument(buf);
+  }
   std::vector<int> idx;
   for (const std::string& key : o.fit) {
     const auto it = std::find(kFittableCoefficients.begin(), kFittableCoefficients.end(), key);
@@ -477,7 +492,6 @@ PlantFitResult fit_windows(const std::vector<Window>& windows, const vehicle_mod
   }
   out.rms_fitted_mps = rms_of(solved);
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.report = summary.BriefReport();
   out.params = initial;
   for (int i : fitted) coefficient(out.params, i) = coef[static_cast<std::size_t>(i)];
@@ -507,6 +521,20 @@ PlantFitResult fit_windows(const std::vector<Window>& windows, const vehicle_mod
     const double span = spec->domain_max - spec->domain_min;
     f.at_domain_bound = f.fitted - spec->domain_min <= 1e-9 * span || spec->domain_max - f.fitted <= 1e-9 * span;
     out.coefficients.push_back(std::move(f));
+  }
+  // Ceres' CONVERGENCE says the steps got small, not that the drive pins anything down.
+  if (summary.termination_type == ceres::CONVERGENCE) {
+    const bool any_known = std::any_of(out.coefficients.begin(), out.coefficients.end(),
+                                       [](const FittedCoefficient& c) { return std::isfinite(c.stddev); });
+    if (!(dof > 0))
+      out.not_identified = std::to_string(n_residuals) + " speed residuals for " + std::to_string(fitted.size()) +
+                           " coefficients and " + std::to_string(windows.size()) +
+                           " starting speeds: none left to measure the spread with";
+    else if (!have_cov)
+      out.not_identified = "the covariance could not be computed (the drive does not separate the coefficients)";
+    else if (!any_known)
+      out.not_identified = "no coefficient has a finite standard deviation";
+    out.converged = out.not_identified.empty();
   }
   return out;
 }

@@ -15,6 +15,7 @@
 
 #include "sail/bench/lockstep.hpp"
 #include "sail/calibration/controller_fit.hpp"
+#include "sail/can/integrity.hpp"
 #include "sail/vehicle_model/acc_gains.hpp"
 
 namespace sail::calibration {
@@ -153,6 +154,26 @@ TEST(ControllerFit, RefusesLogsWithoutWhatTheFitNeeds) {
   EXPECT_EQ(error_of([] { fit_firmware(cruising(600, 0.0)); }),
             "no excitation: ramp - v varied by only 0 m/s (sd) on the nominal branch (constant speed on a constant "
             "setpoint): k_p is not identified; the log needs setpoint changes");
+}
+
+// Frames too short for their message are dropped and counted, not lost without a trace.
+TEST(ControllerFit, FramesTooShortToDecodeAreCounted) {
+  can::Frame f;
+  f.id = 0x6F0;  // SAIL_FW_STATE
+  f.len = 2;
+  f.data[1] = can::toyota_checksum(f);
+  FirmwareLogBuilder fw;
+  fw.add(f);
+  EXPECT_EQ(fw.telemetry_frames, 1u);
+  EXPECT_EQ(fw.bad_checksum, 0u);
+  EXPECT_EQ(fw.bad_length, 1u);
+  f.id = 0xB4;  // SPEED
+  f.data[1] = can::toyota_checksum(f);
+  AccLogBuilder acc;
+  acc.add(f);
+  EXPECT_EQ(acc.bad_checksum, 0u);
+  EXPECT_EQ(acc.bad_length, 1u);
+  EXPECT_EQ(acc.speed_frames, 0u);
 }
 
 // Car following simulated with the traffic's own model and known gains, the command

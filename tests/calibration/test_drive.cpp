@@ -1,11 +1,14 @@
 // extract_drive: which stretches count, what they hold, what is dropped.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <stdexcept>
 
 #include "sail/calibration/drive.hpp"
 #include "sail/can/integrity.hpp"
+#include "sail/can/log.hpp"
 #include "sail/vehicle_model/car_can.hpp"
+#include "test_support.hpp"
 
 namespace sail::calibration {
 namespace {
@@ -85,6 +88,45 @@ TEST(CalDrive, ShortStretchesAreDroppedAndBadChecksumsCounted) {
   EXPECT_EQ(d.stats.bad_checksum, 1u);
   EXPECT_EQ(d.stats.speed_frames, 600u);
   EXPECT_EQ(d.segments[0].speeds.size(), 240u);
+}
+
+TEST(CalDrive, FramesTooShortToDecodeAreCounted) {
+  std::vector<can::Frame> f = drive_frames();
+  for (auto& x : f)
+    if (x.id == 0xB4 && x.t_ns == 10'000'000'000) {
+      x.len = 3;  // SPEED is 8 bytes
+      x.data[2] = can::toyota_checksum(x);
+    }
+  const Drive d = extract_drive(f);
+  EXPECT_EQ(d.stats.bad_length, 1u);
+  EXPECT_EQ(d.stats.bad_checksum, 0u);
+  EXPECT_EQ(d.stats.speed_frames, 600u);
+}
+
+// A line of the log the reader cannot read is named to the caller and the drive refused:
+// a fit to a log with holes is not a fit to the log.
+TEST(CalDrive, AnUnreadableLineIsNamedAndTheDriveRefused) {
+  sail::test::TempDir d;
+  const std::string path = d / "drive.log";
+  {
+    std::ofstream log(path);
+    const auto frames = drive_frames();
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      log << can::format_candump_line(frames[i]) << "\n";
+      if (i == 1) log << "not a frame\n";
+    }
+  }
+  std::vector<std::string> warnings;
+  try {
+    read_drive(path, {}, [&](const std::string& w) { warnings.push_back(w); });
+    ADD_FAILURE() << "a log with a bad line was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": 1 unreadable line (the first: " + path +
+                                         ":3: expected '(seconds.micros) iface ID#DATA', the line must start with '(' "
+                                         "and the timestamp, got 'n')");
+  }
+  EXPECT_EQ(warnings, std::vector<std::string>{path + ":3: expected '(seconds.micros) iface ID#DATA', the line must "
+                                                      "start with '(' and the timestamp, got 'n'"});
 }
 
 TEST(CalDrive, NeverEngagedGivesNoStretchAndTimeMustNotGoBack) {

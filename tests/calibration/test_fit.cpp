@@ -217,6 +217,40 @@ TEST(CalFit, BadRequestsAreRefusedWithTheirReason) {
   o = {};
   o.warmup_s = -1;
   EXPECT_EQ(message(o, d), "fit: the warm-up must be a number of seconds >= 0");
+  // A window too short to advance its edges (1e-20 s hung the fit) or to hold the lags.
+  o = {};
+  o.window_s = 1e-20;
+  EXPECT_EQ(message(o, d), "fit: the window must be at least 0.5 s and 5 sample periods (0.5 s at 0.1 s), got 1e-20 s");
+  o.sample_period_s = 0.2;
+  o.window_s = 0.9;
+  EXPECT_EQ(message(o, d), "fit: the window must be at least 0.5 s and 5 sample periods (1 s at 0.2 s), got 0.9 s");
+  o = {};
+  o.sample_period_s = 1e-20;
+  EXPECT_EQ(message(o, d), "fit: the sample period must be at least 0.01 s, got 1e-20 s");
+  try {
+    speed_rms(d, vehicle_model::documented_estimates(), o);
+    ADD_FAILURE() << "score took a sample period of 1e-20 s";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "fit: the sample period must be at least 0.01 s, got 1e-20 s");
+  }
+}
+
+// Ceres converging says the steps got small, not that the drive pins anything down: with
+// fewer residuals than unknowns the fit is not converged, and says why.
+TEST(CalFit, AFitWithNoResidualToSpareIsNotConverged) {
+  Drive d = simulated_drive(vehicle_model::documented_estimates(), 6);
+  DriveSegment& seg = d.segments[0];
+  seg.end_s = 4.45;  // one window after the 4 s warm-up: 5 samples 0.1 s apart, for 9 unknowns
+  std::erase_if(seg.speeds, [](const SpeedPoint& p) { return p.t_s > 4.45; });
+  std::erase_if(seg.commands, [](const CommandPoint& c) { return c.t_s > 4.45; });
+  PlantFitOptions o;
+  o.dead_time_grid = 0;
+  const PlantFitResult r = fit_plant(d, vehicle_model::documented_estimates(), o);
+  EXPECT_EQ(r.windows, 1u);
+  EXPECT_EQ(r.residuals, 5u);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.not_identified, "5 speed residuals for 8 coefficients and 1 starting speeds: none left to measure the spread with")
+      << r.report;
 }
 
 }  // namespace

@@ -133,6 +133,28 @@ TEST(SailCalibrate, ASubsetIsFittedAndBadInputsAreNamed) {
   r = run(kCal + " fit " + (d / "missing.log"));
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("missing.log"), std::string::npos) << r.err;
+  // A window too short to move its edges hung the fit; a line the reader cannot read is
+  // named and the drive refused.
+  r = run(kCal + " score " + (d / "drive") + " --window 1e-20");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-calibrate: fit: the window must be at least 0.5 s and 5 sample periods (0.5 s at 0.1 s), got "
+                   "1e-20 s\n");
+  {
+    std::string log = slurp(d / "drive/bus.log");
+    log.insert(log.find('\n') + 1, "not a frame\n");
+    std::ofstream(d / "damaged.log") << log;
+  }
+  r = run(kCal + " fit " + (d / "damaged.log") + " --folds 0");
+  EXPECT_EQ(r.status, 2);
+  const std::string why = (d / "damaged.log") +
+                          ":2: expected '(seconds.micros) iface ID#DATA', the line must start with '(' and the timestamp, "
+                          "got 'n'";
+  EXPECT_EQ(r.err, "sail-calibrate: " + why + "\nsail-calibrate: " + (d / "damaged.log") +
+                       ": 1 unreadable line (the first: " + why + ")\n");
+  r = run(kCal + " fit-controller " + (d / "damaged.log"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-calibrate: " + why + "\nsail-calibrate: " + (d / "damaged.log") +
+                       ": 1 unreadable line (the first: " + why + ")\n");
   // A drive that never engages has nothing to fit.
   std::ofstream(d / "idle.log") << "(0.000000) can0 0B4#00000000000000BC\n(0.010000) can0 0B4#00000000000000BC\n";
   r = run(kCal + " fit " + (d / "idle.log"));

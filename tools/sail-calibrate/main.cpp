@@ -65,21 +65,25 @@ struct Loaded {
   vehicle_model::ParamsDocument doc;
 };
 
+// Each line of a log the reader cannot read, on stderr (the read then fails).
+void warn(const std::string& w) { std::fprintf(stderr, "sail-calibrate: %s\n", w.c_str()); }
+
 Loaded load(const Common& a) {
   Loaded l;
   fs::path log = a.log;
   if (fs::is_directory(log)) log /= "bus.log";
-  l.drive = calibration::read_drive(log.string(), a.drive);
+  l.drive = calibration::read_drive(log.string(), a.drive, warn);
   l.doc = !a.params.empty() ? vehicle_model::load_params_document(a.params)
           : a.from_estimates ? vehicle_model::estimates_document()
                              : vehicle_model::load_params_document(vehicle_model::default_params_path());
   std::printf("drive %s: %zu engaged stretches, %.1f s engaged (%llu frames: %llu SPEED, %llu ACC_CONTROL, %llu bad "
-              "checksum)\n",
+              "checksum, %llu bad length)\n",
               log.c_str(), l.drive.segments.size(), l.drive.stats.engaged_s,
               static_cast<unsigned long long>(l.drive.stats.frames),
               static_cast<unsigned long long>(l.drive.stats.speed_frames),
               static_cast<unsigned long long>(l.drive.stats.acc_frames),
-              static_cast<unsigned long long>(l.drive.stats.bad_checksum));
+              static_cast<unsigned long long>(l.drive.stats.bad_checksum),
+              static_cast<unsigned long long>(l.drive.stats.bad_length));
   return l;
 }
 
@@ -135,8 +139,12 @@ void print_windows(const std::vector<calibration::WindowTrace>& traces) {
 int cmd_fit(const FitArgs& a) {
   Loaded l = load(a);
   const calibration::PlantFitResult r = calibration::fit_plant(l.drive, l.doc.values, a.fit, &l.doc);
-  std::printf("fit: %zu windows of %.3g s, %zu speed residuals; %d iterations, %s\n", r.windows, a.fit.window_s,
-              r.residuals, r.iterations, r.converged ? "converged" : "NOT converged");
+  std::printf("fit: %zu windows of %.3g s, %zu speed residuals; %d iterations, %s%s\n", r.windows, a.fit.window_s,
+              r.residuals, r.iterations,
+              r.converged                  ? "converged"
+              : !r.not_identified.empty() ? "converged but not identified: "
+                                           : "NOT converged",
+              r.not_identified.c_str());
   if (r.speed_floor_mps > 0)
     std::printf("SPEED reads 0 below %.3f m/s on this drive: the simulated speed is compared as the sensor reports it\n",
                 r.speed_floor_mps);
@@ -168,7 +176,8 @@ int cmd_fit(const FitArgs& a) {
   int outside = 0;
   for (const auto& c : r.coefficients) {
     std::string flag;
-    if (c.at_domain_bound) flag = "  at the model's limit: the drive does not pin it down";
+    if (!std::isfinite(c.stddev)) flag = "  not identified: no standard deviation";
+    else if (c.at_domain_bound) flag = "  at the model's limit: the drive does not pin it down";
     else if (c.fitted < c.plausible_min || c.fitted > c.plausible_max) flag = "  outside the plausible range", ++outside;
     std::printf("%-26s %10s %10s %10s %8s..%-8s  %s%s\n", c.key.c_str(), num(c.initial).c_str(), num(c.fitted).c_str(),
                 num(c.stddev, "%.2g").c_str(), num(c.plausible_min).c_str(), num(c.plausible_max).c_str(), c.unit.c_str(),
@@ -289,13 +298,13 @@ void write_file(const std::string& path, const std::string& text) {
 int cmd_fit_controller(const ControllerArgs& a) {
   fs::path log = a.log;
   if (fs::is_directory(log)) log /= "bus.log";
-  const calibration::ControllerLog l = calibration::read_controller_log(log.string());
+  const calibration::ControllerLog l = calibration::read_controller_log(log.string(), {}, warn);
   std::printf("log %s: %llu frames (%llu telemetry, %llu ACC_CONTROL, %llu SPEED, %llu DSU_CRUISE, %llu radar track, "
-              "%llu bad checksum)\n",
+              "%llu bad checksum, %llu bad length)\n",
               log.c_str(), static_cast<unsigned long long>(l.frames), static_cast<unsigned long long>(l.telemetry_frames),
               static_cast<unsigned long long>(l.acc_frames), static_cast<unsigned long long>(l.speed_frames),
               static_cast<unsigned long long>(l.dsu_frames), static_cast<unsigned long long>(l.track_frames),
-              static_cast<unsigned long long>(l.bad_checksum));
+              static_cast<unsigned long long>(l.bad_checksum), static_cast<unsigned long long>(l.bad_length));
   calibration::ControllerModel model;
   if (a.model == "firmware") model = calibration::ControllerModel::firmware;
   else if (a.model == "stock-acc") model = calibration::ControllerModel::stock_acc;
@@ -309,9 +318,12 @@ int cmd_fit_controller(const ControllerArgs& a) {
     const calibration::FirmwareFitResult r = calibration::fit_firmware(l.firmware, a.firmware);
     std::printf("samples: %zu telemetry, %zu engaged, %zu the limits left alone (the command fit's)\n", r.samples,
                 r.engaged, r.command_samples);
+    const std::string state = r.converged                  ? "converged"
+                              : !r.not_identified.empty() ? "converged but not identified: " + r.not_identified
+                                                           : "NOT converged";
     std::printf("command fit (%s): nominal branch %zu samples, RMS %s m/s^2; CBF branch %zu samples, RMS %s m/s^2; "
                 "%zu disagree with CBF_ACTIVE\n",
-                r.converged ? "converged" : "NOT converged", r.nominal_samples, num(r.rms_nominal_mps2, "%.2g").c_str(),
+                state.c_str(), r.nominal_samples, num(r.rms_nominal_mps2, "%.2g").c_str(),
                 r.cbf_samples, num(r.rms_cbf_mps2, "%.2g").c_str(), r.branch_disagreements);
     std::printf("ramp fit: RAMP residual RMS %s m/s (RAMP resolution 0.01 m/s)\n\n", num(r.rms_ramp_mps, "%.2g").c_str());
     print_gains(r.gains);
@@ -368,7 +380,7 @@ int main(int argc, char** argv) {
       "  sail-calibrate report drive.log --params fitted.json --out fit.html   the same, window by window, in HTML\n"
       "  sail-bench check --params fitted.json                the CI bands on the fitted car\n"
       "  sail-calibrate fit-controller drive.log              the gains of the controller behind ACC_CONTROL\n\n"
-      "Exit status: 0 ok, 1 the fit did not converge, 2 bad input.\n"};
+      "Exit status: 0 ok, 1 the fit did not converge or identifies nothing, 2 bad input.\n"};
   app.set_version_flag("--version", std::string("sail-calibrate ") + SAIL_VERSION);
   app.require_subcommand(1);
 

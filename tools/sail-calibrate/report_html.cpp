@@ -115,7 +115,10 @@ void write_calibration_report(const std::string& path, const std::string& log, c
        " m/s (each window from its own fitted starting speed";
   if (fit)
     h += "; the fit: " + fmt(fit->rms_initial_mps, "%.4f") + " m/s with the initial coefficients, " +
-         fmt(fit->rms_fitted_mps, "%.4f") + " m/s fitted, " + (fit->converged ? "converged" : "NOT converged");
+         fmt(fit->rms_fitted_mps, "%.4f") + " m/s fitted, " +
+         (fit->converged                  ? std::string("converged")
+          : !fit->not_identified.empty() ? "converged but not identified: " + esc(fit->not_identified)
+                                          : std::string("NOT converged"));
   h += ").</p>";
   h += "<h2>Coefficients</h2><table><tr><th>coefficient</th><th>value</th><th>&plusmn;1 sd</th><th>plausible</th>"
        "<th>unit</th><th>source</th></tr>";

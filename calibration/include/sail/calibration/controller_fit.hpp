@@ -24,6 +24,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -89,20 +90,24 @@ struct FirmwareFitResult {
   double rms_nominal_mps2 = NAN;    // command residual RMS per branch
   double rms_cbf_mps2 = NAN;
   double rms_ramp_mps = NAN;        // RAMP residual RMS of the rate fits
+  // The command fit converged (Ceres), with samples to spare over its gains and a
+  // covariance, so its gains have a spread; not_identified says why not when Ceres did.
   bool converged = false;
+  std::string not_identified;
   [[nodiscard]] const FittedGain& gain(const std::string& key) const;
 };
 
 // Assembles telemetry samples from frames in log order: one sample per SAIL_FW_ACCEL frame
 // that follows a SAIL_FW_STATE and a SAIL_FW_SPEED frame (the firmware sends the three
-// together). Frames with a bad Toyota checksum are dropped and counted.
+// together). Frames with a bad Toyota checksum or shorter than the DBC's are dropped and
+// counted.
 class FirmwareLogBuilder {
  public:
   FirmwareLogBuilder();
   void add(const can::Frame& f);
   [[nodiscard]] const std::vector<FirmwareSample>& samples() const noexcept { return samples_; }
   std::vector<FirmwareSample> take() { return std::move(samples_); }
-  std::uint64_t telemetry_frames = 0, bad_checksum = 0;
+  std::uint64_t telemetry_frames = 0, bad_checksum = 0, bad_length = 0;
 
  private:
   std::vector<FirmwareSample> samples_;
@@ -151,8 +156,9 @@ struct AccSkips {
   [[nodiscard]] std::size_t total() const { return not_engaged + no_speed + no_lead + no_track; }
 };
 
-// Aligns by sample-and-hold at ACC_CONTROL times. Frames with a bad Toyota checksum are
-// dropped and counted. Frames of both buses count (their ids do not collide).
+// Aligns by sample-and-hold at ACC_CONTROL times. Frames with a bad Toyota checksum or
+// shorter than the DBC's are dropped and counted. Frames of both buses count (their ids do
+// not collide).
 class AccLogBuilder {
  public:
   explicit AccLogBuilder(AccLogOptions options = {});
@@ -160,7 +166,7 @@ class AccLogBuilder {
   [[nodiscard]] const std::vector<AccSample>& samples() const noexcept { return samples_; }
   std::vector<AccSample> take() { return std::move(samples_); }
   AccSkips skips;
-  std::uint64_t acc_frames = 0, speed_frames = 0, dsu_frames = 0, track_frames = 0, bad_checksum = 0;
+  std::uint64_t acc_frames = 0, speed_frames = 0, dsu_frames = 0, track_frames = 0, bad_checksum = 0, bad_length = 0;
 
  private:
   AccLogOptions o_;
@@ -205,11 +211,15 @@ struct ControllerLog {
   std::vector<AccSample> acc;
   AccSkips acc_skips;
   std::uint64_t frames = 0, telemetry_frames = 0, acc_frames = 0, speed_frames = 0, dsu_frames = 0,
-                track_frames = 0, bad_checksum = 0;
+                track_frames = 0, bad_checksum = 0, bad_length = 0;
 };
 
-// Reads any log can::open_log_reader detects. Throws std::runtime_error naming the file.
-ControllerLog read_controller_log(const std::string& path, const AccLogOptions& options = {});
+// Reads any log can::open_log_reader detects. Each line the reader cannot read goes to
+// `warn` as "FILE:LINE: why", and a log with any is refused once read ("FILE: N
+// unreadable lines (the first: FILE:LINE: why)"). Throws std::runtime_error naming the
+// file.
+ControllerLog read_controller_log(const std::string& path, const AccLogOptions& options = {},
+                                  const std::function<void(const std::string&)>& warn = {});
 
 enum class ControllerModel { firmware, stock_acc };
 

@@ -4,12 +4,13 @@
 // Only what the car did under the ACC counts: a stretch runs while PCM_CRUISE says the
 // cruise is active with the gas released and BRAKE_MODULE says the brake is not pressed.
 // Frames of a message with a CHECKSUM signal whose Toyota checksum is wrong are dropped
-// (counted), like the car drops them.
+// (counted), like the car drops them, and so are frames shorter than their message.
 // Times are the log's, in seconds from its first frame.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,6 +52,7 @@ struct DriveStats {
   std::uint64_t acc_frames = 0;
   std::uint64_t speed_frames = 0;
   std::uint64_t bad_checksum = 0;  // dropped
+  std::uint64_t bad_length = 0;    // SPEED/PCM_CRUISE/BRAKE_MODULE/ACC_CONTROL shorter than the DBC's: dropped
   double engaged_s = 0;            // total length of the kept stretches
 };
 
@@ -96,8 +98,11 @@ class DriveBuilder {
 Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& options = {});
 
 // Reads any log format can::open_log_reader detects (candump -L, libpanda CSV, ASC).
-// Throws std::runtime_error naming the file when it cannot be read or holds no SPEED or
-// no ACC_CONTROL frame.
-Drive read_drive(const std::string& path, const DriveOptions& options = {});
+// Each line the reader cannot read goes to `warn` as "FILE:LINE: why"; a log with any is
+// refused once read ("FILE: N unreadable lines (the first: FILE:LINE: why)"). Throws
+// std::runtime_error naming the file when it cannot be read or holds no SPEED or no
+// ACC_CONTROL frame.
+Drive read_drive(const std::string& path, const DriveOptions& options = {},
+                 const std::function<void(const std::string&)>& warn = {});
 
 }  // namespace sail::calibration

@@ -49,9 +49,10 @@ struct PlantFitOptions {
   // Multiple-shooting window length. 10 s: on the recorded RAV4 drive an unexplained
   // acceleration of about 0.08 m/s^2 RMS remains (the road's grade is not in the log), which
   // over 20 s windows drifts the speed past what the model's structure can be judged by.
+  // At least kMinWindowS and kMinWindowSamples sample periods.
   double window_s = 10.0;
   double warmup_s = 4.0;          // simulated before each window's first residual (5 lags of 0.7 s)
-  double sample_period_s = 0.1;   // one residual per this (the first SPEED sample at or after)
+  double sample_period_s = 0.1;   // one residual per this (the first SPEED sample at or after); >= kMinSamplePeriodS
   // Windows (with their warm-up) whose reported speed goes below this are left out (0: the
   // whole drive, standstill, creep and moving off included).
   double min_speed_mps = 0.0;
@@ -75,6 +76,13 @@ struct FittedCoefficient {
   bool at_domain_bound = false;  // the fit ran into the model's hard limit
 };
 
+// What a window needs to say anything (a fit, score or report refuses less): a window
+// shorter than a lag holds no dynamics, and one of a few samples is its own starting speed.
+inline constexpr double kMinWindowS = 0.5;
+inline constexpr int kMinWindowSamples = 5;
+// The simulation steps at most one sample period: below a SPEED frame's period it only costs.
+inline constexpr double kMinSamplePeriodS = 0.01;
+
 struct PlantFitResult {
   vehicle_model::VehicleParams params{};  // the initial params with the fitted coefficients set
   std::vector<FittedCoefficient> coefficients;  // the fitted ones, in kFittableCoefficients order
@@ -83,7 +91,12 @@ struct PlantFitResult {
   double rms_initial_mps = 0;  // speed residual RMS with the initial coefficients (speed_rms)
   double rms_fitted_mps = 0;   // and with the fitted ones
   int iterations = 0;
+  // Ceres converged, with residuals left over (residuals > fitted coefficients + windows'
+  // starting speeds) and a covariance: the fit can say how well each coefficient is known.
   bool converged = false;
+  // Why the coefficients' spreads are unknown when Ceres converged ("" when converged or
+  // when Ceres did not): no residual to spare, no covariance, no coefficient identified.
+  std::string not_identified;
   std::string report;          // Ceres' one-line summary
   double speed_floor_mps = 0;  // SPEED reads 0 below this on the drive (0: no such floor seen)
 };
