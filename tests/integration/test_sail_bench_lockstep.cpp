@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <algorithm>
 #include <fstream>
+#include <functional>
+#include <sstream>
 #include <vector>
 #include <cstdio>
 
@@ -123,6 +125,68 @@ TEST_F(BenchRun, ReplayWithAChangedGainReportsTheDivergence) {
   EXPECT_EQ(r.status, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("first divergence: frame "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(", ACCEL_CMD: recorded "), std::string::npos) << r.out;
+}
+
+// The file with line `n` (from 1) replaced by edit(line), or a line inserted before it.
+void edit_line(const std::string& path, std::size_t n, const std::function<std::string(const std::string&)>& edit,
+               bool insert = false) {
+  std::istringstream in(slurp(path));
+  std::string out, line;
+  for (std::size_t k = 1; std::getline(in, line); ++k) {
+    if (k == n && insert) out += edit(line) + "\n" + line + "\n";
+    else out += (k == n ? edit(line) : line) + "\n";
+  }
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << out;
+}
+
+// Every recorded input the replay cannot give the firmware as recorded is named by file
+// and line: a bus.log line the reader skips (then the replay is not exact), an NMEA
+// sentence or a VSL body the firmware skips (it only counts them; their counters shown).
+TEST_F(BenchRun, ReplayNamesEachInputItCannotUse) {
+  const std::string bus_dir = *dir_ / "bad_bus";
+  std::filesystem::copy(*dir_ / "a", bus_dir);
+  edit_line(bus_dir + "/bus.log", 3, [](const std::string&) { return std::string("garbage"); }, true);
+  auto r = run(kBench + " replay " + bus_dir);
+  EXPECT_EQ(r.status, 1) << r.out << r.err;
+  EXPECT_EQ(r.err, "sail-bench: " + bus_dir +
+                       "/bus.log:3: expected '(seconds.micros) iface ID#DATA', the line must start with '(' and the "
+                       "timestamp, got 'g'\n");
+  EXPECT_NE(r.out.find("not exact: 1 line(s) of " + bus_dir + "/bus.log could not be read (named on stderr): the "
+                       "firmware was not given every recorded input\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("exact: the firmware reproduces"), std::string::npos) << r.out;
+
+  const std::string in_dir = *dir_ / "bad_inputs";
+  std::filesystem::copy(*dir_ / "a", in_dir);
+  edit_line(in_dir + "/gps.nmea", 2, [](std::string l) {
+    l.back() = l.back() == '0' ? '1' : '0';  // the '*hh' no longer matches
+    return l;
+  });
+  edit_line(in_dir + "/vsl.jsonl", 2, [](const std::string& l) {
+    nlohmann::json j = nlohmann::json::parse(l);
+    j.erase("snapshot");
+    j["status"] = 200;
+    j["body"] = "<html>";
+    return j.dump();
+  });
+  r = run(kBench + " replay " + in_dir);
+  EXPECT_NE(r.err.find("sail-bench: " + in_dir + "/gps.nmea:2: NMEA sentence skipped (bad_checksum): "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("sail-bench: " + in_dir + "/vsl.jsonl:2: VSL body rejected: "), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find(", nmea_bad_checksum 1, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(", vsl_parse_errors 1, "), std::string::npos) << r.out;
+
+  // run.json's epoch must be whole nanoseconds, and the file is named.
+  const std::string epoch_dir = *dir_ / "bad_epoch";
+  std::filesystem::copy(*dir_ / "a", epoch_dir);
+  nlohmann::json run_json = read_json(epoch_dir + "/run.json");
+  run_json["epoch_ns"] = "soon";
+  std::ofstream(epoch_dir + "/run.json", std::ios::trunc) << run_json.dump();
+  r = run(kBench + " replay " + epoch_dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "sail-bench: " + epoch_dir + "/run.json: epoch_ns: expected an integer of nanoseconds >= 0, got "
+                   "\"soon\"\n");
 }
 
 // --settle-tolerance: the same drive measured to a tighter tolerance has every counted fall
@@ -364,6 +428,11 @@ TEST(SailBench, CheckFiguresSelectsBandGroupsAndRefusesAnEmptySelection) {
   const auto bad = run(kBench + " check --figures speed step_up");
   EXPECT_EQ(bad.status, 2) << bad.out << bad.err;
   EXPECT_NE(bad.err.find("--figures"), std::string::npos) << bad.err;
+  // A bands file of no scenario checks nothing: not a pass.
+  std::ofstream(d / "empty.json") << R"({"scenarios": {}})";
+  const auto empty = run(kBench + " check --bands " + (d / "empty.json"));
+  EXPECT_EQ(empty.status, 1) << empty.out << empty.err;
+  EXPECT_EQ(empty.out, "cannot judge anything: " + (d / "empty.json") + " has no scenario (nothing would be checked)\n");
 }
 
 TEST(SailBench, BadInputsGiveClearErrors) {
@@ -404,6 +473,19 @@ TEST(SailBench, SweepShardsMergeToTheSameRowsAsOneRun) {
   // The gain changes the drive: the two variations' rows differ.
   EXPECT_NE(m.out.find("step_up / base"), std::string::npos) << m.out;
   EXPECT_NE(m.out.find("step_up / kp1"), std::string::npos) << m.out;
+  // A shard left out is named, and fails the merge unless --allow-missing says so.
+  auto part = run(kBench + " merge " + (d / "s0") + " -o " + (d / "part.csv"));
+  EXPECT_EQ(part.status, 1) << part.out << part.err;
+  EXPECT_EQ(part.err, "sail-bench: merge: 2 job(s) missing below job 4: 1, 3 (a shard not merged, or not run?)\n");
+  part = run(kBench + " merge " + (d / "s0") + " --allow-missing -o " + (d / "part.csv"));
+  EXPECT_EQ(part.status, 0) << part.out << part.err;
+  EXPECT_EQ(part.err, "sail-bench: merge: 2 job(s) missing below job 4: 1, 3 (a shard not merged, or not run?); "
+                      "merged without them (--allow-missing)\n");
+  // No row at all is nothing merged.
+  std::ofstream(d / "none.csv") << slurp(d / "all/sweep.csv").substr(0, slurp(d / "all/sweep.csv").find('\n') + 1);
+  const auto none = run(kBench + " merge " + (d / "none.csv") + " --allow-missing");
+  EXPECT_EQ(none.status, 1) << none.out << none.err;
+  EXPECT_EQ(none.err, "sail-bench: merge: no rows in the shards given: nothing merged\n");
 }
 
 TEST(SailBench, SetParamChangesThePlantAndSweepsGiveTheSameFigures) {

@@ -308,23 +308,33 @@ int cmd_report(const ReportArgs& a) {
   if (a.seed) o.seed = *a.seed;
   if (!a.mode.empty()) o.mode = a.mode;
   o.plant_log = a.plant_log;
+  o.warn = [](const std::string& w) { std::fprintf(stderr, "sail-bench: %s\n", w.c_str()); };
   const bench::ReportFromLog r = bench::report_from_log_dir(a.dir, o);
   if (!r.stats.has_plant_log)
     std::fprintf(stderr, "sail-bench: no plant log (%s/plant.csv or --plant-log): pilot speed and lead gap are empty\n",
                  a.dir.c_str());
   if (!a.quiet) {
-    std::printf("rebuilt from %s/bus.log: %llu frames (%llu SPEED, %llu telemetry, %llu ACC_CONTROL, %llu bad checksum)%s%s\n",
+    std::printf("rebuilt from %s/bus.log: %llu frames (%llu SPEED, %llu telemetry, %llu ACC_CONTROL, %llu bad checksum, "
+                "%llu bad length, %llu out of order)%s%s\n",
                 a.dir.c_str(), static_cast<unsigned long long>(r.stats.frames),
                 static_cast<unsigned long long>(r.stats.speed_frames),
                 static_cast<unsigned long long>(r.stats.telemetry_frames),
                 static_cast<unsigned long long>(r.stats.acc_frames),
-                static_cast<unsigned long long>(r.stats.bad_checksum), r.plant_log_path.empty() ? "" : " + ",
+                static_cast<unsigned long long>(r.stats.bad_checksum), static_cast<unsigned long long>(r.stats.bad_length),
+                static_cast<unsigned long long>(r.stats.out_of_order), r.plant_log_path.empty() ? "" : " + ",
                 r.plant_log_path.c_str());
     print_log_summary(stdout, r, a.dir, "rebuilt from the bus log");
+  } else if (r.stats.bad_checksum + r.stats.bad_length + r.stats.out_of_order > 0) {
+    std::fprintf(stderr, "sail-bench: %s/bus.log: frames dropped or late: %llu bad checksum, %llu bad length, %llu out of order\n",
+                 a.dir.c_str(), static_cast<unsigned long long>(r.stats.bad_checksum),
+                 static_cast<unsigned long long>(r.stats.bad_length), static_cast<unsigned long long>(r.stats.out_of_order));
   }
   if (a.bands.empty()) return 0;
   // The figures against the bands of the report's scenario (real-time modes loosened).
-  const auto fails = bench::check_bands(read_json(a.bands), r.run.scenario, bench::make_report_json(r.run, r.analysis));
+  bench::BandsContext context;
+  if (!r.stats.has_plant_log) context.safety_not_observed = "no plant log, and the bus shows neither a collision nor the lead gap";
+  const auto fails =
+      bench::check_bands(read_json(a.bands), r.run.scenario, bench::make_report_json(r.run, r.analysis), context);
   std::printf("%-20s %s  (mode %s, rise %d, fall %d, collisions %d, min time gap %s s)\n", r.run.scenario.c_str(),
               fails.empty() ? "ok  " : "FAIL", r.run.mode.c_str(), r.analysis.rise.count, r.analysis.fall.count,
               r.analysis.safety.collisions, fmt(r.analysis.safety.min_time_gap_s).c_str());
@@ -375,6 +385,10 @@ int cmd_check(const CheckArgs& a) {
   std::vector<std::string> names = a.scenarios;
   if (names.empty())
     for (const auto& [name, _] : bands.at("scenarios").items()) names.push_back(name);
+  if (names.empty()) {
+    std::printf("cannot judge anything: %s has no scenario (nothing would be checked)\n", a.bands.c_str());
+    return 1;
+  }
   int failures = 0;
   for (const auto& name : names) {
     RunArgs ra;
@@ -391,12 +405,14 @@ int cmd_check(const CheckArgs& a) {
       r = bench::run_lockstep_to_dir(o, fs::path(a.out) / name);
     }
     const auto report = bench::make_report_json(r.run, r.analysis);
-    auto fails = bench::check_bands(bands, name, report);
+    std::vector<bench::BandFailure> fails;
     const auto& sc = bands.at("scenarios");
     if (!a.figures.empty() && sc.contains(name) && sc[name].is_object() && sc[name].empty()) {
       std::string list;
       for (const auto& f : a.figures) list += (list.empty() ? "" : ",") + f;
       fails.push_back({name, name + ": no bands for --figures " + list + " (nothing would be checked)"});
+    } else {
+      fails = bench::check_bands(bands, name, report);
     }
     std::printf("%-20s %s  (rise %d, fall %d, collisions %d, min time gap %s s)\n", name.c_str(),
                 fails.empty() ? "ok  " : "FAIL", r.analysis.rise.count, r.analysis.fall.count,
@@ -406,6 +422,14 @@ int cmd_check(const CheckArgs& a) {
   }
   if (failures) std::printf("%d figure(s) out of band (bands: %s)\n", failures, a.bands.c_str());
   return failures ? 1 : 0;
+}
+
+// run.json's epoch_ns: whole nanoseconds >= 0 that fit the clock's int64.
+std::int64_t epoch_ns_of(const nlohmann::json& v, const fs::path& file) {
+  const bool ok = v.is_number_integer() && (v.is_number_unsigned() ? v.get<std::uint64_t>() <= INT64_MAX
+                                                                    : v.get<std::int64_t>() >= 0);
+  if (!ok) throw std::invalid_argument(file.string() + ": epoch_ns: expected an integer of nanoseconds >= 0, got " + v.dump());
+  return v.get<std::int64_t>();
 }
 
 struct ReplayArgs {
@@ -430,11 +454,20 @@ int cmd_replay(const ReplayArgs& a) {
   else if (run.contains("firmware_config")) o.firmware_config_text = run["firmware_config"].dump();
   if (!a.out.empty()) o.out = a.out;
   if (a.start_ns) o.start_ns = a.start_ns;
-  else if (run.contains("epoch_ns")) o.start_ns = run["epoch_ns"].get<std::int64_t>();
+  else if (run.contains("epoch_ns")) o.start_ns = epoch_ns_of(run["epoch_ns"], dir / "run.json");
+  o.warn = [](const std::string& w) { std::fprintf(stderr, "sail-bench: %s\n", w.c_str()); };
 
   const bench::ReplayResult r = bench::replay_firmware(o);
   std::printf("replayed %s: %zu CAN frames, %zu NMEA sentences, %zu VSL responses in\n", o.bus_log.c_str(),
               r.inputs_frames, r.inputs_sentences, r.inputs_vsl);
+  std::string counters;
+  for (const auto& [name, value] : r.firmware_counters)
+    if (value > 0) counters += (counters.empty() ? "" : ", ") + name + " " + std::to_string(value);
+  std::printf("firmware counters: %s\n", counters.empty() ? "all 0" : counters.c_str());
+  if (r.bad_lines > 0)
+    std::printf("not exact: %llu line(s) of %s could not be read (named on stderr): the firmware was not given every "
+                "recorded input\n",
+                static_cast<unsigned long long>(r.bad_lines), o.bus_log.c_str());
   std::printf("ACC_CONTROL: %zu recorded, %zu replayed, %zu identical\n", r.recorded_frames, r.replayed_frames,
               r.identical_frames);
   std::printf("%-22s %14s\n", "signal", "max |error|");
@@ -448,6 +481,7 @@ int cmd_replay(const ReplayArgs& a) {
                 d.signal.c_str(), d.recorded, d.replayed);
     return 1;
   }
+  if (r.bad_lines > 0) return 1;
   std::printf("exact: the firmware reproduces the recorded ACC_CONTROL stream\n");
   return r.exact() ? 0 : 1;
 }
@@ -541,7 +575,23 @@ int cmd_faults(const FaultsArgs& a) {
   return failed ? 1 : 0;
 }
 
-int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
+// "3, 5-7" for the job numbers below the last row's that no row has (rows sorted by job).
+std::string missing_jobs(const std::vector<bench::SweepRow>& rows, std::size_t& count) {
+  std::string out;
+  count = 0;
+  std::size_t expected = 0;
+  for (const auto& r : rows) {
+    if (r.job > expected) {
+      out += (out.empty() ? "" : ", ") + std::to_string(expected) +
+             (r.job - 1 > expected ? "-" + std::to_string(r.job - 1) : std::string());
+      count += r.job - expected;
+    }
+    expected = r.job + 1;
+  }
+  return out;
+}
+
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool allow_missing) {
   std::vector<bench::SweepRow> rows;
   for (const auto& d : dirs) {
     const fs::path p = fs::is_directory(d) ? fs::path(d) / "sweep.csv" : fs::path(d);
@@ -551,6 +601,15 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
   for (std::size_t i = 1; i < rows.size(); ++i)
     if (rows[i].job == rows[i - 1].job)
       throw std::runtime_error("job " + std::to_string(rows[i].job) + " appears in two shards");
+  if (rows.empty()) {
+    std::fprintf(stderr, "sail-bench: merge: no rows in the shards given: nothing merged\n");
+    return 1;
+  }
+  std::size_t missing = 0;
+  const std::string gaps = missing_jobs(rows, missing);
+  if (missing > 0)
+    std::fprintf(stderr, "sail-bench: merge: %zu job(s) missing below job %zu: %s (a shard not merged, or not run?)%s\n",
+                 missing, rows.back().job, gaps.c_str(), allow_missing ? "; merged without them (--allow-missing)" : "");
   print_sweep_table(rows);
   if (!out.empty()) {
     std::ofstream o(out, std::ios::binary);
@@ -562,7 +621,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out) {
   for (const auto& r : rows) errors += !r.error.empty();
   const bench::SafetySummary safety = bench::summarise_safety(rows);
   std::fputs(bench::safety_summary_text(safety, rows).c_str(), stdout);
-  return errors || !safety.failures.empty() ? 1 : 0;
+  return errors || !safety.failures.empty() || (missing > 0 && !allow_missing) ? 1 : 0;
 }
 
 }  // namespace
@@ -692,9 +751,12 @@ int main(int argc, char** argv) {
   faults->add_option("--only", fa.only, "run only these entries (by name)");
   std::vector<std::string> merge_dirs;
   std::string merge_out;
-  auto* merge = app.add_subcommand("merge", "merge the sweep.csv of shards (folders or files) into one table");
+  bool merge_allow_missing = false;
+  auto* merge = app.add_subcommand("merge", "merge the sweep.csv of shards (folders or files) into one table; job\n"
+                                            "numbers missing below the last one are named on stderr and exit 1");
   merge->add_option("dirs", merge_dirs, "shard output folders or sweep.csv files")->required();
   merge->add_option("-o,--out", merge_out, "write the merged sweep.csv here");
+  merge->add_flag("--allow-missing", merge_allow_missing, "merge without the missing jobs (still named) and exit 0");
 
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
   for (const char* flag : {"--bus", "--gps", "--vsl-listen", "--controller-timeout"})
@@ -707,7 +769,7 @@ int main(int argc, char** argv) {
         if (*report) return cmd_report(rpa);
         if (*replay) return cmd_replay(pa);
         if (*sweep) return cmd_sweep(sa);
-        if (*merge) return cmd_merge(merge_dirs, merge_out);
+        if (*merge) return cmd_merge(merge_dirs, merge_out, merge_allow_missing);
         if (*faults) return cmd_faults(fa);
         return 0;
       },
