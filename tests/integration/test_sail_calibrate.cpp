@@ -162,15 +162,18 @@ TEST(SailCalibrate, ASubsetIsFittedAndBadInputsAreNamed) {
   EXPECT_NE(r.err.find("idle.log: no ACC_CONTROL (0x343) frame with a good checksum"), std::string::npos) << r.err;
 }
 
-// The real RAV4 recording of ../shared has SPEED frames only: nothing says what the car
-// was asked to do, and the tool says so instead of fitting noise.
+// The real RAV4 recording of ../shared has SPEED frames only, and one line a spreadsheet
+// mangled: the tool names the line and refuses the log instead of fitting what is left.
 TEST(SailCalibrate, TheRealSpeedOnlyRecordingIsRefusedWithTheReason) {
   const std::string log = shared("data/drives/rav4_speed_libpanda.csv");
   if (!std::filesystem::exists(log)) GTEST_SKIP() << "no " << log << " (../shared absent)";
   const auto r = run(kCal + " fit " + log);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("rav4_speed_libpanda.csv: no ACC_CONTROL (0x343) frame with a good checksum"), std::string::npos)
+  // Its line 141 is a payload a spreadsheet turned into a number: named, and the log refused
+  // before any fit (it has no ACC_CONTROL either).
+  EXPECT_NE(r.err.find("rav4_speed_libpanda.csv:141: expected 'Time,Bus,MessageID,Message,MessageLength'"), std::string::npos)
       << r.err;
+  EXPECT_NE(r.err.find("rav4_speed_libpanda.csv: 1 unreadable line (the first: "), std::string::npos) << r.err;
 }
 
 }  // namespace

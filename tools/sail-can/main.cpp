@@ -102,12 +102,11 @@ int main(int argc, char** argv) {
   c_gen->add_option("--log-bus", gen.output_bus, "Bus name written into the log with -o")->capture_default_str();
   c_gen->add_option("--messages", gen.messages, "Only these messages (names, comma separated)")->delimiter(',')->allow_extra_args(false);
   c_gen->add_option("--set", gen.sets, "MESSAGE.SIGNAL=VALUE, a number or a choice label (repeatable)");
-  c_gen->add_option("--duration", gen.duration, "Stop after S seconds")->check(sail::cli::finite_in(0, sail::cli::kMaxSeconds));
+  c_gen->add_option("--duration", gen.duration, "Stop after S seconds");  // gen.cpp checks it
   c_gen->add_option("--count", gen.count, "Stop after N frames");
   c_gen->add_option("--seed", gen.seed, "Random seed")->capture_default_str();
   c_gen->add_option("--default-cycle-ms", gen.default_cycle_ms, "Cycle for messages without GenMsgCycleTime")
-      ->capture_default_str()
-      ->check(sail::cli::finite_in(0.001, 86'400'000));
+      ->capture_default_str();
   c_gen->add_option("--checksum", gen.checksum, "Write checksums with this scheme (toyota) into CHECKSUM signals");
 
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
