@@ -177,14 +177,7 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
   const auto t0 = std::chrono::steady_clock::now();
   const LockstepResult r = run_lockstep(o);
   c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  {
-    std::ofstream fl(dir / "firmware.log", std::ios::binary);
-    for (const auto& line : r.firmware_log) fl << line << '\n';
-    for (const auto& [name, value] : r.firmware_counters) fl << "counter " << name << '=' << value << '\n';
-    std::ofstream pl(dir / "cruise.log", std::ios::binary);
-    for (const auto& line : r.cruise_log) pl << line << '\n';
-    pl << "end: " << r.end_reason << '\n';
-  }
+  write_run_logs(r, dir);
 
   const double w0 = en.window_start_s, w1 = en.window_end_s;
   const auto in_window = [&](double t) { return t >= w0 - 1e-9 && t <= w1 + 1e-9; };

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "bad_lines.hpp"
+#include "sail/can/log_bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/integrity.hpp"
 #include "sail/can/log.hpp"
@@ -318,8 +318,8 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
 
   // bus.log is candump -L when the bench wrote it; a log from the car (libpanda CSV, ASC)
   // renamed to bus.log reads too: the format is detected from the content.
-  detail::BadLines bad;
-  auto reader = can::open_log_reader(bus_path.string(), detail::naming_bad_lines(bad, o.warn));
+  can::BadLines bad;
+  auto reader = can::open_log_reader(bus_path.string(), can::naming_bad_lines(bad, o.warn));
   SampleBuilder builder(o.from_log);
   while (auto f = reader->next()) {
     try {
@@ -328,7 +328,7 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
       throw std::runtime_error(bus_path.string() + ":" + std::to_string(reader->stats().lines) + ": " + e.what());
     }
   }
-  if (bad.count > 0) throw std::runtime_error(detail::bad_lines_text(bus_path.string(), bad));
+  if (bad.count > 0) throw std::runtime_error(can::bad_lines_text(bus_path.string(), bad));
 
   std::vector<PlantLogRow> plant;
   if (o.plant_log != "none") {

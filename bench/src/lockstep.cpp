@@ -352,6 +352,15 @@ void write_reports(const LockstepResult& r, const std::filesystem::path& dir) {
   html << make_report_html(r.run, r.analysis, r.samples, h);
 }
 
+void write_run_logs(const LockstepResult& r, const std::filesystem::path& dir) {
+  std::ofstream fl(dir / "firmware.log", std::ios::binary);
+  for (const auto& line : r.firmware_log) fl << line << '\n';
+  for (const auto& [name, value] : r.firmware_counters) fl << "counter " << name << '=' << value << '\n';
+  std::ofstream pl(dir / "cruise.log", std::ios::binary);
+  for (const auto& line : r.cruise_log) pl << line << '\n';
+  pl << "end: " << r.end_reason << '\n';
+}
+
 LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   const auto t0 = std::chrono::steady_clock::now();
@@ -368,16 +377,7 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
   gps.close();
   vsl.close();
   write_timeseries_file(dir / "timeseries.csv", r.samples);
-  {
-    // What the firmware said on stderr in the car ("state: ...", "VSL fetch failing: ..."),
-    // with its counters at the end, and the plant's cruise modes.
-    std::ofstream fl(dir / "firmware.log", std::ios::binary);
-    for (const auto& line : r.firmware_log) fl << line << '\n';
-    for (const auto& [name, value] : r.firmware_counters) fl << "counter " << name << '=' << value << '\n';
-    std::ofstream pl(dir / "cruise.log", std::ios::binary);
-    for (const auto& line : r.cruise_log) pl << line << '\n';
-    pl << "end: " << r.end_reason << '\n';
-  }
+  write_run_logs(r, dir);
   r.run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_reports(r, dir);
   nlohmann::json run;

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "bad_lines.hpp"
+#include "sail/can/log_bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
@@ -101,8 +101,8 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   std::vector<can::Frame> inputs, recorded, recorded_tel, replayed_tel;
   ReplayResult result;
   {
-    detail::BadLines bad;
-    auto reader = can::open_log_reader(o.bus_log.string(), detail::naming_bad_lines(bad, o.warn));
+    can::BadLines bad;
+    auto reader = can::open_log_reader(o.bus_log.string(), can::naming_bad_lines(bad, o.warn));
     while (auto f = reader->next()) {
       if (firmware_output(*f)) {
         if (f->id == kAccControlId) recorded.push_back(*f);

@@ -11,7 +11,7 @@
 #include <ceres/ceres.h>
 #include <nlohmann/json.hpp>
 
-#include "bad_lines.hpp"
+#include "sail/can/log_bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/dbc.hpp"
 #include "sail/can/integrity.hpp"
@@ -647,8 +647,8 @@ std::string acc_gains_json(const AccFitResult& r, const std::string& source, con
 
 ControllerLog read_controller_log(const std::string& path, const AccLogOptions& options,
                                   const std::function<void(const std::string&)>& warn) {
-  detail::BadLines bad;
-  auto reader = can::open_log_reader(path, detail::naming_bad_lines(bad, warn));
+  can::BadLines bad;
+  auto reader = can::open_log_reader(path, can::naming_bad_lines(bad, warn));
   FirmwareLogBuilder fw;
   AccLogBuilder acc(options);
   ControllerLog log;
@@ -661,7 +661,7 @@ ControllerLog read_controller_log(const std::string& path, const AccLogOptions& 
     fw.add(*f);
     acc.add(*f);
   }
-  if (bad.count > 0) throw std::runtime_error(detail::bad_lines_text(path, bad));
+  if (bad.count > 0) throw std::runtime_error(can::bad_lines_text(path, bad));
   log.firmware = fw.take();
   log.acc = acc.take();
   log.acc_skips = acc.skips;

@@ -4,7 +4,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "bad_lines.hpp"
+#include "sail/can/log_bad_lines.hpp"
 #include "sail/can/codec.hpp"
 #include "sail/can/integrity.hpp"
 #include "sail/can/log.hpp"
@@ -150,15 +150,15 @@ Drive extract_drive(const std::vector<can::Frame>& frames, const DriveOptions& o
 }
 
 Drive read_drive(const std::string& path, const DriveOptions& options, const std::function<void(const std::string&)>& warn) {
-  detail::BadLines bad;
-  auto reader = can::open_log_reader(path, detail::naming_bad_lines(bad, warn));
+  can::BadLines bad;
+  auto reader = can::open_log_reader(path, can::naming_bad_lines(bad, warn));
   DriveBuilder b(options);  // streamed: a long log is never held whole
   try {
     while (auto f = reader->next()) b.add(*f);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
-  if (bad.count > 0) throw std::runtime_error(detail::bad_lines_text(path, bad));
+  if (bad.count > 0) throw std::runtime_error(can::bad_lines_text(path, bad));
   Drive d = b.finish();
   if (d.stats.speed_frames == 0) throw std::runtime_error(path + ": no SPEED (0xB4) frame with a good checksum");
   if (d.stats.acc_frames == 0) throw std::runtime_error(path + ": no ACC_CONTROL (0x343) frame with a good checksum");

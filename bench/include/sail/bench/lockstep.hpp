@@ -91,5 +91,9 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& options, const std::fi
 
 // Writes report.json and report.html of a result into dir.
 void write_reports(const LockstepResult& result, const std::filesystem::path& dir);
+// DIR/firmware.log: what the firmware said on stderr in the car ("state: ...", "VSL fetch
+// failing: ..."), then its counters; DIR/cruise.log: the plant's cruise modes, then how the
+// run ended.
+void write_run_logs(const LockstepResult& result, const std::filesystem::path& dir);
 
 }  // namespace sail::bench
