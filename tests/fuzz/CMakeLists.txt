@@ -67,7 +67,7 @@ foreach(target dbc candump libpanda asc cannelloni nmea vsl_snapshot firmware_co
     target_sources(${name} PRIVATE ${CMAKE_SOURCE_DIR}/vehicle_model/src/scenario.cpp)
     target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/vehicle_model/include)
     target_compile_definitions(${name} PRIVATE SAIL_VEHICLE_MODEL_SCENARIOS_DIR="${CMAKE_SOURCE_DIR}/vehicle_model/scenarios")
-    target_link_libraries(${name} PRIVATE nlohmann_json::nlohmann_json)
+    target_link_libraries(${name} PRIVATE sail_text nlohmann_json::nlohmann_json)
   else()
     target_link_libraries(${name} PRIVATE ${fuzz_libs_${target}})
   endif()
