@@ -48,6 +48,10 @@ def files(target, paths, limit=CHUNK, max_pieces=64):
             data = f.read()
         base = os.path.basename(p)
         for i, c in enumerate(pieces(data, limit, max_pieces)):
+            # A whole small file of ../shared/data is not copied into the project: tools/sail
+            # fuzz reads ../shared/data itself as a further seed folder.
+            if c == data and p.startswith(shared):
+                continue
             put(target, f"{base}.{i}", c)
 
 
