@@ -7,18 +7,34 @@ include(GoogleTest)
 # (tests/labels.cmake).
 #
 #   sail_test_binary(NAME LIBS lib... [DEPENDS program...] [TSAN_SOURCES file... [TSAN_DEPENDS program...]]
-#                    [PROPERTIES prop value...] [NO_PCH])
+#                    [PROPERTIES prop value...] [NO_UNITY])
 #
 # TSAN_SOURCES: the binary's files with tests that start threads, labelled tsan
 # (tests/labels.cmake); TSAN_DEPENDS: the programs those tests run. A SAIL_TSAN tree builds
 # such a binary from those files alone, depending on those programs alone, and target
 # sail_tsan_tests builds them all (a quarter of the test files: the TSan step's budget).
 #
-# NO_PCH: without the precompiled GoogleTest header. With it each binary parses gtest.h once
-# instead of once per file (about 1.4 s a file), but GCC 12 then raises its false
-# -Warray-bounds on some string concatenations (the integration and VSL tests).
+# Each binary precompiles GoogleTest, nlohmann/json and the common standard headers once
+# (about 2 s a file otherwise).
+#
+# The files of a binary are compiled eight at a time as one unity file (CMake's UNITY_BUILD):
+# what they share (gtest's and nlohmann's templates, the standard library's) is instantiated
+# and compiled once per eight files, a third less compile time (tests/vehicle_model at -O1:
+# 63 s alone, 40 s in unity files). So the files of a binary must not define the same name in
+# their anonymous namespaces (the shared helpers belong in a header). NO_UNITY: a binary
+# whose files still do (vehicle_model, integration), compiled file by file.
+#
+# Test code is compiled at -O1 (-O0 in the sanitizer trees), whatever the tree's level: the
+# libraries and programs under test keep the tree's own (-O3 Release, -O1 under the
+# sanitizers), while the test files, most of the compile time (gtest's macros and the
+# JSON and string templates they instantiate), gain nothing from -O3: half the compile time
+# at -O1, and under ASan+UBSan -O0 halves it again (measured: tests/bench/test_bands.cpp
+# 16 s at -O3, 9 s at -O1; 31 s at ASan -O1, 17 s at ASan -O0). -Wno-array-bounds and
+# -Wno-stringop-overflow: GCC 12 raises false ones on std::string concatenations once they
+# are inlined into gtest's code (GCC PR 105651, 105329); a test-code-only waiver, the
+# libraries and programs keep both warnings.
 function(sail_test_binary name)
-  cmake_parse_arguments(PARSE_ARGV 1 T "NO_PCH" "" "LIBS;DEPENDS;TSAN_SOURCES;TSAN_DEPENDS;PROPERTIES")
+  cmake_parse_arguments(PARSE_ARGV 1 T "NO_UNITY" "" "LIBS;DEPENDS;TSAN_SOURCES;TSAN_DEPENDS;PROPERTIES")
   set(tsan FALSE)
   if(SAIL_TSAN AND T_TSAN_SOURCES)
     set(tsan TRUE)
@@ -30,9 +46,15 @@ function(sail_test_binary name)
     message(FATAL_ERROR "no test sources in ${CMAKE_CURRENT_SOURCE_DIR}")
   endif()
   add_executable(${name} ${sources})
-  if(NOT T_NO_PCH)
-    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <string> <vector>)
+  if(NOT T_NO_UNITY)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${SAIL_TEST_UNITY_BATCH})
   endif()
+  if(SAIL_SANITIZE OR SAIL_TSAN)
+    target_compile_options(${name} PRIVATE -O0 -Wno-array-bounds -Wno-stringop-overflow)
+  else()
+    target_compile_options(${name} PRIVATE -O1 -Wno-array-bounds -Wno-stringop-overflow)
+  endif()
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <filesystem> <string> <vector>)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${SAIL_TESTS_DIR}/support ${SAIL_TESTS_DIR})
   target_compile_definitions(${name} PRIVATE
@@ -67,6 +89,8 @@ function(sail_test_binary name)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${SAIL_TESTS_DIR}/labels.cmake)
 endfunction()
 set(SAIL_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+# Files per unity file (0: a binary's files all in one, which shows any clash of names).
+set(SAIL_TEST_UNITY_BATCH 8 CACHE STRING "Test files compiled together as one unity file")
 if(SAIL_TSAN)
   # The binaries with tests labelled tsan and the programs those run: what build-tsan builds
   # before `ctest -L tsan` (tools/sail test).

@@ -42,7 +42,7 @@ std::vector<Frame> drain(Bus& b, std::int64_t deadline = kForever) {
   return out;
 }
 
-std::string open_error(const std::string& uri) {
+std::string sim_open_error(const std::string& uri) {
   try {
     open_bus(uri);
   } catch (const std::invalid_argument& e) {
@@ -306,10 +306,10 @@ TEST(SimBus, ImpairmentsBelongToTheBus) {
     auto a = open_bus("sim:clash?drop=0.1&latency_us=5");
     auto same = open_bus("sim:clash?drop=0.1");
     auto plain = open_bus("sim:clash");
-    std::string msg = open_error("sim:clash?drop=0.2");
+    std::string msg = sim_open_error("sim:clash?drop=0.2");
     EXPECT_NE(msg.find("key 'drop'"), std::string::npos) << msg;
     EXPECT_NE(msg.find("already open with drop=0.1"), std::string::npos) << msg;
-    EXPECT_NE(open_error("sim:clash?latency_us=6").find("latency_us=5"), std::string::npos);
+    EXPECT_NE(sim_open_error("sim:clash?latency_us=6").find("latency_us=5"), std::string::npos);
   }
   // Once every endpoint has closed the bus is gone and may come back with new values.
   EXPECT_NO_THROW(open_bus("sim:clash?drop=0.2"));

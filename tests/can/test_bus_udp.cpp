@@ -19,7 +19,7 @@ using Bytes = std::vector<std::uint8_t>;
 
 namespace {
 
-constexpr std::int64_t kSecond = 1'000'000'000;
+constexpr std::int64_t kOneSecondNs = 1'000'000'000;
 
 Frame fd_frame(std::uint32_t id, std::size_t len, bool brs, bool esi, bool extended = false) {
   Frame f;
@@ -100,7 +100,7 @@ class RawSender {
   int fd_;
 };
 
-std::optional<Frame> receive_soon(Bus& b) { return b.receive(b.clock().now_ns() + 5 * kSecond); }
+std::optional<Frame> receive_soon(Bus& b) { return b.receive(b.clock().now_ns() + 5 * kOneSecondNs); }
 
 }  // namespace
 
@@ -334,7 +334,7 @@ TEST(UdpBus, TwoBusesExchangeFrames) {
   EXPECT_EQ(a->stats().dropped, 0u);
   EXPECT_EQ(a->stats().malformed, 0u);
   // nothing else pending: a deadline already past returns at once
-  EXPECT_FALSE(a->receive(a->clock().now_ns() - kSecond));
+  EXPECT_FALSE(a->receive(a->clock().now_ns() - kOneSecondNs));
   EXPECT_FALSE(a->receive(INT64_MIN));
   b->send(make_frame(0x1, ""));
   EXPECT_TRUE(a->receive(INT64_MAX));

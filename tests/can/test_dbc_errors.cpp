@@ -14,7 +14,7 @@
 using namespace sail::can;
 
 namespace {
-std::string error_of(const std::string& text, bool strict = false) {
+std::string dbc_error_of(const std::string& text, bool strict = false) {
   try {
     parse_dbc_text(text, "in.dbc", DbcParseOptions{.strict = strict, .resolve_imports = true, .on_warning = {}, .on_skipped = {}});
   } catch (const DbcError& e) {
@@ -25,22 +25,22 @@ std::string error_of(const std::string& text, bool strict = false) {
 }  // namespace
 
 TEST(DbcErrors, NameThePlaceAndWhatWasExpected) {
-  EXPECT_EQ(error_of("BO_ 12 M: 8 X\n SG_ A : 0|8@2+ (1,0) [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 12 M: 8 X\n SG_ A : 0|8@2+ (1,0) [0|0] \"\" X\n"),
             "in.dbc:2:14: expected byte order 0 (Motorola) or 1 (Intel) after '@', found '2+'");
-  EXPECT_EQ(error_of("BO_ 12 M: 8 X\n SG_ A : 0|8@1+ (1,0 [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 12 M: 8 X\n SG_ A : 0|8@1+ (1,0 [0|0] \"\" X\n"),
             "in.dbc:2:22: expected ')' after factor,offset of A, found '[0|0]'");
-  EXPECT_EQ(error_of("BO_ 12 M 8 X\n"), "in.dbc:1:10: expected ':' after the message name M, found '8'");
-  EXPECT_EQ(error_of("BO_ 12 M: 9 X\n"), "no error");  // FD length 9 is odd but allowed
-  EXPECT_EQ(error_of("BO_ 12 M: 65 X\n"), "in.dbc:1:11: message M: length 65 is out of range 0..64");
-  EXPECT_EQ(error_of("BO_ 12 M: 8 X\n SG_ A : 60|8@1+ (1,0) [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 12 M 8 X\n"), "in.dbc:1:10: expected ':' after the message name M, found '8'");
+  EXPECT_EQ(dbc_error_of("BO_ 12 M: 9 X\n"), "no error");  // FD length 9 is odd but allowed
+  EXPECT_EQ(dbc_error_of("BO_ 12 M: 65 X\n"), "in.dbc:1:11: message M: length 65 is out of range 0..64");
+  EXPECT_EQ(dbc_error_of("BO_ 12 M: 8 X\n SG_ A : 60|8@1+ (1,0) [0|0] \"\" X\n"),
             "in.dbc:2:10: signal A (start bit 60, 8 bits, Intel) does not fit in message M of 8 byte(s)");
-  EXPECT_EQ(error_of(" SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of(" SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\n"),
             "in.dbc:1:2: SG_ outside a message: expected a BO_ line before it");
-  EXPECT_EQ(error_of("CM_ \"never closed\n\n"), "in.dbc:1:5: unterminated string (opened here)");
-  EXPECT_EQ(error_of("VAL_ 12 A 1 \"x\" 2;\n"), "in.dbc:1:18: expected the description of value 2 in VAL_ (a quoted string), found ';'");
-  EXPECT_EQ(error_of("BO_ 12 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\nSIG_VALTYPE_ 12 A : 1;\n"),
+  EXPECT_EQ(dbc_error_of("CM_ \"never closed\n\n"), "in.dbc:1:5: unterminated string (opened here)");
+  EXPECT_EQ(dbc_error_of("VAL_ 12 A 1 \"x\" 2;\n"), "in.dbc:1:18: expected the description of value 2 in VAL_ (a quoted string), found ';'");
+  EXPECT_EQ(dbc_error_of("BO_ 12 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\nSIG_VALTYPE_ 12 A : 1;\n"),
             "in.dbc:3:21: signal A: float (SIG_VALTYPE_ 1) needs 32 bits, has 8");
-  EXPECT_EQ(error_of("\x01\x02garbage"), "in.dbc:1:1: expected a DBC keyword (VERSION, NS_, BS_, BU_, BO_, SG_, CM_, BA_DEF_, BA_, VAL_, ...), found '\x01\x02garbage'");
+  EXPECT_EQ(dbc_error_of("\x01\x02garbage"), "in.dbc:1:1: expected a DBC keyword (VERSION, NS_, BS_, BU_, BO_, SG_, CM_, BA_DEF_, BA_, VAL_, ...), found '\x01\x02garbage'");
 }
 
 TEST(DbcErrors, StrictRefusesWhatLenientSkips) {
@@ -53,17 +53,17 @@ TEST(DbcErrors, StrictRefusesWhatLenientSkips) {
   EXPECT_EQ(warnings[0], "in.dbc:3:1: unknown keyword 'FOO_' skipped to the end of its line");
   EXPECT_EQ(warnings[1], "in.dbc:4:1: VAL_ names unknown signal 13 B");
   EXPECT_EQ(db.messages.size(), 1u);
-  EXPECT_EQ(error_of(text, true), "in.dbc:3:1: unknown keyword 'FOO_' skipped to the end of its line (strict mode)");
+  EXPECT_EQ(dbc_error_of(text, true), "in.dbc:3:1: unknown keyword 'FOO_' skipped to the end of its line (strict mode)");
 }
 
 TEST(DbcErrors, ImportsResolveNextToTheFileAndCyclesAreRefused) {
-  EXPECT_EQ(error_of("CM_ \"IMPORT missing.dbc\";\n"), "in.dbc:1:1: IMPORT: cannot open missing.dbc (resolved next to in.dbc)");
+  EXPECT_EQ(dbc_error_of("CM_ \"IMPORT missing.dbc\";\n"), "in.dbc:1:1: IMPORT: cannot open missing.dbc (resolved next to in.dbc)");
 }
 
 // A device or FIFO given as a DBC, directly or through IMPORT, is read up to the cap of one
 // document and refused, not read until memory runs out (it grew to 4 GB before).
 TEST(DbcErrors, ADeviceIsReadUpToTheCapAndRefused) {
-  EXPECT_EQ(error_of("CM_ \"IMPORT /dev/zero\";\n"), "in.dbc:1:1: IMPORT: /dev/zero is larger than 64 MiB, the most read from one file");
+  EXPECT_EQ(dbc_error_of("CM_ \"IMPORT /dev/zero\";\n"), "in.dbc:1:1: IMPORT: /dev/zero is larger than 64 MiB, the most read from one file");
   try {
     parse_dbc_file("/dev/zero");
     ADD_FAILURE() << "parsed /dev/zero";
@@ -74,9 +74,9 @@ TEST(DbcErrors, ADeviceIsReadUpToTheCapAndRefused) {
 
 TEST(DbcErrors, HugeLinesAndGarbageNeverCrash) {
   std::string huge = "CM_ \"" + std::string(10 * 1024 * 1024, 'x') + "\";\n";
-  EXPECT_EQ(error_of(huge), "no error");
+  EXPECT_EQ(dbc_error_of(huge), "no error");
   std::string huge_bad = "BO_ 1 " + std::string(10 * 1024 * 1024, '7') + "\n";
-  EXPECT_NE(error_of(huge_bad).find("in.dbc:1:"), std::string::npos);
+  EXPECT_NE(dbc_error_of(huge_bad).find("in.dbc:1:"), std::string::npos);
   std::mt19937 rng(1);
   const std::string alphabet = "BO_SG_CMVAL \"|@+-()[]:;,0123456789\n\t xyzM";
   for (int trial = 0; trial < 2000; ++trial) {
@@ -99,41 +99,41 @@ const std::string kCycleTime = "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;\n";
 // Every integer is range-checked before use: past 64 bits is an error naming the place,
 // what was expected and the range (it was an uncaught `stoll`, or a silent wrap).
 TEST(DbcErrors, NumbersPast64BitsAreOutOfRange) {
-  EXPECT_EQ(error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 99999999999999999999999;\n"),
+  EXPECT_EQ(dbc_error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 99999999999999999999999;\n"),
             "in.dbc:4:31: expected the value of attribute GenMsgCycleTime, found '99999999999999999999999' "
             "(out of range -9223372036854775808..9223372036854775807)");
-  EXPECT_EQ(error_of(kCycleTime + "BA_DEF_DEF_ \"GenMsgCycleTime\" 99999999999999999999999;\n"),
+  EXPECT_EQ(dbc_error_of(kCycleTime + "BA_DEF_DEF_ \"GenMsgCycleTime\" 99999999999999999999999;\n"),
             "in.dbc:2:31: expected the value of attribute GenMsgCycleTime, found '99999999999999999999999' "
             "(out of range -9223372036854775808..9223372036854775807)");
-  EXPECT_EQ(error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 0x10000000000000000;\n"),
+  EXPECT_EQ(dbc_error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 0x10000000000000000;\n"),
             "in.dbc:4:31: expected the value of attribute GenMsgCycleTime, found '0x10000000000000000' "
             "(out of range -9223372036854775808..9223372036854775807)");
-  EXPECT_EQ(error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 -9223372036854775809;\n"),
+  EXPECT_EQ(dbc_error_of(kCycleTime + kMsg + "BA_ \"GenMsgCycleTime\" BO_ 100 -9223372036854775809;\n"),
             "in.dbc:4:31: expected the value of attribute GenMsgCycleTime, found '-9223372036854775809' "
             "(out of range -9223372036854775808..9223372036854775807)");
-  EXPECT_EQ(error_of("BA_DEF_ BO_ \"H\" HEX 0 0x1FFFFFFFFFFFFFFFFF;\n"),
+  EXPECT_EQ(dbc_error_of("BA_DEF_ BO_ \"H\" HEX 0 0x1FFFFFFFFFFFFFFFFF;\n"),
             "in.dbc:1:23: expected the maximum of attribute H, found '0x1FFFFFFFFFFFFFFFFF' "
             "(out of range -0xFFFFFFFFFFFFFFFF..0xFFFFFFFFFFFFFFFF)");
-  EXPECT_EQ(error_of("BA_DEF_ BO_ \"F\" FLOAT 0 1e999;\n"),
+  EXPECT_EQ(dbc_error_of("BA_DEF_ BO_ \"F\" FLOAT 0 1e999;\n"),
             "in.dbc:1:25: expected the maximum of attribute F, found '1e999' (out of range -1.8e308..1.8e308)");
-  EXPECT_EQ(error_of("BO_ 99999999999999999999 M: 8 X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 99999999999999999999 M: 8 X\n"),
             "in.dbc:1:5: expected a message id after BO_, found '99999999999999999999' (out of range 0..18446744073709551615)");
   // 2^64-1 fits the 64 bits, then is not a CAN id (it was read as -1: "not negative").
-  EXPECT_EQ(error_of("BO_ 18446744073709551615 M: 8 X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 18446744073709551615 M: 8 X\n"),
             "in.dbc:1:5: message id 18446744073709551615 is out of range (11-bit ids up to 2047, 29-bit ids with bit 31 set)");
   // 2^64+1 wrapped to start bit 1 and was accepted.
-  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A : 18446744073709551617|8@1+ (1,0) [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 100 M: 8 X\n SG_ A : 18446744073709551617|8@1+ (1,0) [0|0] \"\" X\n"),
             "in.dbc:2:10: expected the start bit of A, found '18446744073709551617' "
             "(out of range -9223372036854775808..9223372036854775807)");
-  EXPECT_EQ(error_of(kMsg + "VAL_ 100 A 99999999999999999999 \"x\";\n"),
+  EXPECT_EQ(dbc_error_of(kMsg + "VAL_ 100 A 99999999999999999999 \"x\";\n"),
             "in.dbc:3:12: expected a value or ';' in VAL_, found '99999999999999999999' "
             "(out of range -9223372036854775808..9223372036854775807)");
-  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1e999,0) [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1e999,0) [0|0] \"\" X\n"),
             "in.dbc:2:18: expected the factor of A, found '1e999' (out of range -1.8e308..1.8e308)");
-  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|1e400] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 100 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|1e400] \"\" X\n"),
             "in.dbc:2:26: expected the maximum of A, found '1e400' (out of range -1.8e308..1.8e308)");
   // A huge token is cut short in the message.
-  EXPECT_EQ(error_of(kMsg + "VAL_ 100 A " + std::string(100, '9') + " \"x\";\n"),
+  EXPECT_EQ(dbc_error_of(kMsg + "VAL_ 100 A " + std::string(100, '9') + " \"x\";\n"),
             "in.dbc:3:12: expected a value or ';' in VAL_, found '99999999999999999999999999999999... (100 characters)' "
             "(out of range -9223372036854775808..9223372036854775807)");
 }
@@ -155,13 +155,13 @@ TEST(DbcErrors, NumbersAtTheEdgesOf64BitsAreRead) {
 
 TEST(DbcErrors, MultiplexerValuesPast64BitsAreOutOfRange) {
   const std::string mux = "BO_ 100 M: 8 X\n SG_ S M : 0|8@1+ (1,0) [0|0] \"\" X\n";
-  EXPECT_EQ(error_of(mux + " SG_ A m99999999999999999999 : 8|8@1+ (1,0) [0|0] \"\" X\n"),
+  EXPECT_EQ(dbc_error_of(mux + " SG_ A m99999999999999999999 : 8|8@1+ (1,0) [0|0] \"\" X\n"),
             "in.dbc:3:9: expected the multiplexer value of A, found '99999999999999999999' (out of range 0..18446744073709551615)");
   const std::string a = mux + " SG_ A m1 : 8|8@1+ (1,0) [0|0] \"\" X\n";
-  EXPECT_EQ(error_of(a + "SG_MUL_VAL_ 100 A S 0-99999999999999999999;\n"),
+  EXPECT_EQ(dbc_error_of(a + "SG_MUL_VAL_ 100 A S 0-99999999999999999999;\n"),
             "in.dbc:4:23: expected the HIGH of a range LOW-HIGH in SG_MUL_VAL_, found '99999999999999999999' "
             "(out of range 0..18446744073709551615)");
-  EXPECT_EQ(error_of(a + "SG_MUL_VAL_ 100 A S 99999999999999999999-99999999999999999999;\n"),
+  EXPECT_EQ(dbc_error_of(a + "SG_MUL_VAL_ 100 A S 99999999999999999999-99999999999999999999;\n"),
             "in.dbc:4:21: expected the LOW of a range LOW-HIGH in SG_MUL_VAL_, found '99999999999999999999' "
             "(out of range 0..18446744073709551615)");
   Database db = parse_dbc_text(mux + " SG_ A m18446744073709551615 : 8|8@1+ (1,0) [0|0] \"\" X\n"
@@ -180,21 +180,21 @@ TEST(DbcErrors, MultiplexerValuesPast64BitsAreOutOfRange) {
 // the SG_MUL_VAL_ that closes the cycle, in lenient mode too.
 TEST(DbcErrors, MultiplexerCyclesAreRefused) {
   const std::string ab = "BO_ 100 M: 8 X\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ B m2M : 8|8@1+ (1,0) [0|0] \"\" X\n";
-  EXPECT_EQ(error_of(ab + "SG_MUL_VAL_ 100 A B 1-1;\nSG_MUL_VAL_ 100 B A 2-2;\n"),
+  EXPECT_EQ(dbc_error_of(ab + "SG_MUL_VAL_ 100 A B 1-1;\nSG_MUL_VAL_ 100 B A 2-2;\n"),
             "in.dbc:5:1: multiplexer cycle in message M: B is multiplexed by A, A by B; none of these signals can ever be decoded");
-  EXPECT_EQ(error_of(ab + "SG_MUL_VAL_ 100 B A 2-2;\nSG_MUL_VAL_ 100 A B 1-1;\n"),
+  EXPECT_EQ(dbc_error_of(ab + "SG_MUL_VAL_ 100 B A 2-2;\nSG_MUL_VAL_ 100 A B 1-1;\n"),
             "in.dbc:5:1: multiplexer cycle in message M: A is multiplexed by B, B by A; none of these signals can ever be decoded");
-  EXPECT_EQ(error_of("BO_ 100 M: 8 X\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" X\nSG_MUL_VAL_ 100 A A 1-1;\n"),
+  EXPECT_EQ(dbc_error_of("BO_ 100 M: 8 X\n SG_ A m1M : 0|8@1+ (1,0) [0|0] \"\" X\nSG_MUL_VAL_ 100 A A 1-1;\n"),
             "in.dbc:3:1: multiplexer cycle in message M: A is multiplexed by A; none of these signals can ever be decoded");
   // A longer cycle below a good top-level switch; the other signals do not matter.
   const std::string abc = "BO_ 7 N: 8 X\n SG_ S M : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ T m0 : 8|8@1+ (1,0) [0|0] \"\" X\n" +
                           ab + " SG_ C m3M : 16|8@1+ (1,0) [0|0] \"\" X\n SG_ D m4 : 24|8@1+ (1,0) [0|0] \"\" X\n"
                           " SG_ S M : 32|8@1+ (1,0) [0|0] \"\" X\n";
-  EXPECT_EQ(error_of(abc + "SG_MUL_VAL_ 100 D C 4-4;\nSG_MUL_VAL_ 100 A C 1-1;\nSG_MUL_VAL_ 100 C B 3-3;\n"
+  EXPECT_EQ(dbc_error_of(abc + "SG_MUL_VAL_ 100 D C 4-4;\nSG_MUL_VAL_ 100 A C 1-1;\nSG_MUL_VAL_ 100 C B 3-3;\n"
                            "SG_MUL_VAL_ 100 B A 2-2;\n"),
             "in.dbc:13:1: multiplexer cycle in message M: B is multiplexed by A, A by C, C by B; none of these signals can ever be decoded");
   // Two mNM switches and no M: each can only be selected by the other.
-  EXPECT_EQ(error_of(ab), "in.dbc:3:2: multiplexer cycle in message M: B is multiplexed by A, A by B; none of these signals can ever be decoded");
+  EXPECT_EQ(dbc_error_of(ab), "in.dbc:3:2: multiplexer cycle in message M: B is multiplexed by A, A by B; none of these signals can ever be decoded");
   // A chain is not a cycle: D by C, C by B, B by A, A (m1M, no SG_MUL_VAL_) by the top-level S.
   Database chain = parse_dbc_text(abc + "SG_MUL_VAL_ 100 D C 4-4;\nSG_MUL_VAL_ 100 C B 3-3;\nSG_MUL_VAL_ 100 B A 2-2;\n", "in.dbc");
   EXPECT_EQ(chain.messages.at(1).signals.at(0).multiplexer_signal, "S");
@@ -237,7 +237,7 @@ TEST(DbcErrors, LongListsAreReadWhole) {
   EXPECT_EQ(db.nodes.back(), "N199999");
   ASSERT_EQ(db.warnings.size(), 1u);
   EXPECT_EQ(db.warnings[0].str(), "in.dbc:1:1488896: duplicate node N7 in BU_; listed once");
-  EXPECT_EQ(error_of("BU_: X Y X\n", true), "in.dbc:1:10: duplicate node X in BU_; listed once (strict mode)");
+  EXPECT_EQ(dbc_error_of("BU_: X Y X\n", true), "in.dbc:1:10: duplicate node X in BU_; listed once (strict mode)");
 
   const int n = 20'000;
   std::ostringstream text, val, tx, rx;
@@ -269,7 +269,7 @@ TEST(DbcErrors, LongListsAreReadWhole) {
   // Past the few signals searched in place, duplicates are still found.
   std::string dup = "BO_ 1 D: 8 X\n";
   for (int i = 0; i < 40; ++i) dup += " SG_ D" + std::to_string(i) + " : 0|8@1+ (1,0) [0|0] \"\" X\n";
-  EXPECT_EQ(error_of(dup + " SG_ D3 : 0|8@1+ (1,0) [0|0] \"\" X\n", true),
+  EXPECT_EQ(dbc_error_of(dup + " SG_ D3 : 0|8@1+ (1,0) [0|0] \"\" X\n", true),
             "in.dbc:42:2: duplicate signal D3 in message D; the later definition is ignored (strict mode)");
 }
 

@@ -14,7 +14,7 @@ using namespace sail::can::test;
 
 namespace {
 
-std::string hex(const Frame& f) { return payload_hex(f, /*upper=*/false); }
+std::string panda_hex(const Frame& f) { return payload_hex(f, /*upper=*/false); }
 
 const std::string kSample = std::string(SAIL_SHARED_DIR) + "/data/drives/rav4_speed_libpanda.csv";
 
@@ -40,7 +40,7 @@ TEST(LibpandaSample, ReadsEveryGoodRowAndNamesLine141) {
   EXPECT_FALSE(first.extended);
   EXPECT_FALSE(first.fd);
   EXPECT_EQ(first.len, 8);
-  EXPECT_EQ(hex(first), "00000000dd057e1c");
+  EXPECT_EQ(panda_hex(first), "00000000dd057e1c");
   EXPECT_EQ(first.t_ns, 1580765128LL * 1000000000LL);
   EXPECT_EQ(first.bus.view(), "can0");
 
@@ -56,7 +56,7 @@ TEST(LibpandaSample, ReadsEveryGoodRowAndNamesLine141) {
   // Sixteen all-digit payloads lost their leading zeros to a spreadsheet; the Toyota
   // checksum proves the restored bytes right.
   EXPECT_EQ(r.stats.repaired, 16u);
-  for (const auto& f : r.frames) EXPECT_TRUE(toyota_checksum_ok(f)) << f.t_ns << " " << hex(f);
+  for (const auto& f : r.frames) EXPECT_TRUE(toyota_checksum_ok(f)) << f.t_ns << " " << panda_hex(f);
 }
 
 TEST(LibpandaSample, StrictModeRefusesTheFileAtLine141) {
@@ -105,7 +105,7 @@ TEST(LibpandaParse, ExactFields) {
   EXPECT_EQ(r.frames[0].t_ns, 1580765128123456789);
   EXPECT_EQ(r.frames[0].bus.view(), "can2");
   EXPECT_EQ(r.frames[0].id, 180u);
-  EXPECT_EQ(hex(r.frames[0]), "00000000dd057e1c");
+  EXPECT_EQ(panda_hex(r.frames[0]), "00000000dd057e1c");
   EXPECT_EQ(r.frames[1].t_ns, 1580765128500000000);
   EXPECT_TRUE(r.frames[1].extended);  // above 0x7FF
   EXPECT_EQ(r.frames[1].id, 4000u);
@@ -136,7 +136,7 @@ TEST(LibpandaParse, OtherColumnOrdersByHeader) {
   EXPECT_EQ(r.frames[0].id, 0x1B4u);
   EXPECT_EQ(r.frames[0].bus.view(), "can1");
   EXPECT_EQ(r.frames[0].t_ns, 3250000000);
-  EXPECT_EQ(hex(r.frames[0]), "0102");
+  EXPECT_EQ(panda_hex(r.frames[0]), "0102");
 }
 
 TEST(LibpandaParse, BadLinesSayWhatWasExpected) {
@@ -170,8 +170,8 @@ TEST(LibpandaParse, RestoresLeadingZerosASpreadsheetDropped) {
   auto r = read_all(write_file("zeros.csv", "Time,Bus,MessageID,Message,MessageLength\n1,0,180,71053062,8\n1,0,180,5,2\n"),
                     {}, LogFormat::libpanda);
   ASSERT_EQ(r.frames.size(), 2u);
-  EXPECT_EQ(hex(r.frames[0]), "0000000071053062");
-  EXPECT_EQ(hex(r.frames[1]), "0005");
+  EXPECT_EQ(panda_hex(r.frames[0]), "0000000071053062");
+  EXPECT_EQ(panda_hex(r.frames[1]), "0005");
   EXPECT_EQ(r.stats.repaired, 2u);
 }
 

@@ -18,7 +18,7 @@ std::shared_ptr<const VslSnapshot> snap(const std::string& json) {
 FetchOutcome ok(const std::string& json) { return FetchOutcome{snap(json), {}}; }
 FetchOutcome failed(const std::string& why) { return FetchOutcome{nullptr, why}; }
 
-constexpr double kMph = 1609.344 / 3600.0;
+constexpr double kMpsPerMph = 1609.344 / 3600.0;
 
 TEST(FwPostedSpeed, IdleAsksNothing) {
   PostedSpeed p;
@@ -37,7 +37,7 @@ TEST(FwPostedSpeed, FetchesOnGantryChangeAndEveryFiveSeconds) {
   EXPECT_EQ(o.status, VslStatus::waiting);
   o = p.step({52, ok(R"({"gantries":[{"id":52,"posted_mph":45}]})")}, 0.01);
   EXPECT_TRUE(o.fresh);
-  EXPECT_DOUBLE_EQ(*o.speed_mps, 45 * kMph);  // mph -> m/s once
+  EXPECT_DOUBLE_EQ(*o.speed_mps, 45 * kMpsPerMph);  // mph -> m/s once
   EXPECT_DOUBLE_EQ(*o.speed_mph, 45.0);
   int requests = 0;
   double first = -1;

@@ -1,7 +1,7 @@
 # Across the parts: the built programs (sail-can, sail-plant, sail-bench, sail-firmware,
 # sail-vsl, sail-calibrate) and the peers our logs must interoperate with (can-utils,
 # python-can); every test here is labelled integration.
-sail_test_binary(sail_integration_tests NO_PCH
+sail_test_binary(sail_integration_tests NO_UNITY
   LIBS sail_can nlohmann_json::nlohmann_json
   DEPENDS sail-can sail-plant sail-bench sail-firmware sail-vsl sail-calibrate
   TSAN_SOURCES test_bench_processes.cpp test_bench_hil.cpp test_sail_bench_lockstep.cpp

@@ -4,7 +4,7 @@
 find_package(CURL REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
-sail_test_binary(sail_vsl_tests NO_PCH
+sail_test_binary(sail_vsl_tests
   LIBS sail_vsl sail_vsl_store sail_vsl_server CURL::libcurl SQLite::SQLite3 ZLIB::ZLIB nlohmann_json::nlohmann_json Threads::Threads
   DEPENDS sail-vsl
   TSAN_SOURCES test_server.cpp test_cli.cpp TSAN_DEPENDS sail-vsl

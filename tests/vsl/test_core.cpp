@@ -6,14 +6,14 @@
 
 #include "test_support.hpp"
 #include "sail/vsl/snapshot.hpp"
+#include "vsl_test_util.hpp"
 
 namespace sail::vsl {
 namespace {
 
 using nlohmann::json;
-constexpr std::int64_t kS = kNsPerSecond;
-// 2026-12-12T09:00:00Z
-constexpr std::int64_t kT0 = 1797066000 * kS;
+using test::kS;
+using test::kT0;
 
 std::vector<Gantry> three_gantries() {
   return {{41, 'w', 53.19, 36.1161374, -86.7252193, 70},

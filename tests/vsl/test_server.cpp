@@ -16,8 +16,6 @@ namespace {
 
 using nlohmann::json;
 using namespace test;
-constexpr std::int64_t kS = kNsPerSecond;
-constexpr std::int64_t kT0 = 1797066000 * kS;  // 2026-12-12T09:00:00Z
 const std::string kToken = "s3cret-token";
 const std::string kAuth = "Authorization: Bearer " + kToken;
 

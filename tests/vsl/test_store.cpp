@@ -10,8 +10,6 @@ namespace sail::vsl {
 namespace {
 
 using namespace test;
-constexpr std::int64_t kS = kNsPerSecond;
-constexpr std::int64_t kT0 = 1797066000 * kS;
 
 TEST(VslIntegrationStore, CreatesTheSchemaInWalModeWithFullSync) {
   TempDir d;

@@ -29,6 +29,10 @@
 
 namespace sail::vsl::test {
 
+// One second and the tests' epoch, 2026-12-12T09:00:00Z, in the feed's nanoseconds.
+inline constexpr std::int64_t kS = kNsPerSecond;
+inline constexpr std::int64_t kT0 = 1797066000 * kS;
+
 using sail::test::bin;
 using sail::test::slurp;
 using sail::test::source;
