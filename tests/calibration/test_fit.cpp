@@ -95,7 +95,16 @@ TEST(CalFit, RecoversEveryCoefficientOverSeedsAndCorners) {
       {3, 0.45, 1.80, 1.20, 0.05, -0.15, 0.014, 1.00, 0.0},
       {4, 0.20, 0.60, 0.30, 0.20, -0.90, 0.007, 1.10, 0.0},
   };
-  for (const Case& c : cases) {
+#ifdef SAIL_SANITIZED
+  // One car with the PCM's road-load compensation and one without (the branch that also
+  // fits rolling resistance and drag): every path of the fit, at half the cost (the four
+  // cases are 350 s under ASan+UBSan); the other two corners are the Release tree's.
+  const Case* const picked[] = {&cases[0], &cases[2]};
+#else
+  const Case* const picked[] = {&cases[0], &cases[1], &cases[2], &cases[3]};
+#endif
+  for (const Case* pc : picked) {
+    const Case& c = *pc;
     const vehicle_model::VehicleParams truth = with(c);
     const Drive d = simulated_drive(truth, c.seed);
     SCOPED_TRACE("case seed " + std::to_string(c.seed));

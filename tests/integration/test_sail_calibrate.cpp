@@ -28,11 +28,22 @@ const char* kTruth =
 const char* kHighwayFit =
     " --fit actuator_dead_time_s,powertrain_tau_s,brake_tau_s,brake_activation_delay_s,coast_threshold_mps2";
 
+#ifdef SAIL_SANITIZED
+// 400 s of the drive (9 complete events, the fit 25 times slower under ASan+UBSan: 95 s in
+// place of 140 s, run once per test): every coefficient is still pinned to its tolerance
+// below; the whole 600 s (15 events) is the Release tree's.
+const std::string kDriveSeconds = "400";
+constexpr int kCompleteEvents = 8;
+#else
+const std::string kDriveSeconds = "600";
+constexpr int kCompleteEvents = 10;
+#endif
+
 class CalibrateDrive : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir;
-    const auto r = run(kBench + " run i24_morning --duration 600 --quiet --out " + (*dir_ / "drive") + kTruth);
+    const auto r = run(kBench + " run i24_morning --duration " + kDriveSeconds + " --quiet --out " + (*dir_ / "drive") + kTruth);
     ASSERT_EQ(r.status, 0) << r.err;
     fit_ = new RunResult(
         run(kCal + " fit " + (*dir_ / "drive") + kHighwayFit + " --folds 0 --threads 2 --out " + (*dir_ / "fitted.json")));
@@ -85,8 +96,8 @@ TEST_F(CalibrateDrive, TheFittedCarExplainsTheDriveAndRunsLikeIt) {
   EXPECT_LT(rms(after.out), 0.03) << after.out;   // the fitted car is, to the sensor noise
 
   // The bench on the fitted car gives the recorded car's rise and fall times.
-  const auto r = run(kBench + " run i24_morning --duration 600 --quiet --out " + (*dir_ / "refit") + " --params " +
-                     (*dir_ / "fitted.json"));
+  const auto r = run(kBench + " run i24_morning --duration " + kDriveSeconds + " --quiet --out " + (*dir_ / "refit") +
+                     " --params " + (*dir_ / "fitted.json"));
   ASSERT_EQ(r.status, 0) << r.err;
   const auto a = read_json(*dir_ / "drive/report.json");
   const auto b = read_json(*dir_ / "refit/report.json");
@@ -104,7 +115,7 @@ TEST_F(CalibrateDrive, TheFittedCarExplainsTheDriveAndRunsLikeIt) {
       EXPECT_NEAR(f["duration_s"].get<double>(), e["duration_s"].get<double>(), 0.2) << e;
     }
   }
-  EXPECT_GE(complete, 10);
+  EXPECT_GE(complete, kCompleteEvents);
   EXPECT_GE(matched, complete * 9 / 10) << "events of the recorded car found again on the fitted one";
 }
 
