@@ -10,6 +10,7 @@ add_library(sail_firmware_core
   src/cbf_filter.cpp
   src/control_chain.cpp
   src/corridor.cpp
+  src/emergency_brake.cpp
   src/engagement.cpp
   src/firmware.cpp
   src/firmware_config.cpp

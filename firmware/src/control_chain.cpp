@@ -1,11 +1,14 @@
 #include "sail/firmware/control_chain.hpp"
 
+#include <algorithm>
+
 namespace sail::firmware {
 
 std::string_view to_string(ControlMode m) noexcept {
   switch (m) {
     case ControlMode::nominal: return "nominal";
     case ControlMode::cbf: return "cbf";
+    case ControlMode::aeb: return "aeb";
   }
   return "unknown";
 }
@@ -16,6 +19,7 @@ ControlChain::ControlChain(ControlChainConfig cfg)
       ramp_(cfg.ramp),
       nominal_(cfg.nominal),
       cbf_(cfg.cbf),
+      aeb_(cfg.aeb),
       limits_(cfg.limits),
       engagement_(cfg.engagement) {}
 
@@ -60,11 +64,31 @@ ChainOutputs ControlChain::step(const ChainInputs& in, double dt_s) {
   out.u_safe_mps2 = cbf.u_safe_mps2;
   out.mode = cbf.active ? ControlMode::cbf : ControlMode::nominal;
 
+  EmergencyBrakeInputs aeb_in;
+  aeb_in.v_mps = in.v_mps;
+  aeb_in.lead = in.lead;
+  aeb_in.lead_track = in.lead_track;
+  aeb_in.ego_accel_mps2 = limits_.last();
+  aeb_in.armed = mux_in.controls_allowed;
+  const EmergencyBrakeOutputs aeb = aeb_.step(aeb_in, dt_s);
+  out.aeb_active = aeb.active;
+  out.aeb_fired = aeb.fired;
+  out.aeb_predicted_gap_m = aeb.predicted_gap_m;
+  out.lead_accel_mps2 = aeb.lead_accel_mps2;
+
   const AccelLimitsOutputs lim = limits_.step(AccelLimitsInputs{out.u_nom_mps2, out.u_safe_mps2}, dt_s);
   out.u_min_mps2 = lim.u_min_of_mps2;
   out.u_limited_mps2 = lim.u_mps2;
+  if (aeb.active) {
+    // A safety override is not slowed by the comfort jerk limit: the car's full braking at
+    // once, and the jerk limit carries on from there once it releases.
+    out.mode = ControlMode::aeb;
+    out.u_min_mps2 = std::min(out.u_min_mps2, aeb.u_mps2);
+    limits_.reset(cfg_.limits.u_min_mps2);
+    out.u_limited_mps2 = limits_.last();
+  }
 
-  eng_in.u_cmd_mps2 = lim.u_mps2;
+  eng_in.u_cmd_mps2 = out.u_limited_mps2;
   const EngagementOutputs eng = engagement_.step(eng_in, dt_s);
   out.u_cmd_mps2 = eng.u_send_mps2;
   out.allowed = eng.allowed;

@@ -59,7 +59,9 @@ std::vector<std::pair<std::string_view, std::uint64_t>> Counters::items() const 
           {"control_runs", control_runs},
           {"acc_frames", acc_frames},
           {"telemetry_frames", telemetry_frames},
-          {"late_steps", late_steps}};
+          {"late_steps", late_steps},
+          {"aeb_activations", aeb_activations},
+          {"aeb_runs", aeb_runs}};
 }
 
 std::string Telemetry::line() const {
@@ -88,6 +90,7 @@ std::string Telemetry::line() const {
   s += " allowed=" + std::string(controls_allowed ? "1" : "0");
   s += " corridor=" + std::string(in_corridor ? "1" : "0");
   s += " cbf=" + std::string(cbf_active ? "1" : "0");
+  s += " aeb=" + std::string(aeb_active ? "1" : "0");
   s += " gps=" + std::string(gps_ok ? "1" : "0");
   s += " cancel=" + std::string(cancel ? "1" : "0");
   s += " why=" + why;
@@ -221,6 +224,7 @@ struct Firmware::Impl {
   VslStatus last_vsl{};
   int last_fail_streak = 0;
   bool was_gps_ok = false;
+  bool was_aeb = false;
 
   Impl(FirmwareConfig c, Corridor corr)
       : cfg(std::move(c)),
@@ -452,6 +456,7 @@ struct Firmware::Impl {
     cin.vsl_speed_mps = p.speed_mps;
     cin.vsl_fresh = p.fresh;
     cin.lead = lead_out.lead;
+    cin.lead_track = lead_out.track;
     cin.cruise_state = cruise_state;
     cin.gas_released = gas_released;
     const bool brake_module_fresh = age_s(t, brake_t) <= 10.0 * 0.025;
@@ -463,6 +468,18 @@ struct Firmware::Impl {
     cancel_asked = false;
     chain_out = chain.step(cin, dt);
     if (chain_out.cancel) chain_out.u_cmd_mps2 = 0.0;
+    if (chain_out.aeb_fired) {
+      ++counters.aeb_activations;
+      char b[160];
+      std::snprintf(b, sizeof b, "emergency braking: predicted gap %.1f m (lead gap %.1f m, v %.2f m/s, lead %.2f m/s, lead accel %.2f m/s^2)",
+                    chain_out.aeb_predicted_gap_m, lead_out.lead ? lead_out.lead->spacing_m : NAN, v_mps,
+                    lead_out.lead ? lead_out.lead->lead_speed_mps : NAN, chain_out.lead_accel_mps2);
+      log(out, t, b);
+    } else if (!chain_out.aeb_active && was_aeb) {
+      log(out, t, "emergency braking released");
+    }
+    was_aeb = chain_out.aeb_active;
+    if (chain_out.aeb_active) ++counters.aeb_runs;
 
     if (!logged_any || chain_out.why != last_engage || chain_out.mux_why != last_mux || vsl_status != last_vsl) {
       std::string why = "state: " + std::string(to_string(chain_out.why)) + " " + std::string(to_string(chain_out.mux_why)) +
@@ -513,6 +530,7 @@ struct Firmware::Impl {
     m.gantry = g.gantry_id;
     m.in_corridor = g.in_corridor;
     m.cbf_active = chain_out.mode == ControlMode::cbf;
+    m.aeb_active = chain_out.mode == ControlMode::aeb;
     m.controls_allowed = chain_out.allowed;
     m.gps_ok = g.gps_ok;
     m.vsl_fresh = p.fresh;

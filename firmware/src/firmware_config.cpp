@@ -104,8 +104,8 @@ class Section {
   std::set<std::string> seen_;
 };
 
-const std::set<std::string> kSections = {"gps2vsl", "posted_speed", "mux", "ramp", "nominal", "cbf", "limits",
-                                         "engagement", "lead", "timing", "acc_control", "telemetry", "shell"};
+const std::set<std::string> kSections = {"gps2vsl", "posted_speed", "mux", "ramp", "nominal", "cbf", "aeb",
+                                         "limits", "engagement", "lead", "timing", "acc_control", "telemetry", "shell"};
 
 }  // namespace
 
@@ -123,7 +123,7 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
         if (!s->is_string()) fail("sources." + s.key(), "expected a string, got " + shown(*s));
       continue;
     }
-    if (!kSections.count(it.key())) fail(it.key(), "unknown key (sections: gps2vsl, posted_speed, mux, ramp, nominal, cbf, limits, engagement, lead, timing, acc_control, telemetry, shell; and description, sources)");
+    if (!kSections.count(it.key())) fail(it.key(), "unknown key (sections: gps2vsl, posted_speed, mux, ramp, nominal, cbf, aeb, limits, engagement, lead, timing, acc_control, telemetry, shell; and description, sources)");
   }
   FirmwareConfig c;
   {
@@ -184,6 +184,22 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     s.number("k1_per_s", c.chain.cbf.k1_per_s, Check::positive);
     s.number("k2_per_s", c.chain.cbf.k2_per_s, Check::positive);
     s.number("d_min_m", c.chain.cbf.d_min_m, Check::non_negative);
+  }
+  {
+    Section s(j, "aeb");
+    EmergencyBrakeConfig& a = c.chain.aeb;
+    s.boolean("enabled", a.enabled);
+    s.number("brake_mps2", a.brake_mps2, Check::positive);
+    s.number("lag_s", a.lag_s, Check::non_negative);
+    s.number("trigger_margin_m", a.trigger_margin_m);
+    s.number("release_margin_m", a.release_margin_m);
+    if (!(a.trigger_margin_m <= a.release_margin_m))
+      fail(s.path("release_margin_m"), "expected trigger_margin_m <= release_margin_m");
+    s.number("release_hold_s", a.release_hold_s, Check::non_negative);
+    s.number("decel_window_s", a.decel_window_s, Check::positive);
+    s.number("decel_max_mps2", a.decel_max_mps2, Check::positive);
+    s.number("reset_jump_m", a.reset_jump_m, Check::positive);
+    s.number("standstill_mps", a.standstill_mps, Check::non_negative);
   }
   {
     Section s(j, "limits");
@@ -295,6 +311,17 @@ json FirmwareConfig::to_json() const {
         {"k1_per_s", ch.cbf.k1_per_s},
         {"k2_per_s", ch.cbf.k2_per_s},
         {"d_min_m", ch.cbf.d_min_m}}},
+      {"aeb",
+       {{"enabled", ch.aeb.enabled},
+        {"brake_mps2", ch.aeb.brake_mps2},
+        {"lag_s", ch.aeb.lag_s},
+        {"trigger_margin_m", ch.aeb.trigger_margin_m},
+        {"release_margin_m", ch.aeb.release_margin_m},
+        {"release_hold_s", ch.aeb.release_hold_s},
+        {"decel_window_s", ch.aeb.decel_window_s},
+        {"decel_max_mps2", ch.aeb.decel_max_mps2},
+        {"reset_jump_m", ch.aeb.reset_jump_m},
+        {"standstill_mps", ch.aeb.standstill_mps}}},
       {"limits",
        {{"u_min_mps2", ch.limits.u_min_mps2}, {"u_max_mps2", ch.limits.u_max_mps2}, {"jerk_max_mps3", ch.limits.jerk_max_mps3}}},
       {"engagement",

@@ -136,11 +136,16 @@ TEST(FwChainInvariant, CommandWithinLimitsJerkLimitedAndRampWithinRates) {
         ASSERT_DOUBLE_EQ(o.u_cmd_mps2, 0.0);
       } else {
         // From the previous command, or from the zero sent before (re)activation.
+        // Emergency braking goes to the car's limit at once, past the jerk limit.
         const double from = prev_active ? prev_cmd : 0.0;
-        ASSERT_LE(std::abs(o.u_cmd_mps2 - from), cfg.limits.jerk_max_mps3 * dt + 1e-12) << "seed " << seed << " k " << k;
+        if (o.aeb_active)
+          ASSERT_DOUBLE_EQ(o.u_cmd_mps2, cfg.limits.u_min_mps2);
+        else
+          ASSERT_LE(std::abs(o.u_cmd_mps2 - from), cfg.limits.jerk_max_mps3 * dt + 1e-12) << "seed " << seed << " k " << k;
       }
-      ASSERT_EQ(o.mode == ControlMode::cbf, o.u_safe_mps2 < o.u_nom_mps2);
-      ASSERT_DOUBLE_EQ(o.u_min_mps2, std::min(o.u_nom_mps2, o.u_safe_mps2));
+      ASSERT_EQ(o.mode == ControlMode::aeb, o.aeb_active);
+      ASSERT_EQ(o.mode == ControlMode::cbf, !o.aeb_active && o.u_safe_mps2 < o.u_nom_mps2);
+      ASSERT_DOUBLE_EQ(o.u_min_mps2, std::min({o.u_nom_mps2, o.u_safe_mps2, o.aeb_active ? -3.5 : INFINITY}));
       // Not allowed: the ramp sits on the measured speed (engaging starts from it); allowed:
       // it moves within its rates from wherever it was.
       if (!o.allowed) {

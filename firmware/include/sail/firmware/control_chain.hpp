@@ -5,6 +5,7 @@
 
 #include "sail/firmware/accel_limits.hpp"
 #include "sail/firmware/cbf_filter.hpp"
+#include "sail/firmware/emergency_brake.hpp"
 #include "sail/firmware/engagement.hpp"
 #include "sail/firmware/nominal_p.hpp"
 #include "sail/firmware/ramp.hpp"
@@ -13,12 +14,15 @@
 namespace sail::firmware {
 
 // The pure control chain of sail-firmware (ARCHITECTURE.md "Inside sail-firmware"):
-// SetpointMux -> Ramp -> NominalP -> CbfFilter -> min -> AccelLimits -> Engagement.
+// SetpointMux -> Ramp -> NominalP -> CbfFilter -> min -> AccelLimits -> Engagement, with
+// EmergencyBrake (not the paper's) over min and AccelLimits: while it is active the command
+// is limits.u_min_mps2 at once, past the jerk limit.
 struct ControlChainConfig {
   SetpointMuxConfig mux;
   RampConfig ramp;
   NominalPConfig nominal;
   CbfFilterConfig cbf;
+  EmergencyBrakeConfig aeb;
   AccelLimitsConfig limits;
   EngagementConfig engagement;
 };
@@ -30,6 +34,9 @@ struct ChainInputs {
   std::optional<double> vsl_speed_mps;
   bool vsl_fresh = false;
   std::optional<Lead> lead;  // nullopt: no lead
+  // The radar track v_l comes from (LeadOutputs::track); -1: none matched. EmergencyBrake
+  // restarts its lead-deceleration estimate when it changes.
+  int lead_track = 0;
   int cruise_state = 0;
   bool gas_released = false;
   bool brake_pressed = false;
@@ -42,6 +49,7 @@ struct ChainInputs {
 enum class ControlMode {
   nominal,  // u_nom <= u_safe: the P controller decides
   cbf,      // u_safe < u_nom: the safety filter decides
+  aeb,      // emergency braking: limits.u_min_mps2, over both and past the jerk limit
 };
 
 std::string_view to_string(ControlMode m) noexcept;
@@ -57,6 +65,10 @@ struct ChainOutputs {
   double u_limited_mps2 = 0.0;  // after range and jerk limits
   double u_cmd_mps2 = 0.0;    // what to send (after the engagement rules)
   ControlMode mode = ControlMode::nominal;
+  bool aeb_active = false;
+  bool aeb_fired = false;                 // emergency braking began in this step
+  double aeb_predicted_gap_m = INFINITY;  // EmergencyBrake's predicted smallest gap
+  double lead_accel_mps2 = 0.0;           // its lead-deceleration estimate (<= 0)
   bool allowed = false;
   bool cancel = false;
   EngagementReason why = EngagementReason::cruise_not_engaged;
@@ -71,6 +83,7 @@ class ControlChain {
   [[nodiscard]] const ControlChainConfig& config() const noexcept { return cfg_; }
   [[nodiscard]] const Ramp& ramp() const noexcept { return ramp_; }
   [[nodiscard]] const AccelLimits& limits() const noexcept { return limits_; }
+  [[nodiscard]] const EmergencyBrake& aeb() const noexcept { return aeb_; }
 
  private:
   ControlChainConfig cfg_;
@@ -78,6 +91,7 @@ class ControlChain {
   Ramp ramp_;
   NominalP nominal_;
   CbfFilter cbf_;
+  EmergencyBrake aeb_;
   AccelLimits limits_;
   Engagement engagement_;
 };

@@ -57,6 +57,9 @@ namespace sail::firmware {
 //   ramp          up_rate_mps2, down_rate_mps2, output_period_s (0 = every step)
 //   nominal       k_p_per_s, u_min_mps2, u_max_mps2 (null = unbounded)
 //   cbf           k_cbf, t_min_s, s_min_m, second_barrier, k1_per_s, k2_per_s, d_min_m
+//   aeb           enabled, brake_mps2, lag_s, trigger_margin_m, release_margin_m,
+//                 release_hold_s, decel_window_s, decel_max_mps2, reset_jump_m, standstill_mps
+//                 (emergency braking, emergency_brake.hpp; enabled false: the paper's chain alone)
 //   limits        u_min_mps2, u_max_mps2, jerk_max_mps3
 //   engagement    cruise_state_engaged, engage_hold_s, cancel_hold_s, stale_cycles,
 //                 speed_cycle_s, lead_cycle_s, cruise_cycle_s
@@ -141,6 +144,7 @@ struct Telemetry {
   int mode = 0;                // FirmwareMode
   int gantry = 0;              // g_r, 0 Idle
   bool in_corridor = false, cbf_active = false, controls_allowed = false;
+  bool aeb_active = false;     // emergency braking (ControlMode::aeb)
   bool gps_ok = false, vsl_fresh = false, cancel = false;
   double posted_mph = NAN;     // the relevant gantry's speed, NaN none
   double lead_gap_m = NAN, lead_speed_mps = NAN;  // NaN: no lead
@@ -194,6 +198,8 @@ struct Counters {
   std::uint64_t acc_frames = 0;
   std::uint64_t telemetry_frames = 0;
   std::uint64_t late_steps = 0;         // a schedule fell more than one period behind and was resynchronised
+  std::uint64_t aeb_activations = 0;    // times emergency braking fired
+  std::uint64_t aeb_runs = 0;           // control runs with emergency braking active
 
   // (name, value) in a fixed order, for logs and metrics.
   [[nodiscard]] std::vector<std::pair<std::string_view, std::uint64_t>> items() const;

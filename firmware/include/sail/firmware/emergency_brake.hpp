@@ -1,0 +1,93 @@
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <optional>
+
+#include "sail/firmware/cbf_filter.hpp"
+
+namespace sail::firmware {
+
+// Emergency braking (AEB-style supervisor), a stage after the CBF and not part of the
+// paper. The paper's CBF reaches the car's -3.5 m/s^2 only about a second after a hard
+// lead brake begins (its (v_l - v)/t_min term has to build up), which the safety sweep
+// showed is a second too late at 25-31 m/s (a lead braking at -6.5 or -8 m/s^2 to a stop
+// from the CBF's own gap: collisions that braking at -3.5 m/s^2 after the car's lag avoids).
+//
+// Each step it predicts the smallest gap if the ego brakes at brake_mps2 after lag_s (the
+// ego keeps its current command, if positive, during the lag) while the lead keeps its
+// estimated deceleration down to a stop. The lead's deceleration is the least-squares slope
+// of v_l over the last decel_window_s, clamped to [-decel_max_mps2, 0] (a lead speeding up
+// counts as steady); the estimate restarts when the lead is lost, its radar track changes,
+// no track gives v_l, or the spacing jumps by more than reset_jump_m (a cut-in: a new lead).
+//
+// It fires when the predicted gap falls below trigger_margin_m: the chain then commands
+// limits.u_min_mps2 at once, over the CBF and the nominal controller and past the comfort
+// jerk limit. It releases when the predicted gap has stayed at or above release_margin_m
+// for release_hold_s, when the ego has stopped (below standstill_mps), or when the
+// controls are not allowed. `enabled` false: never fires (the paper's controller alone).
+struct EmergencyBrakeConfig {
+  bool enabled = true;
+  double brake_mps2 = 3.5;          // the deceleration the prediction assumes (the car's -3.5 limit)
+  double lag_s = 0.5;               // command to braking: the car's ~0.35 s plus a 30 Hz frame, rounded up
+  double trigger_margin_m = 5.0;    // fire when the predicted gap is below this
+  double release_margin_m = 10.0;   // release when the predicted gap is at least this ...
+  double release_hold_s = 0.5;      // ... for this long
+  double decel_window_s = 0.15;     // lead deceleration: slope of v_l over this window (3 radar updates)
+  double decel_max_mps2 = 10.0;     // estimates are clamped to [-this, 0]
+  double reset_jump_m = 5.0;        // a spacing jump that restarts the estimate (new lead)
+  double standstill_mps = 0.1;      // released once the ego is slower than this
+};
+
+struct EmergencyBrakeInputs {
+  double v_mps = 0.0;           // ego speed
+  std::optional<Lead> lead;     // nullopt: no lead
+  // The radar track v_l comes from; -1: none matched (v_l is then the ego's own speed, no
+  // measurement). A change restarts the lead-deceleration estimate.
+  int lead_track = 0;
+  double ego_accel_mps2 = 0.0;  // the last command (the ego's acceleration during the lag, if > 0)
+  bool armed = true;            // controls allowed; false releases and keeps it released
+};
+
+struct EmergencyBrakeOutputs {
+  bool active = false;
+  bool fired = false;                 // became active in this step
+  double u_mps2 = INFINITY;           // -brake_mps2 while active, +infinity otherwise
+  double predicted_gap_m = INFINITY;  // the prediction's smallest gap (+inf without a lead)
+  double lead_accel_mps2 = 0.0;       // the estimate used (<= 0)
+};
+
+// The smallest gap (m) over time when the ego, at v_mps, keeps ego_accel_mps2 (>= 0) for
+// lag_s and then brakes at brake_mps2 (> 0) to a stop, while the lead, gap_m ahead at
+// lead_mps, keeps lead_accel_mps2 (<= 0) down to a stop. Exact for these piecewise-constant
+// accelerations (negative: a collision that deep).
+double predicted_min_gap_m(double gap_m, double v_mps, double lead_mps, double lead_accel_mps2, double ego_accel_mps2,
+                           double lag_s, double brake_mps2) noexcept;
+
+class EmergencyBrake {
+ public:
+  explicit EmergencyBrake(EmergencyBrakeConfig cfg = {});
+
+  EmergencyBrakeOutputs step(const EmergencyBrakeInputs& in, double dt_s);
+
+  [[nodiscard]] bool active() const noexcept { return active_; }
+  [[nodiscard]] const EmergencyBrakeConfig& config() const noexcept { return cfg_; }
+
+ private:
+  void restart_estimate() noexcept;
+
+  EmergencyBrakeConfig cfg_;
+  bool active_ = false;
+  double comfortable_s_ = 0.0;  // how long the release margin has held
+  // The lead-speed history (t, v_l) of the estimate, a ring buffer; t is this stage's clock.
+  static constexpr std::size_t kHistory = 256;
+  std::array<double, kHistory> hist_t_{};
+  std::array<double, kHistory> hist_v_{};
+  std::size_t head_ = 0;   // next slot to write
+  std::size_t count_ = 0;
+  double t_s_ = 0.0;
+  int last_track_ = -1;
+  double last_spacing_m_ = NAN;
+};
+
+}  // namespace sail::firmware
