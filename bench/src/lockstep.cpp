@@ -62,6 +62,7 @@ void write_sentence(std::ostream& out, std::int64_t t_ns, std::string_view sente
 
 ControlMode control_mode(const firmware::Telemetry& t) {
   if (!t.controls_allowed) return ControlMode::off;
+  if (t.aeb_active) return ControlMode::aeb;
   return t.cbf_active ? ControlMode::cbf : ControlMode::nominal;
 }
 

@@ -79,6 +79,7 @@ std::string_view to_string(ControlMode m) noexcept {
     case ControlMode::off: return "off";
     case ControlMode::nominal: return "nominal";
     case ControlMode::cbf: return "cbf";
+    case ControlMode::aeb: return "aeb";
   }
   return "off";
 }
@@ -87,7 +88,8 @@ ControlMode parse_control_mode(std::string_view text) {
   if (text == "off") return ControlMode::off;
   if (text == "nominal") return ControlMode::nominal;
   if (text == "cbf") return ControlMode::cbf;
-  throw std::invalid_argument("control mode \"" + std::string(text) + "\": expected off, nominal or cbf");
+  if (text == "aeb") return ControlMode::aeb;
+  throw std::invalid_argument("control mode \"" + std::string(text) + "\": expected off, nominal, cbf or aeb");
 }
 
 std::string_view timeseries_csv_header() noexcept { return kHeader; }
@@ -174,7 +176,7 @@ std::vector<Sample> read_timeseries_csv(std::istream& in, const std::string& sou
       try {
         s.mode = parse_control_mode(f[8]);
       } catch (const std::invalid_argument&) {
-        throw FieldError("column mode: expected off, nominal or cbf, got \"" + std::string(f[8]) + "\"");
+        throw FieldError("column mode: expected off, nominal, cbf or aeb, got \"" + std::string(f[8]) + "\"");
       }
       s.gantry = get_gantry(f[9]);
       s.lead_gap_m = get_double(f[10], "lead_gap_m");

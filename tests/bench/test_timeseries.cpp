@@ -135,7 +135,7 @@ TEST(BenchTimeseries, ErrorsNameFileLineAndField) {
   EXPECT_EQ(read_error(kHeader + "\n,,,,,,,,off,,,,,0,0,0,0,0,\n"),
             "ts.csv:2: column t_s: expected a number, got an empty field");
   EXPECT_EQ(read_error(kHeader + "\n0,,,,,,,,acc,,,,,0,0,0,0,0,\n"),
-            "ts.csv:2: column mode: expected off, nominal or cbf, got \"acc\"");
+            "ts.csv:2: column mode: expected off, nominal, cbf or aeb, got \"acc\"");
   EXPECT_EQ(read_error(kHeader + "\n0,,,,,,,,off,0,,,,0,0,0,0,0,\n"),
             "ts.csv:2: column gantry: expected a gantry id >= 1 or an empty field, got \"0\"");
   EXPECT_EQ(read_error(kHeader + "\n0,,,,,,,,off,,,,,0,0,yes,0,0,\n"),
@@ -168,7 +168,7 @@ TEST(BenchTimeseries, ControlModeWords) {
     parse_control_mode("CBF");
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "control mode \"CBF\": expected off, nominal or cbf");
+    EXPECT_STREQ(e.what(), "control mode \"CBF\": expected off, nominal, cbf or aeb");
   }
 }
 

@@ -18,6 +18,7 @@ enum class ControlMode {
   off,      // controls not allowed: the firmware sends no command (or zero)
   nominal,  // u_cmd follows the P controller (u_nom <= u_safe)
   cbf,      // the safety filter cut the command (u_safe < u_nom)
+  aeb,      // the firmware's emergency braking commanded the car's full braking
 };
 
 std::string_view to_string(ControlMode m) noexcept;
