@@ -288,7 +288,11 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
                                  (st.cruise_fault.empty() ? "" : " (" + st.cruise_fault + ")"));
       last_cruise = st.cruise;
     }
-    if (std::llround(st.t_s * 100.0) % 10 == 0) {
+    // A collision ends the plant between the 10 Hz samples: its own sample is recorded
+    // too, or the series ends on the last sample before it (a gap still > 0) and the
+    // analysis counts no collision (the safety sweep counted 2 of the 27 that happened).
+    const bool collided = plant.end() == vehicle_model::PlantEnd::collision;
+    if (std::llround(st.t_s * 100.0) % 10 == 0 || collided) {
       const firmware::Telemetry t = firmware.telemetry(now);
       Sample s;
       s.t_s = st.t_s;
