@@ -33,7 +33,7 @@ std::string config_error_of(const std::string& text) {
   return "(no error)";
 }
 
-EmergencyBrakeInputs at(double s, double v, double v_l) {
+EmergencyBrakeInputs aeb_at(double s, double v, double v_l) {
   EmergencyBrakeInputs in;
   in.v_mps = v;
   in.lead = Lead{s, v_l};
@@ -244,7 +244,7 @@ TEST(FwAeb, QuietInSteadyFollowingAtTheCbfGap) {
   for (int k = 0; k < 3000; ++k) {
     // Radar noise on the lead speed, +-0.05 m/s at 20 Hz.
     const double noise = ((k / 5) % 2 == 0 ? 0.05 : -0.05);
-    const EmergencyBrakeOutputs o = b.step(at(2.0 * 30.0 + 15.0, 30.0, 30.0 + noise), 0.01);
+    const EmergencyBrakeOutputs o = b.step(aeb_at(2.0 * 30.0 + 15.0, 30.0, 30.0 + noise), 0.01);
     ASSERT_FALSE(o.active) << k;
     ASSERT_GT(o.predicted_gap_m, 50.0) << k;
   }
@@ -255,7 +255,7 @@ TEST(FwAeb, QuietInASlowApproach) {
   EmergencyBrake b;
   double s = 80.0;
   for (int k = 0; k < 1500; ++k) {
-    const EmergencyBrakeOutputs o = b.step(at(s, 23.0, 20.0), 0.01);
+    const EmergencyBrakeOutputs o = b.step(aeb_at(s, 23.0, 20.0), 0.01);
     ASSERT_FALSE(o.active) << k;
     s -= 3.0 * 0.01;
   }
@@ -266,7 +266,7 @@ TEST(FwAeb, QuietWithALeadPullingAway) {
   EmergencyBrake b;
   double s = 20.0, v_l = 25.0;
   for (int k = 0; k < 1000; ++k) {
-    const EmergencyBrakeOutputs o = b.step(at(s, 25.0, v_l), 0.01);
+    const EmergencyBrakeOutputs o = b.step(aeb_at(s, 25.0, v_l), 0.01);
     ASSERT_FALSE(o.active) << k;
     EXPECT_DOUBLE_EQ(o.lead_accel_mps2, 0.0);  // speeding up counts as steady
     v_l += 1.5 * 0.01;
@@ -277,31 +277,31 @@ TEST(FwAeb, QuietWithALeadPullingAway) {
 TEST(FwAeb, FiresOnAClosePredictionAndReleasesWithHysteresis) {
   EmergencyBrake b;
   // A stopped obstacle 60 m ahead at 20 m/s: 60 - 10 - 57.1 < 5: fires at once.
-  EmergencyBrakeOutputs o = b.step(at(60.0, 20.0, 0.0), 0.01);
+  EmergencyBrakeOutputs o = b.step(aeb_at(60.0, 20.0, 0.0), 0.01);
   EXPECT_TRUE(o.active);
   EXPECT_TRUE(o.fired);
   EXPECT_DOUBLE_EQ(o.u_mps2, -3.5);
-  o = b.step(at(60.0, 20.0, 0.0), 0.01);
+  o = b.step(aeb_at(60.0, 20.0, 0.0), 0.01);
   EXPECT_TRUE(o.active);
   EXPECT_FALSE(o.fired);
   // Between the margins (7 m predicted): still active, however long.
   const double s_mid = 7.0 + 10.0 + 400.0 / 7.0;
-  for (int k = 0; k < 200; ++k) ASSERT_TRUE(b.step(at(s_mid, 20.0, 0.0), 0.01).active) << k;
+  for (int k = 0; k < 200; ++k) ASSERT_TRUE(b.step(aeb_at(s_mid, 20.0, 0.0), 0.01).active) << k;
   // Above the release margin: released only after release_hold_s (0.5 s).
   const double s_ok = 11.0 + 10.0 + 400.0 / 7.0;
-  for (int k = 0; k < 49; ++k) ASSERT_TRUE(b.step(at(s_ok, 20.0, 0.0), 0.01).active) << k;
-  o = b.step(at(s_ok, 20.0, 0.0), 0.01);
-  o = b.step(at(s_ok, 20.0, 0.0), 0.01);
+  for (int k = 0; k < 49; ++k) ASSERT_TRUE(b.step(aeb_at(s_ok, 20.0, 0.0), 0.01).active) << k;
+  o = b.step(aeb_at(s_ok, 20.0, 0.0), 0.01);
+  o = b.step(aeb_at(s_ok, 20.0, 0.0), 0.01);
   EXPECT_FALSE(o.active);
   EXPECT_TRUE(std::isinf(o.u_mps2));
   // A dip below the release margin restarts the hold.
-  EXPECT_TRUE(b.step(at(60.0, 20.0, 0.0), 0.01).active);
-  for (int k = 0; k < 30; ++k) b.step(at(s_ok, 20.0, 0.0), 0.01);
-  EXPECT_TRUE(b.step(at(s_mid, 20.0, 0.0), 0.01).active);
-  for (int k = 0; k < 30; ++k) ASSERT_TRUE(b.step(at(s_ok, 20.0, 0.0), 0.01).active) << k;
+  EXPECT_TRUE(b.step(aeb_at(60.0, 20.0, 0.0), 0.01).active);
+  for (int k = 0; k < 30; ++k) b.step(aeb_at(s_ok, 20.0, 0.0), 0.01);
+  EXPECT_TRUE(b.step(aeb_at(s_mid, 20.0, 0.0), 0.01).active);
+  for (int k = 0; k < 30; ++k) ASSERT_TRUE(b.step(aeb_at(s_ok, 20.0, 0.0), 0.01).active) << k;
   // Standstill releases; not armed (controls not allowed) releases and stays released.
-  EXPECT_FALSE(b.step(at(5.0, 0.0, 0.0), 0.01).active);
-  EmergencyBrakeInputs off = at(60.0, 20.0, 0.0);
+  EXPECT_FALSE(b.step(aeb_at(5.0, 0.0, 0.0), 0.01).active);
+  EmergencyBrakeInputs off = aeb_at(60.0, 20.0, 0.0);
   off.armed = false;
   EXPECT_FALSE(b.step(off, 0.01).active);
 }
@@ -310,7 +310,7 @@ TEST(FwAeb, DisabledNeverFires) {
   EmergencyBrakeConfig c;
   c.enabled = false;
   EmergencyBrake b(c);
-  const EmergencyBrakeOutputs o = b.step(at(30.0, 20.0, 0.0), 0.01);
+  const EmergencyBrakeOutputs o = b.step(aeb_at(30.0, 20.0, 0.0), 0.01);
   EXPECT_FALSE(o.active);
   EXPECT_LT(o.predicted_gap_m, 0.0);  // still computed, for the log
 }
@@ -320,12 +320,12 @@ TEST(FwAeb, LeadDecelerationEstimateAndItsRestarts) {
   double v_l = 30.0;
   EmergencyBrakeOutputs o;
   for (int k = 0; k < 100; ++k) {
-    o = b.step(at(200.0, 30.0, v_l), 0.01);
+    o = b.step(aeb_at(200.0, 30.0, v_l), 0.01);
     if (k % 5 == 4) v_l -= 4.0 * 0.05;  // 20 Hz updates of a lead braking at -4
   }
   EXPECT_NEAR(o.lead_accel_mps2, -4.0, 0.5);
   // Another track (a new lead): the estimate starts again from nothing.
-  EmergencyBrakeInputs in = at(200.0, 30.0, v_l);
+  EmergencyBrakeInputs in = aeb_at(200.0, 30.0, v_l);
   in.lead_track = 7;
   EXPECT_DOUBLE_EQ(b.step(in, 0.01).lead_accel_mps2, 0.0);
   // No track matched (v_l is the ego's own speed): no estimate.
@@ -335,7 +335,7 @@ TEST(FwAeb, LeadDecelerationEstimateAndItsRestarts) {
   EmergencyBrake c;
   double w = 30.0;
   for (int k = 0; k < 40; ++k) {
-    o = c.step(at(200.0, 30.0, w), 0.01);
+    o = c.step(aeb_at(200.0, 30.0, w), 0.01);
     w -= 0.5;  // -50 m/s^2
   }
   EXPECT_DOUBLE_EQ(o.lead_accel_mps2, -10.0);
