@@ -38,7 +38,7 @@ struct Plan {
   const can::Codec* tel = nullptr;
   const can::CompiledMessage *speed, *pcm, *brake, *acc, *state, *tspeed, *accel;
   int speed_v, pcm_active, pcm_gas_released, brake_pressed, acc_cmd;
-  int st_allowed, st_corridor, st_cbf, st_gantry, st_mm;
+  int st_allowed, st_corridor, st_cbf, st_gantry, st_mm, st_why_setpoint;
   int sp_vgr, sp_ramp;
   int ac_nom, ac_safe, ac_cmd;
 
@@ -73,6 +73,7 @@ struct Plan {
     st_cbf = must(state, "CBF_ACTIVE");
     st_gantry = must(state, "GANTRY_ID");
     st_mm = must(state, "MILE_MARKER");
+    st_why_setpoint = must(state, "WHY_SETPOINT");
     sp_vgr = must(tspeed, "V_GR");
     sp_ramp = must(tspeed, "RAMP");
     ac_nom = must(accel, "U_NOM");
@@ -172,7 +173,8 @@ void SampleBuilder::emit_until(std::int64_t t_ns) {
     s.t_s = static_cast<double>(next_sample_ns_ - stats_.t0_ns) * 1e-9;
     s.mile_marker = mile_marker_;
     s.v = v_;
-    s.v_gr = v_gr_;
+    // The posted limit only, as in lockstep: not the driver's set speed nor the measured one.
+    s.v_gr = follows_vsl_ ? v_gr_ : kNaN;
     s.ramp = ramp_;
     s.u_nom = u_nom_;
     s.u_safe = u_safe_;
@@ -252,6 +254,7 @@ void SampleBuilder::add(const can::Frame& f) {
         gantry_ = static_cast<int>(raw[p.st_gantry]);
         // 0 is the firmware's "unknown" (no fix, or off the centre line).
         mile_marker_ = raw[p.st_mm] == 0 ? kNaN : v[p.st_mm];
+        follows_vsl_ = firmware::follows_vsl(static_cast<firmware::MuxReason>(raw[p.st_why_setpoint]));
         telemetry_seen_ = true;
         ++stats_.telemetry_frames;
       }

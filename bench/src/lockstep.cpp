@@ -298,7 +298,9 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
       s.t_s = st.t_s;
       s.mile_marker = st.mile_marker;
       s.v = st.v_mps;
-      s.v_gr = t.v_gr;
+      // The posted limit only: the driver's set speed before the first posting (or while
+      // the feed is stale) is not a limit, and a change from it is not a rise or fall.
+      s.v_gr = firmware::follows_vsl(t.why_setpoint) ? t.v_gr : kNaN;
       s.ramp = t.ramp;
       s.u_nom = t.u_nom;
       s.u_safe = t.u_safe;

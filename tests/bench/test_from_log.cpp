@@ -2,7 +2,9 @@
 // drop and count, and that each line they cannot read is named.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -116,6 +118,48 @@ TEST(BenchFromLog, ABusLogLineThatCannotBeReadIsNamedAndTheReportRefused) {
     EXPECT_EQ(std::string(e.what()), bus + ":2: a gap of 1.6e+09 s (from 0.000000 s to this frame's 1600000000.000000 "
                                            "s): more than the 3600 s a log may skip");
   }
+}
+
+// The firmware's telemetry at one instant: engaged in the corridor, following v_gr_mps for
+// the given setpoint reason (SAIL_FW_STATE.WHY_SETPOINT).
+void telemetry_at(SampleBuilder& b, std::int64_t t_ns, firmware::MuxReason why, double v_gr_mps) {
+  const can::Codec& tel = firmware::telemetry_codec();
+  auto send = [&](const char* name, const std::map<std::string, can::SignalInput>& values) {
+    const can::CompiledMessage* m = tel.find(name);
+    can::Frame f = tel.encode(*m, values).frame;
+    can::apply_checksum(f, *m);
+    f.t_ns = t_ns;
+    b.add(f);
+  };
+  send("SAIL_FW_STATE", {{"MODE", 2.0},
+                         {"CONTROLS_ALLOWED", 1.0},
+                         {"IN_CORRIDOR", 1.0},
+                         {"GANTRY_ID", 73.0},
+                         {"WHY_SETPOINT", static_cast<double>(why)}});
+  send("SAIL_FW_SPEED", {{"V", 18.3}, {"V_GR", v_gr_mps}, {"RAMP", v_gr_mps}});
+}
+
+// Before the first posting the firmware follows the driver's set speed; the time series'
+// v_gr is the posted limit, so it is empty there, and the first posting only sets the
+// reference: a VM run whose feed came 0.3 s late counted it as a 1 s fall.
+TEST(BenchFromLog, TheDriversSetSpeedIsNotAPostedLimit) {
+  SampleBuilder b;
+  for (int i = 0; i < 30; ++i) {
+    const std::int64_t t = i * 100'000'000LL;
+    b.add(speed_frame(t, 18.3 * 3.6));
+    const bool posted = i >= 10;
+    telemetry_at(b, t, posted ? firmware::MuxReason::vsl : firmware::MuxReason::vsl_missing, posted ? 17.88 : 19.5);
+  }
+  const std::vector<Sample> samples = b.finish(nullptr);
+  ASSERT_GE(samples.size(), 25u);
+  for (const Sample& s : samples) {
+    if (s.t_s < 0.95) {
+      EXPECT_TRUE(std::isnan(s.v_gr)) << "t=" << s.t_s << " v_gr=" << s.v_gr;
+    } else if (s.t_s > 1.05) {
+      EXPECT_NEAR(s.v_gr, 17.88, 0.006) << "t=" << s.t_s;
+    }
+  }
+  EXPECT_TRUE(find_events(samples, AnalysisConfig{}).empty());
 }
 
 }  // namespace

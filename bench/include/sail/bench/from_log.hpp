@@ -105,6 +105,7 @@ class SampleBuilder {
   int gantry_ = kNoGantry;
   bool allowed_ = false, in_corridor_ = false, cbf_ = false, telemetry_seen_ = false;
   bool cruise_active_ = false, gas_pressed_ = false, brake_pressed_ = false;
+  bool follows_vsl_ = true;  // SAIL_FW_STATE.WHY_SETPOINT: v_gr is a posted limit
 };
 
 // The samples of a frame sequence (convenience for tests and small logs).

@@ -31,7 +31,8 @@ struct Sample {
   double t_s = 0;             // simulated time since the start of the run
   double mile_marker = kNaN;  // ego position along the corridor (westbound: falling)
   double v = kNaN;            // ego speed, m/s
-  double v_gr = kNaN;         // posted speed the firmware ingested (gantry g_r), m/s
+  double v_gr = kNaN;         // posted speed the firmware follows (gantry g_r), m/s; NaN while
+                              // it follows the driver's set speed or the measured speed
   double ramp = kNaN;         // ramped setpoint after the mux, m/s
   double u_nom = kNaN;        // P controller output, m/s^2
   double u_safe = kNaN;       // CBF output, m/s^2 (+inf when no lead constrains)

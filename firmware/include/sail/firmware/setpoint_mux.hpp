@@ -32,6 +32,10 @@ enum class MuxReason {
   vsl_stale,             // driver's set speed: in the corridor but the VSL speed is stale
 };
 
+// True when the setpoint is the ingested VSL speed (capped or not): the only case where the
+// mux's v_gr is a posted limit. Otherwise it is the measured speed or the driver's set speed.
+constexpr bool follows_vsl(MuxReason r) noexcept { return r == MuxReason::vsl || r == MuxReason::vsl_capped; }
+
 std::string_view to_string(SetpointSource s) noexcept;
 std::string_view to_string(MuxReason r) noexcept;
 
