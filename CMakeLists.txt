@@ -58,6 +58,17 @@ if(SAIL_TSAN)
   add_link_options(-fsanitize=thread)
 endif()
 
+# mold links the native trees when it is installed (tools/debian-packages.txt; GCC 12 and
+# clang take -fuse-ld=mold): the test binaries and programs are large under the
+# sanitizers, and GNU ld is several times slower on them. Not the cross build: Debian's
+# aarch64 GCC looks for an aarch64-linux-gnu-ld.mold, which the mold package does not ship.
+# -DSAIL_MOLD=OFF links with the toolchain's default linker.
+find_program(SAIL_MOLD_PROGRAM ld.mold)
+option(SAIL_MOLD "Link with mold when it is installed (native builds)" ON)
+if(SAIL_MOLD AND SAIL_MOLD_PROGRAM AND NOT CMAKE_CROSSCOMPILING)
+  add_link_options(-fuse-ld=mold)
+endif()
+
 # Every program lands in build/bin (or <builddir>/bin for other trees).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # Where tests find the third-party reference data; tests skip when it is absent.

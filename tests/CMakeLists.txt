@@ -7,12 +7,17 @@ include(GoogleTest)
 # (tests/labels.cmake).
 #
 #   sail_test_binary(NAME LIBS lib... [DEPENDS program...] [TSAN_SOURCES file... [TSAN_DEPENDS program...]]
-#                    [PROPERTIES prop value...] [NO_UNITY])
+#                    [PROPERTIES prop value...] [NO_UNITY] [ONE_PROCESS suite...])
 #
 # TSAN_SOURCES: the binary's files with tests that start threads, labelled tsan
 # (tests/labels.cmake); TSAN_DEPENDS: the programs those tests run. A SAIL_TSAN tree builds
 # such a binary from those files alone, depending on those programs alone, and target
 # sail_tsan_tests builds them all (a quarter of the test files: the TSan step's budget).
+#
+# ONE_PROCESS: test suites whose SetUpTestSuite does the expensive work all their tests
+# check (sail-calibrate's fit of a recorded drive): each runs as one ctest test
+# (<folder>.<Suite>, --gtest_filter=<Suite>.*), so the work is done once, not once per
+# test process.
 #
 # Each binary precompiles GoogleTest, nlohmann/json and the common standard headers once
 # (about 2 s a file otherwise).
@@ -34,7 +39,7 @@ include(GoogleTest)
 # are inlined into gtest's code (GCC PR 105651, 105329); a test-code-only waiver, the
 # libraries and programs keep both warnings.
 function(sail_test_binary name)
-  cmake_parse_arguments(PARSE_ARGV 1 T "NO_UNITY" "" "LIBS;DEPENDS;TSAN_SOURCES;TSAN_DEPENDS;PROPERTIES")
+  cmake_parse_arguments(PARSE_ARGV 1 T "NO_UNITY" "" "LIBS;DEPENDS;TSAN_SOURCES;TSAN_DEPENDS;PROPERTIES;ONE_PROCESS")
   set(tsan FALSE)
   if(SAIL_TSAN AND T_TSAN_SOURCES)
     set(tsan TRUE)
@@ -85,7 +90,25 @@ function(sail_test_binary name)
   # Test names start with the folder ("firmware.FwRamp.HoldsTheRate"): `ctest -R '^vsl\.'`
   # runs a part's tests, and the labels go by it.
   get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
-  gtest_discover_tests(${name} TEST_PREFIX "${folder}." TEST_LIST SAIL_TESTS DISCOVERY_TIMEOUT 60 ${properties})
+  set(filter "")
+  if(T_ONE_PROCESS AND NOT tsan)
+    list(TRANSFORM T_ONE_PROCESS APPEND ".*" OUTPUT_VARIABLE suites)
+    list(JOIN suites ":" suites)
+    set(filter TEST_FILTER "-${suites}")
+    foreach(suite IN LISTS T_ONE_PROCESS)
+      add_test(NAME ${folder}.${suite} COMMAND ${name} --gtest_filter=${suite}.*)
+      # The label labels.cmake would give its tests (it sees only the discovered ones).
+      if(folder STREQUAL "integration" OR suite MATCHES "Integration")
+        set_tests_properties(${folder}.${suite} PROPERTIES LABELS integration)
+      else()
+        set_tests_properties(${folder}.${suite} PROPERTIES LABELS unit)
+      endif()
+      if(T_PROPERTIES)
+        set_tests_properties(${folder}.${suite} PROPERTIES ${T_PROPERTIES})
+      endif()
+    endforeach()
+  endif()
+  gtest_discover_tests(${name} TEST_PREFIX "${folder}." TEST_LIST SAIL_TESTS DISCOVERY_TIMEOUT 60 ${filter} ${properties})
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${SAIL_TESTS_DIR}/labels.cmake)
 endfunction()
 set(SAIL_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR})

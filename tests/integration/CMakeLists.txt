@@ -5,7 +5,8 @@ sail_test_binary(sail_integration_tests NO_UNITY
   LIBS sail_can nlohmann_json::nlohmann_json
   DEPENDS sail-can sail-plant sail-bench sail-firmware sail-vsl sail-calibrate
   TSAN_SOURCES test_bench_processes.cpp test_bench_hil.cpp test_sail_bench_lockstep.cpp
-  TSAN_DEPENDS sail-bench sail-plant sail-firmware sail-vsl)
+  TSAN_DEPENDS sail-bench sail-plant sail-firmware sail-vsl
+  ONE_PROCESS CalibrateDrive)
 
 # CI closed-loop checks: the standard scenarios in lockstep against bench/bands.json, and
 # i24_morning twice: with the default firmware (rise and fall in regression bands around

@@ -30,7 +30,7 @@ const char* kHighwayFit =
 
 #ifdef SAIL_SANITIZED
 // 400 s of the drive (9 complete events, the fit 25 times slower under ASan+UBSan: 95 s in
-// place of 140 s, run once per test): every coefficient is still pinned to its tolerance
+// place of 140 s; the suite runs as one ctest test, so once): every coefficient is still pinned to its tolerance
 // below; the whole 600 s (15 events) is the Release tree's.
 const std::string kDriveSeconds = "400";
 constexpr int kCompleteEvents = 8;

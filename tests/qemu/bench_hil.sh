@@ -12,7 +12,8 @@
 # ACC_CONTROL. The scenario is the shipped step_up (420 s, three steps up), checked against
 # bench/bands.json's step_up bands, loosened for real time (report mode "hil").
 # SAIL_HIL_DURATION=S cuts it to S seconds for a quicker run by hand, checked against the bands
-# of the steps it keeps (90: the 40 -> 45 mph step at t = 60 s).
+# of the steps it keeps (90: the 40 -> 45 mph step at t = 60 s; under 80 s, that step moved
+# to t = 20 s: 50 s is what CI runs).
 #   bench_hil.sh HOST_BIN_DIR PI_BIN_DIR
 here=$(cd "$(dirname "$0")" && pwd)
 source_dir=$(cd "$here/../.." && pwd)
@@ -44,6 +45,11 @@ s = json.load(open(f"{src}/vehicle_model/scenarios/step_up.json"))
 s["name"] = "step_up_hil"
 s["duration_s"] = duration
 s["vsl"]["schedule"] = [p for p in s["vsl"]["schedule"] if p["t_s"] < duration - 20]
+if duration < 80:
+    # Too short for the step at t = 60 s: the same 40 -> 45 mph step at t = 20 s, from the
+    # gantry the car starts at on (as qemu_bench's step_up_short).
+    s["vsl"]["schedule"] = [p for p in s["vsl"]["schedule"] if p["t_s"] == 0]
+    s["vsl"]["schedule"] += [{"t_s": 20, "gantry": g, "mph": 45} for g in (73, 72, 71)]
 json.dump(s, open(f"{work}/step_up_hil.json", "w"), indent=1)
 bands = json.load(open(f"{src}/bench/bands.json"))
 band = bands["scenarios"]["step_up"]
