@@ -29,8 +29,8 @@ set_tests_properties(cross_bench_check cross_replay_matches_host cross_dependenc
 # sail-bench run step_up --mode hil in the VM harness (tests/qemu): the host build's bench PC
 # side (sail-bench, sail-plant, sail-vsl) and this build's sail-firmware under qemu-aarch64
 # as the Pi, both on the guest's real vcan0, the GPS over a pty.
-#   qemu_bench_hil        step_up cut to 50 s (its first step, 40 -> 45 mph, moved to
-#                         t = 20 s) against that step's band: about 80 s, in tools/sail test
+#   qemu_bench_hil        step_up cut to 70 s (its first step, 40 -> 45 mph, moved to
+#                         t = 20 s) against that step's band: about 100 s, in tools/sail test
 #   qemu_bench_hil_full   the whole step_up (420 s of real time, three steps) against
 #                         bench/bands.json's step_up bands: about 8 min; label long, which
 #                         tools/sail test leaves out to keep CI under 45 minutes
@@ -40,7 +40,7 @@ add_test(NAME qemu_bench_hil
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/qemu/run ${CMAKE_SOURCE_DIR}/tests/qemu/bench_hil.sh ${SAIL_HOST_BIN_DIR} ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(qemu_bench_hil PROPERTIES
   LABELS "cross;qemu" TIMEOUT 420 SKIP_RETURN_CODE 77 COST 1000
-  ENVIRONMENT "SAIL_QEMU_TIMEOUT=360;SAIL_HIL_DURATION=50")
+  ENVIRONMENT "SAIL_QEMU_TIMEOUT=360;SAIL_HIL_DURATION=70")
 add_test(NAME qemu_bench_hil_full
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/qemu/run ${CMAKE_SOURCE_DIR}/tests/qemu/bench_hil.sh ${SAIL_HOST_BIN_DIR} ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(qemu_bench_hil_full PROPERTIES

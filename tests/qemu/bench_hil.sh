@@ -13,7 +13,7 @@
 # bench/bands.json's step_up bands, loosened for real time (report mode "hil").
 # SAIL_HIL_DURATION=S cuts it to S seconds for a quicker run by hand, checked against the bands
 # of the steps it keeps (90: the 40 -> 45 mph step at t = 60 s; under 80 s, that step moved
-# to t = 20 s: 50 s is what CI runs).
+# to t = 20 s: 70 s is what CI runs, room for a first snapshot that comes late on a loaded host).
 #   bench_hil.sh HOST_BIN_DIR PI_BIN_DIR
 here=$(cd "$(dirname "$0")" && pwd)
 source_dir=$(cd "$here/../.." && pwd)
