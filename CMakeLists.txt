@@ -69,6 +69,18 @@ if(SAIL_MOLD AND SAIL_MOLD_PROGRAM AND NOT CMAKE_CROSSCOMPILING)
   add_link_options(-fuse-ld=mold)
 endif()
 
+# Unity builds (CMake's UNITY_BUILD): each target's files are compiled eight at a time as
+# one file, so the templates they share (nlohmann/json's parser and serializer, the
+# standard library's containers and strings, Eigen's) are instantiated and compiled once
+# per eight files instead of once per file. The files of one target therefore must not
+# define the same name in their anonymous namespaces. -DSAIL_UNITY=OFF compiles file by
+# file (what an editor's tooling sees anyway, through compile_commands.json).
+option(SAIL_UNITY "Compile each target's files as unity files of eight" ON)
+if(SAIL_UNITY)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
+
 # Every program lands in build/bin (or <builddir>/bin for other trees).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # Where tests find the third-party reference data; tests skip when it is absent.

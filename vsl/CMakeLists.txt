@@ -20,5 +20,8 @@ if(SAIL_HOST_PARTS)
   pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
   find_package(ZLIB REQUIRED)
   add_library(sail_vsl_server src/server.cpp)
+  # One file: nothing for a unity file to share, and GCC takes a .cpp included by one for a
+  # header (its Impl, with members of anonymous-namespace types, trips -Wsubobject-linkage).
+  set_target_properties(sail_vsl_server PROPERTIES UNITY_BUILD OFF)
   target_link_libraries(sail_vsl_server PUBLIC sail_vsl_store PRIVATE sail_text PkgConfig::CPPHTTPLIB ZLIB::ZLIB Threads::Threads)
 endif()

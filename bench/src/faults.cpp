@@ -81,7 +81,7 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
   return out;
 }
 
-std::string fmt(double v, int decimals = 2) {
+std::string fmt_fixed(double v, int decimals = 2) {
   char b[32];
   std::snprintf(b, sizeof b, "%.*f", decimals, v);
   return b;
@@ -156,7 +156,7 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
   for (const auto& f : en.faults) {
     std::string k = f.value("kind", "?");
     if (f.contains("message")) k += " " + f["message"].get<std::string>();
-    if (f.contains("probability")) k += " " + fmt(f["probability"].get<double>() * 100, 0) + "%";
+    if (f.contains("probability")) k += " " + fmt_fixed(f["probability"].get<double>() * 100, 0) + "%";
     if (kinds_seen.insert(k).second) kinds.push_back(k);
   }
   c.faults = join(kinds, " + ");
@@ -198,9 +198,9 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
     max_up = std::max(max_up, rate);
     max_down = std::max(max_down, -rate);
   }
-  if (max_up > up * (1 + 1e-6) + 1e-9) c.failures.push_back("setpoint rose at " + fmt(max_up, 3) + " m/s^2 > ramp " + fmt(up, 3));
+  if (max_up > up * (1 + 1e-6) + 1e-9) c.failures.push_back("setpoint rose at " + fmt_fixed(max_up, 3) + " m/s^2 > ramp " + fmt_fixed(up, 3));
   if (max_down > down * (1 + 1e-6) + 1e-9)
-    c.failures.push_back("setpoint fell at " + fmt(max_down, 3) + " m/s^2 > ramp " + fmt(down, 3));
+    c.failures.push_back("setpoint fell at " + fmt_fixed(max_down, 3) + " m/s^2 > ramp " + fmt_fixed(down, 3));
 
   // The expected fallback and lines.
   std::vector<std::string> entered;  // states entered inside the window, in order
@@ -208,11 +208,11 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
     if (in_window(s.t_s) && (entered.empty() || entered.back() != s.state)) entered.push_back(s.state);
   for (const auto& want : en.expect.states)
     if (std::find(entered.begin(), entered.end(), want) == entered.end())
-      c.failures.push_back("state \"" + want + "\" not entered in " + fmt(w0, 0) + ".." + fmt(w1, 0) + " s");
+      c.failures.push_back("state \"" + want + "\" not entered in " + fmt_fixed(w0, 0) + ".." + fmt_fixed(w1, 0) + " s");
   if (!en.expect.only_states.empty())
     for (const auto& s : entered)
       if (std::find(en.expect.only_states.begin(), en.expect.only_states.end(), s) == en.expect.only_states.end())
-        c.failures.push_back("unexpected state \"" + s + "\" in " + fmt(w0, 0) + ".." + fmt(w1, 0) + " s");
+        c.failures.push_back("unexpected state \"" + s + "\" in " + fmt_fixed(w0, 0) + ".." + fmt_fixed(w1, 0) + " s");
   const std::string final_state = states.empty() ? "" : states.back().state;
   if (!en.expect.final_state.empty() && final_state != en.expect.final_state)
     c.failures.push_back("final state \"" + final_state + "\", expected \"" + en.expect.final_state + "\"");
@@ -264,8 +264,8 @@ FaultCheck check_entry(const Entry& en, const json& base, const std::filesystem:
   if (!counters_seen.empty()) obs += "; " + join(counters_seen, ", ");
   if (en.expect.cbf || cbf_seen) obs += cbf_seen ? "; CBF active" : "; CBF never active";
   obs += "; collisions " + std::to_string(r.collision ? 1 : 0);
-  if (std::isfinite(min_gap)) obs += ", min gap " + fmt(min_gap, 1) + " m in the window";
-  obs += "; ramp max +" + fmt(max_up) + "/-" + fmt(max_down) + " m/s^2";
+  if (std::isfinite(min_gap)) obs += ", min gap " + fmt_fixed(min_gap, 1) + " m in the window";
+  obs += "; ramp max +" + fmt_fixed(max_up) + "/-" + fmt_fixed(max_down) + " m/s^2";
   c.observed = obs;
   return c;
 }

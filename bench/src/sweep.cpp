@@ -39,12 +39,12 @@ std::string num(double v) {
 }
 
 // A field of sweep.csv that is not what sweep_csv_line writes: the column and the text.
-struct FieldError : std::runtime_error {
+struct RowFieldError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
 [[noreturn]] void bad_field(const char* column, const std::string& expected, const std::string& text) {
-  throw FieldError("column " + std::string(column) + ": expected " + expected + ", got \"" + text + "\"");
+  throw RowFieldError("column " + std::string(column) + ": expected " + expected + ", got \"" + text + "\"");
 }
 
 // The whole field as an integer >= 0 that fits T (no sign, no fraction, no trailing text).
@@ -367,7 +367,7 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path) {
       r.wall_s = parse_num(f[21], "wall_s", 0);
       r.error = f[22];
       rows.push_back(r);
-    } catch (const FieldError& e) {
+    } catch (const RowFieldError& e) {
       throw std::runtime_error(path.string() + ":" + std::to_string(n) + ": " + e.what());
     }
   }

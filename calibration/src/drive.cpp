@@ -18,7 +18,7 @@ constexpr std::uint32_t kSpeedId = 0xB4;         // SPEED (180)
 constexpr std::uint32_t kPcmCruiseId = 0x1D2;    // PCM_CRUISE (466)
 constexpr std::uint32_t kBrakeModuleId = 0x226;  // BRAKE_MODULE (550)
 constexpr std::uint32_t kAccControlId = 0x343;   // ACC_CONTROL (835)
-constexpr double kKmhToMps = 1.0 / 3.6;
+constexpr double kMpsPerKmh = 1.0 / 3.6;
 
 struct Plan {
   std::shared_ptr<const can::Codec> codec = vehicle_model::project_codec();
@@ -107,7 +107,7 @@ void DriveBuilder::add(const can::Frame& f) {
 
   if (m == p.speed) {
     ++drive_.stats.speed_frames;
-    if (open_) open_->speeds.push_back({t, values[p.speed_v] * kKmhToMps});
+    if (open_) open_->speeds.push_back({t, values[p.speed_v] * kMpsPerKmh});
     return;
   }
   if (m == p.acc) {

@@ -13,7 +13,7 @@ using namespace detail;
 
 namespace {
 
-constexpr const char* kExpected = "expected an ASC event '<time> <channel> <id>[x] Rx|Tx d <dlc> <bytes>'";
+constexpr const char* kAscExpected = "expected an ASC event '<time> <channel> <id>[x] Rx|Tx d <dlc> <bytes>'";
 
 // Bits of the CANFD line's Flags field.
 constexpr std::uint64_t kAscRtr = 0x10;
@@ -25,7 +25,7 @@ class AscReader final : public TextLogReader {
       : TextLogReader(std::move(in), opts, LogFormat::asc), buses_(opts.default_bus) {}
 
  protected:
-  const char* expected() const override { return kExpected; }
+  const char* expected() const override { return kAscExpected; }
 
   LineKind parse(std::string_view line, Frame& f) override {
     if (line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
@@ -257,7 +257,7 @@ class AscReader final : public TextLogReader {
   bool decimal_ = false;
 };
 
-constexpr std::size_t kMaxLine = 512;
+constexpr std::size_t kAscMaxLine = 512;
 
 char* put_spaces(char* p, int n) {
   for (int i = 0; i < n; ++i) *p++ = ' ';
@@ -291,7 +291,7 @@ class AscWriter final : public TextLogWriter {
     check_write(f);
     if (!header_) write_header(f.t_ns);
     std::uint64_t channel = bus_number(f.bus).value_or(0) + 1;
-    char* const start = out_->reserve(kMaxLine);
+    char* const start = out_->reserve(kAscMaxLine);
     char* p = put_seconds(start, f.t_ns - base_ns_, 6, 4, ' ');
     *p++ = ' ';
     if (f.fd) {

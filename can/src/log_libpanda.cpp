@@ -11,7 +11,7 @@ using namespace detail;
 
 namespace {
 
-constexpr const char* kExpected =
+constexpr const char* kPandaExpected =
     "expected 'Time,Bus,MessageID,Message,MessageLength' (e.g. 1580765128.5,0,180,00000000dd057e1c,8)";
 
 enum Column { kTime, kBus, kId, kMessage, kLength, kColumns };
@@ -31,7 +31,7 @@ class LibpandaReader final : public TextLogReader {
   }
 
  protected:
-  const char* expected() const override { return kExpected; }
+  const char* expected() const override { return kPandaExpected; }
 
   LineKind parse(std::string_view line, Frame& f) override {
     if (line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
@@ -156,7 +156,7 @@ class LibpandaReader final : public TextLogReader {
   std::size_t needed_ = kColumns;
 };
 
-constexpr std::size_t kMaxLine = 200;
+constexpr std::size_t kPandaMaxLine = 200;
 
 class LibpandaWriter final : public TextLogWriter {
  public:
@@ -169,7 +169,7 @@ class LibpandaWriter final : public TextLogWriter {
       ++(f.error ? dropped_error_ : dropped_rtr_);
       return;
     }
-    char* p = out_->reserve(kMaxLine);
+    char* p = out_->reserve(kPandaMaxLine);
     // Microseconds are what loggers give; nanoseconds only when the time has them.
     p = put_seconds(p, f.t_ns, f.t_ns % 1000 == 0 ? 6 : 9, 1, ' ');
     *p++ = ',';

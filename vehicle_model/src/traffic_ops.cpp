@@ -14,7 +14,7 @@ namespace sail::vehicle_model {
 
 namespace {
 
-constexpr double kMphToMps = 0.44704;  // exact: 1609.344 m / 3600 s
+constexpr double kMpsPerMph = 0.44704;  // exact: 1609.344 m / 3600 s
 
 [[noreturn]] void bad(const std::string& key, const std::string& expected, const std::string& got) {
   throw std::invalid_argument(key + ": expected " + expected + ", got " + got);
@@ -86,7 +86,7 @@ std::vector<int> taper_postings(const TaperRule& rule, std::span<const Site> gan
       if (ds >= 0 && ds <= rule.lookahead_m && detector_speed_mps[d]) slowest = std::min(slowest, *detector_speed_mps[d]);
     }
     if (!std::isfinite(slowest)) continue;  // no data: nothing known to be wrong
-    const double mph = slowest / kMphToMps;
+    const double mph = slowest / kMpsPerMph;
     if (mph >= rule.no_action_mph) continue;
     // floor to the step; the epsilon keeps an exact 45.0 mph at 45 despite rounding
     const int stepped = static_cast<int>(std::floor(mph / rule.step_mph + 1e-9)) * rule.step_mph;
