@@ -92,6 +92,8 @@ EmergencyBrake::EmergencyBrake(EmergencyBrakeConfig cfg) : cfg_(cfg) {
   }
   detail::require_non_negative(cfg_.release_hold_s, "aeb.release_hold_s");
   detail::require_positive(cfg_.decel_window_s, "aeb.decel_window_s");
+  detail::require_non_negative(cfg_.fast_window_s, "aeb.fast_window_s");
+  detail::require_positive(cfg_.fast_confirm_mps2, "aeb.fast_confirm_mps2");
   detail::require_positive(cfg_.decel_max_mps2, "aeb.decel_max_mps2");
   detail::require_positive(cfg_.reset_jump_m, "aeb.reset_jump_m");
   detail::require_non_negative(cfg_.standstill_mps, "aeb.standstill_mps");
@@ -100,6 +102,15 @@ EmergencyBrake::EmergencyBrake(EmergencyBrakeConfig cfg) : cfg_(cfg) {
 void EmergencyBrake::restart_estimate() noexcept {
   head_ = 0;
   count_ = 0;
+}
+
+double EmergencyBrake::held_lead_speed(double ago_s) const noexcept {
+  const double t_at = t_s_ - ago_s + 1e-6;  // a sample taken right then counts (clock rounding)
+  for (std::size_t k = 0; k < count_; ++k) {
+    const std::size_t i = (head_ + kHistory - 1 - k) % kHistory;
+    if (hist_t_[i] <= t_at) return hist_v_[i];
+  }
+  return NAN;
 }
 
 EmergencyBrakeOutputs EmergencyBrake::step(const EmergencyBrakeInputs& in, double dt_s) {
@@ -137,8 +148,19 @@ EmergencyBrakeOutputs EmergencyBrake::step(const EmergencyBrakeInputs& in, doubl
     const double den = n * stt - st * st;
     // Only a window mostly filled gives a slope (a fresh track's first samples do not).
     if (n >= 2 && den > 0 && t_s_ - oldest >= 0.5 * cfg_.decel_window_s) {
-      out.lead_accel_mps2 = std::clamp((n * stv - st * sv) / den, -cfg_.decel_max_mps2, 0.0);
+      out.lead_accel_ls_mps2 = std::clamp((n * stv - st * sv) / den, -cfg_.decel_max_mps2, 0.0);
     }
+    // The fast onset slope: v_l now, half a window ago and a window ago (held values, so
+    // each half spans one radar update); confirmed only when both halves fall fast.
+    if (cfg_.fast_window_s > 0.0) {
+      const double half = 0.5 * cfg_.fast_window_s;
+      const double v_now = in.lead->lead_speed_mps, v_mid = held_lead_speed(half), v_old = held_lead_speed(cfg_.fast_window_s);
+      if (std::isfinite(v_mid) && std::isfinite(v_old) && (v_now - v_mid) / half < -cfg_.fast_confirm_mps2 &&
+          (v_mid - v_old) / half < -cfg_.fast_confirm_mps2) {
+        out.lead_accel_fast_mps2 = std::clamp((v_now - v_old) / cfg_.fast_window_s, -cfg_.decel_max_mps2, 0.0);
+      }
+    }
+    out.lead_accel_mps2 = std::min(out.lead_accel_ls_mps2, out.lead_accel_fast_mps2);
   }
 
   if (!cfg_.enabled || !in.armed) {

@@ -197,6 +197,8 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
       fail(s.path("release_margin_m"), "expected trigger_margin_m <= release_margin_m");
     s.number("release_hold_s", a.release_hold_s, Check::non_negative);
     s.number("decel_window_s", a.decel_window_s, Check::positive);
+    s.number("fast_window_s", a.fast_window_s, Check::non_negative);
+    s.number("fast_confirm_mps2", a.fast_confirm_mps2, Check::positive);
     s.number("decel_max_mps2", a.decel_max_mps2, Check::positive);
     s.number("reset_jump_m", a.reset_jump_m, Check::positive);
     s.number("standstill_mps", a.standstill_mps, Check::non_negative);
@@ -319,6 +321,8 @@ json FirmwareConfig::to_json() const {
         {"release_margin_m", ch.aeb.release_margin_m},
         {"release_hold_s", ch.aeb.release_hold_s},
         {"decel_window_s", ch.aeb.decel_window_s},
+        {"fast_window_s", ch.aeb.fast_window_s},
+        {"fast_confirm_mps2", ch.aeb.fast_confirm_mps2},
         {"decel_max_mps2", ch.aeb.decel_max_mps2},
         {"reset_jump_m", ch.aeb.reset_jump_m},
         {"standstill_mps", ch.aeb.standstill_mps}}},

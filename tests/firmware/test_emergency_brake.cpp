@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -50,6 +51,8 @@ TEST(FwAeb, Defaults) {
   EXPECT_DOUBLE_EQ(c.release_margin_m, 10.0);
   EXPECT_DOUBLE_EQ(c.release_hold_s, 0.5);
   EXPECT_DOUBLE_EQ(c.decel_window_s, 0.15);
+  EXPECT_DOUBLE_EQ(c.fast_window_s, 0.1);
+  EXPECT_DOUBLE_EQ(c.fast_confirm_mps2, 3.0);
   EXPECT_DOUBLE_EQ(c.decel_max_mps2, 10.0);
   EXPECT_DOUBLE_EQ(c.reset_jump_m, 5.0);
   EXPECT_DOUBLE_EQ(c.standstill_mps, 0.1);
@@ -94,6 +97,15 @@ TEST(FwAeb, BadConfigIsRefusedNamingTheKey) {
   c.decel_window_s = 0.0;
   EXPECT_EQ(error_of(c), "sail::firmware config: aeb.decel_window_s must be finite and > 0");
   c = {};
+  c.fast_window_s = -0.1;
+  EXPECT_EQ(error_of(c), "sail::firmware config: aeb.fast_window_s must be finite and >= 0");
+  c = {};
+  c.fast_confirm_mps2 = 0.0;
+  EXPECT_EQ(error_of(c), "sail::firmware config: aeb.fast_confirm_mps2 must be finite and > 0");
+  c = {};
+  c.fast_window_s = 0.0;  // off: the least-squares slope alone
+  EXPECT_EQ(error_of(c), "(no error)");
+  c = {};
   c.decel_max_mps2 = INFINITY;
   EXPECT_EQ(error_of(c), "sail::firmware config: aeb.decel_max_mps2 must be finite and > 0");
   c = {};
@@ -112,6 +124,8 @@ TEST(FwAeb, ConfigRoundTripsThroughTheFirmwareConfig) {
   c.chain.aeb.trigger_margin_m = 3.0;
   c.chain.aeb.release_margin_m = 12.0;
   c.chain.aeb.decel_window_s = 0.25;
+  c.chain.aeb.fast_window_s = 0.2;
+  c.chain.aeb.fast_confirm_mps2 = 2.5;
   const nlohmann::json j = c.to_json();
   ASSERT_TRUE(j.contains("aeb"));
   EXPECT_EQ(j["aeb"]["enabled"], false);
@@ -122,9 +136,15 @@ TEST(FwAeb, ConfigRoundTripsThroughTheFirmwareConfig) {
   EXPECT_DOUBLE_EQ(back.chain.aeb.trigger_margin_m, 3.0);
   EXPECT_DOUBLE_EQ(back.chain.aeb.release_margin_m, 12.0);
   EXPECT_DOUBLE_EQ(back.chain.aeb.decel_window_s, 0.25);
+  EXPECT_DOUBLE_EQ(back.chain.aeb.fast_window_s, 0.2);
+  EXPECT_DOUBLE_EQ(back.chain.aeb.fast_confirm_mps2, 2.5);
+  EXPECT_EQ(j["aeb"]["fast_window_s"], 0.2);
+  EXPECT_EQ(j["aeb"]["fast_confirm_mps2"], 2.5);
   const FirmwareConfig off = FirmwareConfig::from_text(R"({"aeb": {"enabled": false}})");
   EXPECT_FALSE(off.chain.aeb.enabled);
   EXPECT_DOUBLE_EQ(off.chain.aeb.brake_mps2, 3.5);
+  EXPECT_DOUBLE_EQ(off.chain.aeb.fast_window_s, 0.1);
+  EXPECT_DOUBLE_EQ(FirmwareConfig::from_text(R"({"aeb": {"fast_window_s": 0}})").chain.aeb.fast_window_s, 0.0);
 }
 
 TEST(FwAeb, BadConfigKeysAreRefusedByTheParser) {
@@ -134,6 +154,10 @@ TEST(FwAeb, BadConfigKeysAreRefusedByTheParser) {
             "firmware config: aeb.brake_mps2: expected a number > 0, got 0");
   EXPECT_EQ(config_error_of(R"({"aeb": {"decel_window_s": "x"}})"),
             "firmware config: aeb.decel_window_s: expected a number > 0, got \"x\"");
+  EXPECT_EQ(config_error_of(R"({"aeb": {"fast_window_s": -1}})"),
+            "firmware config: aeb.fast_window_s: expected a number >= 0, got -1");
+  EXPECT_EQ(config_error_of(R"({"aeb": {"fast_confirm_mps2": 0}})"),
+            "firmware config: aeb.fast_confirm_mps2: expected a number > 0, got 0");
   EXPECT_EQ(config_error_of(R"({"aeb": {"trigger_margin_m": 20}})"),
             "firmware config: aeb.release_margin_m: expected trigger_margin_m <= release_margin_m");
   EXPECT_EQ(config_error_of(R"({"aeb": {"margin": 3}})"), "firmware config: aeb.margin: unknown key");
@@ -339,6 +363,114 @@ TEST(FwAeb, LeadDecelerationEstimateAndItsRestarts) {
     w -= 0.5;  // -50 m/s^2
   }
   EXPECT_DOUBLE_EQ(o.lead_accel_mps2, -10.0);
+}
+
+// The stage alone at 100 Hz behind a lead at the CBF gap (2 v + 15 m) from 30 m/s, the
+// radar's lead speed held at 20 Hz (updates at t = 0, 0.05, ...), the lead braking at
+// lead_decel from t = 5.00 s (an update instant) to a stop, the ego holding 30 m/s.
+// Returns when the stage fired (NaN: never within 6 s).
+double aeb_fire_time_s(const EmergencyBrakeConfig& cfg, double lead_decel) {
+  EmergencyBrake b(cfg);
+  const double dt = 0.01;
+  double meas_vl = 30.0, gap = 75.0;
+  for (int k = 0; k <= 600; ++k) {
+    const double t = k * dt;
+    const double v_l = std::max(0.0, 30.0 + lead_decel * std::max(0.0, t - 5.0));
+    if (k % 5 == 0) meas_vl = v_l;
+    if (b.step(aeb_at(gap, 30.0, meas_vl), dt).fired) return t;
+    const double v_l2 = std::max(0.0, 30.0 + lead_decel * std::max(0.0, t + dt - 5.0));
+    gap += 0.5 * (v_l + v_l2) * dt - 30.0 * dt;
+  }
+  return NAN;
+}
+
+TEST(FwAeb, FastOnsetEstimateFiresOnTheSecondUpdateOfAHardBrake) {
+  // The safety sweep's jobs 140-144: from 30 m/s the lead brakes at -6.5 to a stop. The
+  // updates at 5.05 and 5.10 s each show the lead 0.325 m/s slower: both halves of the
+  // 0.1 s fast window fall at 6.5 m/s^2, the prediction with -6.5 (75 + 29.35^2/13 - 15
+  // - 30^2/7 = -2.3 m) is below the 5 m margin, so it fires at the second update.
+  const EmergencyBrakeConfig on;
+  EXPECT_NEAR(aeb_fire_time_s(on, -6.5), 5.10, 1e-9);
+  // The least-squares slope alone (fast_window_s 0) fires only when its three updates are
+  // all past the onset, 0.05 s (1.5 m at 30 m/s) later.
+  EmergencyBrakeConfig ls_only;
+  ls_only.fast_window_s = 0.0;
+  const double t_ls = aeb_fire_time_s(ls_only, -6.5);
+  EXPECT_GE(t_ls, 5.15 - 1e-9);
+  EXPECT_LT(t_ls, 5.20);
+  // -8 from 30 m/s: also on the second update.
+  EXPECT_NEAR(aeb_fire_time_s(on, -8.0), 5.10, 1e-9);
+  // A lead braking at -3.5 (the ego's own limit) at the CBF gap never needs it.
+  EXPECT_TRUE(std::isnan(aeb_fire_time_s(on, -3.5)));
+}
+
+TEST(FwAeb, FastOnsetEstimateNeedsTwoUpdates) {
+  EmergencyBrake b;
+  const double dt = 0.01;
+  EmergencyBrakeOutputs o;
+  // Steady following at the CBF gap, then one radar update 0.4 m/s low (an outlier of
+  // -8 m/s^2 over its 0.05 s, far beyond the 1.4 m/s^2 noise of one update), then the true
+  // speed again: the first half of the window falls fast only at the outlier, the second
+  // only a radar update later, when the first rises: never both.
+  for (int k = 0; k < 600; ++k) {
+    const bool outlier = k >= 500 && k < 505;
+    o = b.step(aeb_at(75.0, 30.0, outlier ? 29.6 : 30.0), dt);
+    ASSERT_FALSE(o.active) << k;
+    ASSERT_DOUBLE_EQ(o.lead_accel_fast_mps2, 0.0) << k;
+    ASSERT_GT(o.predicted_gap_m, 30.0) << k;
+  }
+  // Trusted alone, that update would have fired it: -8 m/s^2 predicts a collision.
+  EXPECT_LT(predicted_min_gap_m(75.0, 30.0, 29.6, -8.0, 0.0, 0.5, 3.5), 0.0);
+  // Two consecutive updates each 0.4 m/s lower: confirmed, -8 m/s^2 over the 0.1 s.
+  EmergencyBrake c;
+  double v_l = 30.0;
+  for (int k = 0; k < 100; ++k) c.step(aeb_at(75.0, 30.0, v_l), dt);
+  v_l -= 0.4;
+  for (int k = 0; k < 5; ++k) o = c.step(aeb_at(75.0, 30.0, v_l), dt);
+  EXPECT_DOUBLE_EQ(o.lead_accel_fast_mps2, 0.0);  // one update: not yet
+  EXPECT_FALSE(o.active);
+  v_l -= 0.4;
+  o = c.step(aeb_at(75.0, 30.0, v_l), dt);
+  EXPECT_NEAR(o.lead_accel_fast_mps2, -8.0, 1e-9);
+  EXPECT_LE(o.lead_accel_mps2, o.lead_accel_ls_mps2);  // the harsher of the two is used
+  EXPECT_NEAR(o.lead_accel_mps2, -8.0, 1e-9);
+  EXPECT_TRUE(o.fired);
+  // A slow fall (2 m/s^2, below fast_confirm_mps2) is the least-squares slope's alone.
+  EmergencyBrake d;
+  v_l = 30.0;
+  for (int k = 0; k < 300; ++k) {
+    o = d.step(aeb_at(75.0, 30.0, v_l), dt);
+    if (k % 5 == 4) v_l -= 2.0 * 0.05;
+    ASSERT_DOUBLE_EQ(o.lead_accel_fast_mps2, 0.0) << k;
+  }
+  EXPECT_NEAR(o.lead_accel_mps2, -2.0, 0.4);
+}
+
+TEST(FwAeb, FastOnsetEstimateQuietInNoisySteadyFollowing) {
+  // 200 seeds of 60 s each, following at the CBF gap at 15, 25 and 35 m/s, the radar's
+  // relative speed with the bench's noise (0.05 m/s sd) and 0.025 m/s resolution at 20 Hz:
+  // it never fires, and the fast estimate is never confirmed.
+  int confirmed = 0;
+  double harshest = 0.0;
+  for (unsigned seed = 1; seed <= 200; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> noise(0.0, 0.05);
+    const double v = 15.0 + 10.0 * (seed % 3);
+    EmergencyBrake b;
+    double meas_vl = v;
+    for (int k = 0; k < 6000; ++k) {
+      if (k % 5 == 0) meas_vl = v + std::round(noise(rng) / 0.025) * 0.025;
+      const EmergencyBrakeOutputs o = b.step(aeb_at(2.0 * v + 15.0, v, meas_vl), 0.01);
+      ASSERT_FALSE(o.active) << seed << " " << k;
+      if (o.lead_accel_fast_mps2 < 0.0) ++confirmed;
+      harshest = std::min(harshest, o.lead_accel_fast_mps2);
+    }
+  }
+  // Both halves beyond -3 m/s^2 needs two consecutive updates each 0.15 m/s (2.1 sd of an
+  // update's difference) low, the second difference against the first's correlation of
+  // -0.5: in these 240,000 updates it never happens.
+  EXPECT_EQ(confirmed, 0);
+  EXPECT_DOUBLE_EQ(harshest, 0.0);
 }
 
 TEST(FwAeb, JerkBypassOnlyWhileActive) {

@@ -21,6 +21,19 @@ namespace sail::firmware {
 // counts as steady); the estimate restarts when the lead is lost, its radar track changes,
 // no track gives v_l, or the spacing jumps by more than reset_jump_m (a cut-in: a new lead).
 //
+// That slope is late at a hard brake's onset: it fits the held radar values over three
+// updates, so it reaches -6.5 m/s^2 only once all its samples are past the onset (about
+// 0.16 s), and at 30 m/s every 0.1 s costs 3 m of the 5.4 m that braking at -3.5 after the
+// lag keeps behind a lead braking at -6.5 to a stop (safety sweep jobs 140-144). So a fast
+// onset estimate joins it: the change of v_l over the last fast_window_s (0.1 s, two radar
+// updates at 20 Hz), used only when each half of that window, on its own, shows a fall
+// faster than fast_confirm_mps2 (two consecutive updates braking; a single noisy update
+// moves one half down and the next one up, so it never confirms). The prediction uses the
+// harsher of the least-squares slope and the confirmed fast one. The fast slope's noise is
+// 0.7 m/s^2 (0.05 m/s per update, over 0.1 s), each half's 1.4: two consecutive halves
+// beyond -3 in steady following are rare, and even then the prediction only fires when the
+// gap is short for that deceleration. fast_window_s 0: the least-squares slope alone.
+//
 // It fires when the predicted gap falls below trigger_margin_m: the chain then commands
 // limits.u_min_mps2 at once, over the CBF and the nominal controller and past the comfort
 // jerk limit. It releases when the predicted gap has stayed at or above release_margin_m
@@ -34,6 +47,8 @@ struct EmergencyBrakeConfig {
   double release_margin_m = 10.0;   // release when the predicted gap is at least this ...
   double release_hold_s = 0.5;      // ... for this long
   double decel_window_s = 0.15;     // lead deceleration: slope of v_l over this window (3 radar updates)
+  double fast_window_s = 0.1;       // fast onset estimate: change of v_l over this (2 radar updates); 0: off
+  double fast_confirm_mps2 = 3.0;   // ... used only while both halves of its window fall faster than this
   double decel_max_mps2 = 10.0;     // estimates are clamped to [-this, 0]
   double reset_jump_m = 5.0;        // a spacing jump that restarts the estimate (new lead)
   double standstill_mps = 0.1;      // released once the ego is slower than this
@@ -54,7 +69,9 @@ struct EmergencyBrakeOutputs {
   bool fired = false;                 // became active in this step
   double u_mps2 = INFINITY;           // -brake_mps2 while active, +infinity otherwise
   double predicted_gap_m = INFINITY;  // the prediction's smallest gap (+inf without a lead)
-  double lead_accel_mps2 = 0.0;       // the estimate used (<= 0)
+  double lead_accel_mps2 = 0.0;       // the estimate used (<= 0): the harsher of the two below
+  double lead_accel_ls_mps2 = 0.0;    // the least-squares slope over decel_window_s (<= 0)
+  double lead_accel_fast_mps2 = 0.0;  // the fast onset slope when confirmed, else 0 (<= 0)
 };
 
 // The smallest gap (m) over time when the ego, at v_mps, keeps ego_accel_mps2 (>= 0) for
@@ -75,6 +92,9 @@ class EmergencyBrake {
 
  private:
   void restart_estimate() noexcept;
+  // v_l as held at t_s_ - ago_s (the newest sample at or before then); NaN when the
+  // history does not reach back that far.
+  [[nodiscard]] double held_lead_speed(double ago_s) const noexcept;
 
   EmergencyBrakeConfig cfg_;
   bool active_ = false;

@@ -58,7 +58,8 @@ namespace sail::firmware {
 //   nominal       k_p_per_s, u_min_mps2, u_max_mps2 (null = unbounded)
 //   cbf           k_cbf, t_min_s, s_min_m, second_barrier, k1_per_s, k2_per_s, d_min_m
 //   aeb           enabled, brake_mps2, lag_s, trigger_margin_m, release_margin_m,
-//                 release_hold_s, decel_window_s, decel_max_mps2, reset_jump_m, standstill_mps
+//                 release_hold_s, decel_window_s, fast_window_s, fast_confirm_mps2,
+//                 decel_max_mps2, reset_jump_m, standstill_mps
 //                 (emergency braking, emergency_brake.hpp; enabled false: the paper's chain alone)
 //   limits        u_min_mps2, u_max_mps2, jerk_max_mps3
 //   engagement    cruise_state_engaged, engage_hold_s, cancel_hold_s, stale_cycles,
