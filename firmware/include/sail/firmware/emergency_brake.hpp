@@ -33,6 +33,9 @@ namespace sail::firmware {
 // 0.7 m/s^2 (0.05 m/s per update, over 0.1 s), each half's 1.4: two consecutive halves
 // beyond -3 in steady following are rare, and even then the prediction only fires when the
 // gap is short for that deceleration. fast_window_s 0: the least-squares slope alone.
+// In jobs 140-144 it fires on the second update after the onset (0.11 s, 0.05 s sooner);
+// they still collide, at 2.7 m/s instead of 3.7: only firing on the first update would
+// avoid them, and one update is not evidence enough (README, the safety sweep).
 //
 // It fires when the predicted gap falls below trigger_margin_m: the chain then commands
 // limits.u_min_mps2 at once, over the CBF and the nominal controller and past the comfort
