@@ -1,6 +1,7 @@
 add_library(sail_can
   src/frame.cpp
   src/dbc_parser.cpp
+  src/dbc_combine.cpp
   src/codec.cpp
   src/checksum.cpp
   src/integrity.cpp

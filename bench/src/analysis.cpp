@@ -316,6 +316,7 @@ Safety safety(const std::vector<Sample>& samples, const AnalysisConfig& cfg) {
   constexpr double kMovingMps = 0.1;
   Safety sf;
   bool previous_collision = false;
+  sf.collisions_observed = cfg.collisions_observed;
   int engaged = 0, cbf = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];

@@ -359,6 +359,8 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
   const std::vector<Gantry> gantries = corridor_gantries();
   AnalysisConfig cfg = o.analysis;
   if (cfg.gantry_mile_markers.empty()) cfg.gantry_mile_markers = gantry_mile_markers(gantries);
+  // The bus carries no collision: only the plant's log says whether one happened.
+  cfg.collisions_observed = out.stats.has_plant_log;
   out.analysis = analyse(out.samples, cfg);
 
   write_timeseries_file(dir / "timeseries.csv", out.samples);

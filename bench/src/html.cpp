@@ -441,7 +441,7 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
               figure(e.trigger == EventTrigger::gantry ? e.duration_from_gantry_s : e.duration_from_feed_s)});
   h += "</table>\n";
 
-  h += "<h2>Safety and compliance</h2>\n<table>\n" + row({"collisions", std::to_string(an.safety.collisions)}) +
+  h += "<h2>Safety and compliance</h2>\n<table>\n" + row({"collisions", an.safety.collisions_observed ? std::to_string(an.safety.collisions) : std::string("&#8211; (no plant log)")}) +
        row({"minimum gap (m)", figure(an.safety.min_gap_m)}) + row({"minimum time gap (s)", figure(an.safety.min_time_gap_s)}) +
        row({"CBF active, fraction of engaged time", figure(an.safety.cbf_active_fraction, 4)}) +
        row({"compliance: within 1 m/s of v_gr, fraction of unconstrained engaged in-corridor time", figure(an.compliance, 4)}) +

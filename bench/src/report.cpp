@@ -38,7 +38,7 @@ json start_json(const StartStats& st) {
 }
 
 json safety_json(const Safety& sf) {
-  json j{{"collisions", sf.collisions},
+  json j{{"collisions", sf.collisions_observed ? json(sf.collisions) : json(nullptr)},
          {"min_gap_m", rounded(sf.min_gap_m, kFigure)},
          {"min_time_gap_s", rounded(sf.min_time_gap_s, kFigure)},
          {"cbf_active_fraction", rounded(sf.cbf_active_fraction, kFraction)},

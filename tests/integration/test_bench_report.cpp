@@ -171,6 +171,16 @@ TEST(BenchReport, SafetyBandsCannotBeJudgedWithoutThePlantLog) {
                        "collision nor the lead gap, band > 1\n"),
             std::string::npos)
       << r.out;
+  EXPECT_NE(r.out.find("lead_brake           FAIL  (mode log, rise 0, fall 0, collisions -, min time gap - s)"),
+            std::string::npos)
+      << r.out;
+  // Whether the car collided cannot be known from the bus: null, like the gaps, not 0.
+  const auto j = nlohmann::json::parse(slurp(d / "rebuilt/report.json"));
+  EXPECT_TRUE(j["safety"]["collisions"].is_null()) << j["safety"];
+  EXPECT_TRUE(j["safety"]["min_gap_m"].is_null()) << j["safety"];
+  EXPECT_NE(slurp(d / "rebuilt/report.html").find("<td>collisions</td><td>&#8211; (no plant log)</td>"), std::string::npos);
+  // The lockstep folder's own report (the plant's state) counts them.
+  EXPECT_EQ(nlohmann::json::parse(slurp(d / "lockstep/report.json"))["safety"]["collisions"], 0);
 }
 
 TEST(BenchReport, PlantLogFillsPilotSpeedAndLeadGap) {

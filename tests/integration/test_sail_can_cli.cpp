@@ -171,4 +171,45 @@ TEST(SailCanCli, MessagesOptionDoesNotSwallowTheLog) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(count_lines(r.out), 200u);
   EXPECT_EQ(r.out.rfind("1436509052.000000 vcan0 ACC_CONTROL(0x343): ACCEL_CMD=", 0), 0u) << r.out.substr(0, 200);
+  EXPECT_EQ(r.err, "");
+}
+
+// A --messages name of the DBC that the log never carries: said on stderr, not an empty
+// output without a word; the names that do occur decode as before.
+TEST(SailCanCli, MessagesThatMatchNoFrameAreNamed) {
+  TempDir d;
+  ASSERT_EQ(run(bin("sail-can") + " gen --dbc " + kDbc + " --count 20 --messages ACC_CONTROL -o " + (d / "g.log")).status, 0);
+  RunResult r = run(bin("sail-can") + " decode --dbc " + kDbc + " --format text --messages ACC_CONTROL,SPEED " + (d / "g.log"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count_lines(r.out), 20u);
+  EXPECT_EQ(r.err, "sail-can: --messages SPEED: no frame of it (id 0xB4) in " + (d / "g.log") + "\n");
+  RunResult none = run(bin("sail-can") + " decode --dbc " + kDbc + " --format csv --messages SPEED " + (d / "g.log"));
+  ASSERT_EQ(none.status, 0) << none.err;
+  EXPECT_EQ(none.err, "sail-can: --messages SPEED: no frame of it (id 0xB4) in " + (d / "g.log") + "\n");
+}
+
+// A bench bus.log needs the car's DBC and the firmware's together: --dbc twice decodes
+// both; the same file twice is refused, naming both definitions of the first id.
+TEST(SailCanCli, SeveralDbcsDecodeTogether) {
+  TempDir d;
+  const std::string fw = source("dbc/sail_firmware.dbc");
+  {
+    std::ofstream log(d / "bus.log");
+    log << "(1.000000) can0 0B4#0000000000271000\n"   // SPEED 100 km/h (checksum not checked by decode)
+        << "(1.010000) can0 6F0#0200000000000000\n";  // SAIL_FW_STATE MODE 2
+  }
+  RunResult r = run(bin("sail-can") + " decode --dbc " + kDbc + " --dbc " + fw + " --format text --messages SPEED,SAIL_FW_STATE " +
+                    (d / "bus.log"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out,
+            "1.000000 can0 SPEED(0x0B4): ENCODER=0 SPEED=100 km/h CHECKSUM=0\n"
+            "1.010000 can0 SAIL_FW_STATE(0x6F0): MODE=vsl CONTROLS_ALLOWED=0 IN_CORRIDOR=0 CBF_ACTIVE=0 VSL_FRESH=0 "
+            "CANCEL_REQ=0 LEAD_PRESENT=0 DIRECTION=unknown GPS_OK=0 GANTRY_ACTIVE=0 WHY_VSL=fresh GANTRY_ID=0 "
+            "WHY_ENGAGE=active WHY_SETPOINT=controls_not_allowed POSTED_MPH=0 mph MILE_MARKER=0 mi CHECKSUM=0\n");
+  RunResult info = run(bin("sail-can") + " info --dbc " + kDbc + " --dbc " + fw);
+  ASSERT_EQ(info.status, 0) << info.err;
+  EXPECT_EQ(info.out.substr(0, info.out.find('\n')), kDbc + " + " + fw + ": 27 messages, 7 nodes");
+  RunResult twice = run(bin("sail-can") + " info --dbc " + fw + " --dbc " + fw);
+  EXPECT_EQ(twice.status, 1);
+  EXPECT_EQ(twice.err, "sail-can: " + fw + ":14:1: id 0x6F0 is defined twice: SAIL_FW_STATE (id 0x6F0) here and SAIL_FW_STATE (id 0x6F0) at " + fw + ":14:1\n");
 }

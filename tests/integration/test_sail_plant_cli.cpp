@@ -84,6 +84,22 @@ TEST(SailPlantCli, BadScenarioNamesTheKey) {
                        "head, initial_gap_s, lead, model, pilot, vehicles)\n");
 }
 
+// A shipped scenario by its name, as sail-bench takes it; a name that is neither a file nor
+// a shipped scenario is a usage error that lists the shipped ones.
+TEST(SailPlantCli, AShippedScenarioIsTakenByName) {
+  TempDir d;
+  RunResult p = run(bin("sail-plant") + " --scenario step_up --duration 2 --log " + (d / "state.csv"));
+  ASSERT_EQ(p.status, 0) << p.err;
+  EXPECT_NE(p.err.find("sail-plant: ended: scenario done after 2 s"), std::string::npos) << p.err;
+  EXPECT_TRUE(fs::exists(d / "state.csv"));
+  RunResult bad = run(bin("sail-plant") + " --scenario step_upp");
+  EXPECT_EQ(bad.status, 2);
+  const std::string expected = "--scenario: no scenario step_upp (neither a file nor one of " + source("vehicle_model/scenarios") + ": ";
+  EXPECT_EQ(bad.err.rfind(expected, 0), 0u) << bad.err;
+  EXPECT_NE(bad.err.find(", i24_morning, "), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find(", step_up)\nRun with --help for more information.\n"), std::string::npos) << bad.err;
+}
+
 // Real time on a real transport: sail-plant on udp:// with a sail-can recorder on the
 // other end, GPS written as NMEA. Bounds are loose: wall-clock timing on a shared
 // machine (the exact rates are checked in simulated time above).

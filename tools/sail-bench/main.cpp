@@ -35,18 +35,18 @@ namespace fs = std::filesystem;
 namespace {
 
 // A scenario argument: a path, or the name of a shipped scenario (i24_morning).
-std::string scenario_path(const std::string& arg) {
-  if (fs::exists(arg)) return arg;
-  const std::string shipped = vehicle_model::scenarios_dir() + "/" + arg + (arg.ends_with(".json") ? "" : ".json");
-  if (fs::exists(shipped)) return shipped;
-  throw std::runtime_error("no scenario " + arg + " (neither a file nor one of " + vehicle_model::scenarios_dir() + ")");
-}
+std::string scenario_path(const std::string& arg) { return vehicle_model::resolve_scenario_path(arg); }
 
 std::string fmt(double v, int decimals = 2) {
   if (!std::isfinite(v)) return "-";
   char b[48];
   std::snprintf(b, sizeof b, "%.*f", decimals, v);
   return b;
+}
+
+// "-" when no plant log said whether the car collided.
+std::string collisions_text(const bench::Safety& sf) {
+  return sf.collisions_observed ? std::to_string(sf.collisions) : std::string("-");
 }
 
 void print_summary(std::FILE* out, const bench::LockstepResult& r, const fs::path& dir) {
@@ -84,8 +84,8 @@ void print_summary(std::FILE* out, const bench::LockstepResult& r, const fs::pat
                  fmt(v.pilot_std_mps).c_str(), fmt(v.ego_mean_mps).c_str(), fmt(v.ego_std_mps).c_str(),
                  fmt(v.reduction_pct, 1).c_str());
   std::fprintf(out, "(speeds in m/s; reduction: of the coefficient of variation, pilot to ego; paper 10-25%%)\n");
-  std::fprintf(out, "\nsafety: %d collisions, min gap %s m, min time gap %s s, CBF active %s%% of engaged time\n",
-               a.safety.collisions, fmt(a.safety.min_gap_m).c_str(), fmt(a.safety.min_time_gap_s).c_str(),
+  std::fprintf(out, "\nsafety: %s collisions, min gap %s m, min time gap %s s, CBF active %s%% of engaged time\n",
+               collisions_text(a.safety).c_str(), fmt(a.safety.min_gap_m).c_str(), fmt(a.safety.min_time_gap_s).c_str(),
                fmt(100.0 * a.safety.cbf_active_fraction, 1).c_str());
   std::fprintf(out, "CBF gap t_min v + s_min: violated by at most %s m (%s%%), for %s s\n",
                fmt(a.safety.cbf_violation_max_m).c_str(), fmt(100.0 * a.safety.cbf_violation_max_fraction, 1).c_str(),
@@ -335,9 +335,9 @@ int cmd_report(const ReportArgs& a) {
   if (!r.stats.has_plant_log) context.safety_not_observed = "no plant log, and the bus shows neither a collision nor the lead gap";
   const auto fails =
       bench::check_bands(read_json(a.bands), r.run.scenario, bench::make_report_json(r.run, r.analysis), context);
-  std::printf("%-20s %s  (mode %s, rise %d, fall %d, collisions %d, min time gap %s s)\n", r.run.scenario.c_str(),
+  std::printf("%-20s %s  (mode %s, rise %d, fall %d, collisions %s, min time gap %s s)\n", r.run.scenario.c_str(),
               fails.empty() ? "ok  " : "FAIL", r.run.mode.c_str(), r.analysis.rise.count, r.analysis.fall.count,
-              r.analysis.safety.collisions, fmt(r.analysis.safety.min_time_gap_s).c_str());
+              collisions_text(r.analysis.safety).c_str(), fmt(r.analysis.safety.min_time_gap_s).c_str());
   for (const auto& f : fails) std::printf("    %s\n", f.message.c_str());
   if (!fails.empty()) std::printf("%zu figure(s) out of band (bands: %s)\n", fails.size(), a.bands.c_str());
   return fails.empty() ? 0 : 1;

@@ -16,7 +16,7 @@ namespace sail::can_tool {
 
 int run_check(const CheckArgs& a) {
   DbcLoad dbc_load;
-  Codec codec(load_dbc(a.dbc, a.strict, &dbc_load));
+  Codec codec(load_dbcs(a.dbcs, a.strict, &dbc_load));
   MessageMonitor::Options mo;
   mo.default_checksum = a.checksum == "none" ? "" : a.checksum;
   if (!mo.default_checksum.empty() && !ChecksumRegistry::builtin().find(mo.default_checksum))
@@ -91,7 +91,7 @@ int run_check(const CheckArgs& a) {
                "skipped\n",
                a.log.c_str(), u(rs.lines), u(rs.bad_lines), u(rs.repaired), u(rs.events_skipped),
                u(rs.skipped - rs.events_skipped));
-  std::fprintf(stderr, "sail-can: %s: %llu warning(s), %llu unsupported statement(s) skipped\n", a.dbc.c_str(),
+  std::fprintf(stderr, "sail-can: %s: %llu warning(s), %llu unsupported statement(s) skipped\n", dbc_names(a.dbcs).c_str(),
                u(dbc_load.warnings), u(dbc_load.skipped_statements));
   // Each reason the log cannot be called good, on its own line.
   std::vector<std::string> failures;

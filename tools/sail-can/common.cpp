@@ -37,6 +37,25 @@ Database load_dbc(const std::string& path, bool strict, DbcLoad* report) {
   return db;
 }
 
+Database load_dbcs(const std::vector<std::string>& paths, bool strict, DbcLoad* report) {
+  std::vector<Database> parts;
+  DbcLoad total;
+  for (const auto& p : paths) {
+    DbcLoad one;
+    parts.push_back(load_dbc(p, strict, &one));
+    total.warnings += one.warnings;
+    total.skipped_statements += one.skipped_statements;
+  }
+  if (report) *report = total;
+  return combine_databases(std::move(parts));
+}
+
+std::string dbc_names(const std::vector<std::string>& paths) {
+  std::string s;
+  for (const auto& p : paths) s += (s.empty() ? "" : " + ") + p;
+  return s;
+}
+
 LogReadOptions read_options(bool strict, const std::string& format) {
   LogReadOptions o;
   o.strict = strict;

@@ -17,8 +17,8 @@ int run_convert(const ConvertArgs& a) {
   std::unique_ptr<LogWriter> writer;
   std::unique_ptr<Codec> codec;
   if (to == LogFormat::csv) {
-    if (a.dbc.empty()) throw UsageError("the decoded CSV needs a DBC: add --dbc FILE (or use --to libpanda for raw CSV)");
-    codec = std::make_unique<Codec>(load_dbc(a.dbc, a.strict));
+    if (a.dbcs.empty()) throw UsageError("the decoded CSV needs a DBC: add --dbc FILE (or use --to libpanda for raw CSV)");
+    codec = std::make_unique<Codec>(load_dbcs(a.dbcs, a.strict));
     writer = make_decoded_csv_writer(a.out, *codec);
   } else {
     writer = open_log_writer(a.out, to);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -87,12 +88,13 @@ class Output {
 }  // namespace
 
 int run_decode(const DecodeArgs& a) {
-  Codec codec(load_dbc(a.dbc, a.strict));
+  Codec codec(load_dbcs(a.dbcs, a.strict));
   auto reader = open_log_reader(a.input, read_options(a.strict, a.input_format));
   std::uint64_t unknown = 0, short_frames = 0, decoded = 0;
   std::set<std::string> only(a.messages.begin(), a.messages.end());
   for (const auto& n : only)
-    if (!codec.find(n)) throw UsageError("--messages: no message named " + n + " in " + a.dbc);
+    if (!codec.find(n)) throw UsageError("--messages: no message named " + n + " in " + dbc_names(a.dbcs));
+  std::map<std::string, std::uint64_t> frames_of;  // --messages: the frames of each in the log
 
   // The frame's message when the DBC has it and --messages (if given) names it; frames the
   // DBC lacks are counted.
@@ -102,7 +104,10 @@ int run_decode(const DecodeArgs& a) {
       ++unknown;
       return nullptr;
     }
-    return only.empty() || only.count(m->message->name) ? m : nullptr;
+    if (only.empty()) return m;
+    if (!only.count(m->message->name)) return nullptr;
+    ++frames_of[m->message->name];
+    return m;
   };
 
   if (a.format == "csv") {
@@ -192,6 +197,13 @@ int run_decode(const DecodeArgs& a) {
     throw UsageError("--format must be jsonl, csv or text, got '" + a.format + "'");
   }
   report_read_stats(*reader, a.input);
+  // A --messages name the log never carries decodes to nothing: say so, not an empty output.
+  for (const auto& n : only)
+    if (!frames_of.count(n)) {
+      const Message& m = *codec.find(n)->message;
+      std::fprintf(stderr, "sail-can: --messages %s: no frame of it (id 0x%X) in %s\n", n.c_str(),
+                   static_cast<unsigned>(m.id), a.input == "-" ? "stdin" : a.input.c_str());
+    }
   if (unknown || short_frames)
     std::fprintf(stderr, "sail-can: decoded %llu frames; skipped %llu not in the DBC, %llu shorter than their message\n",
                  static_cast<unsigned long long>(decoded), static_cast<unsigned long long>(unknown),

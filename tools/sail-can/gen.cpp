@@ -39,7 +39,7 @@ int run_gen(const GenArgs& a) {
   if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > kMaxDurationS)
     throw UsageError("--duration: " + format_number(a.duration) + " is out of range: expected 0 to " +
                      format_number(kMaxDurationS) + " s");
-  Codec codec(load_dbc(a.dbc, a.strict));
+  Codec codec(load_dbcs(a.dbcs, a.strict));
   std::string scheme = a.checksum == "none" ? "" : a.checksum;
   if (!scheme.empty() && !ChecksumRegistry::builtin().find(scheme))
     throw UsageError("--checksum: unknown scheme '" + a.checksum + "' (known: toyota, none)");
@@ -51,7 +51,7 @@ int run_gen(const GenArgs& a) {
       throw UsageError("--set expects MESSAGE.SIGNAL=VALUE, got '" + s + "'");
     std::string msg = s.substr(0, dot), sig = s.substr(dot + 1, eq - dot - 1), val = s.substr(eq + 1);
     const CompiledMessage* m = codec.find(msg);
-    if (!m) throw UsageError("--set: no message " + msg + " in " + a.dbc);
+    if (!m) throw UsageError("--set: no message " + msg + " in " + dbc_names(a.dbcs));
     if (m->index_of(sig) < 0) throw UsageError("--set: message " + msg + " has no signal " + sig);
     char* end = nullptr;
     double d = std::strtod(val.c_str(), &end);
@@ -67,7 +67,7 @@ int run_gen(const GenArgs& a) {
   std::vector<Scheduled> plan;
   std::set<std::string> only(a.messages.begin(), a.messages.end());
   for (const auto& n : only)
-    if (!codec.find(n)) throw UsageError("--messages: no message named " + n + " in " + a.dbc);
+    if (!codec.find(n)) throw UsageError("--messages: no message named " + n + " in " + dbc_names(a.dbcs));
   // Either a live bus in real time, or a log file written in simulated time (no sleeping).
   if (a.bus.empty() == a.output.empty()) throw UsageError("give exactly one of --bus URI or -o FILE");
   if (!a.output.empty() && a.duration <= 0 && a.count == 0) throw UsageError("-o needs --duration or --count");
@@ -88,7 +88,7 @@ int run_gen(const GenArgs& a) {
     if (!only.empty() && !only.count(m.message->name)) continue;
     double cycle_ms = m.message->cycle_time_s ? *m.message->cycle_time_s * 1e3 : a.default_cycle_ms;
     if (!cycle_in_range(cycle_ms))
-      throw std::runtime_error(a.dbc + ": message " + m.message->name + ": GenMsgCycleTime " +
+      throw std::runtime_error(m.message->where.file + ": message " + m.message->name + ": GenMsgCycleTime " +
                                format_number(cycle_ms) + " ms is out of range: " + cycle_range_text());
     plan.push_back({&m, static_cast<std::int64_t>(cycle_ms * 1e6), start, 0});
   }

@@ -1,4 +1,5 @@
 // sail-can info: a DBC's messages, signals and cycle times.
+#include <algorithm>
 #include <cstdio>
 
 #include "sail/can/codec.hpp"
@@ -7,10 +8,11 @@
 
 namespace sail::can_tool {
 
-int run_info(const std::string& dbc, bool strict) {
-  Database db = load_dbc(dbc, strict);
-  std::printf("%s: %zu messages, %zu nodes%s\n", dbc.c_str(), db.messages.size(), db.nodes.size(),
-              db.files.size() > 1 ? (", " + std::to_string(db.files.size() - 1) + " imported file(s)").c_str() : "");
+int run_info(const std::vector<std::string>& dbcs, bool strict) {
+  Database db = load_dbcs(dbcs, strict);
+  const std::size_t imported = db.files.size() - std::min(db.files.size(), dbcs.size());
+  std::printf("%s: %zu messages, %zu nodes%s\n", dbc_names(dbcs).c_str(), db.messages.size(), db.nodes.size(),
+              imported > 0 ? (", " + std::to_string(imported) + " imported file(s)").c_str() : "");
   for (const auto& m : db.messages) {
     std::string cycle = m.cycle_time_s ? format_number(*m.cycle_time_s * 1000) + " ms" : "-";
     std::printf("%s 0x%0*X (%u) %s: %u bytes%s, cycle %s, sender %s\n", m.extended ? "ext" : "std",

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
       "Buses: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT (cannelloni format), sim:NAME.\n"
       "Examples:\n"
       "  sail-can decode --dbc dbc/toyota_rav4_tss2.dbc drive.csv\n"
+      "  sail-can decode --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log\n"
       "  sail-can convert drive.csv drive.log\n"
       "  sail-can check --dbc dbc/toyota_rav4_tss2.dbc --checksum toyota drive.log\n"
       "  sail-can record --bus socketcan:can0 -o drive.log --filter 343:7FF",
@@ -29,7 +30,7 @@ int main(int argc, char** argv) {
 
   DecodeArgs dec;
   auto* c_decode = app.add_subcommand("decode", "Decode a log with a DBC to JSON lines, wide CSV or text");
-  c_decode->add_option("--dbc", dec.dbc, "DBC file")->required()->check(CLI::ExistingFile);
+  c_decode->add_option("--dbc", dec.dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_decode->add_option("--format", dec.format, "jsonl (one object per frame), csv (wide: t + one column per signal) or text")
       ->capture_default_str();
   c_decode->add_flag("--no-choices", dec.no_choices, "Print choice values as numbers, not labels");
@@ -46,19 +47,19 @@ int main(int argc, char** argv) {
   c_convert->add_option("OUT", conv.out, "Output log (- for stdout)")->required();
   c_convert->add_option("--from", conv.from, "Input format (default: detected)");
   c_convert->add_option("--to", conv.to, "Output format: candump|libpanda|asc|csv (default: from OUT's extension)");
-  c_convert->add_option("--dbc", conv.dbc, "DBC for --to csv (decoded wide CSV)");
+  c_convert->add_option("--dbc", conv.dbcs, "DBC for --to csv (decoded wide CSV; repeatable)")->allow_extra_args(false)->check(CLI::ExistingFile);
   c_convert->add_flag("--strict", conv.strict, "Stop at the first bad line instead of skipping it");
 
-  std::string info_dbc;
+  std::vector<std::string> info_dbcs;
   bool info_strict = false;
   auto* c_info = app.add_subcommand("info", "List a DBC's messages, signals and cycle times");
-  c_info->add_option("--dbc", info_dbc, "DBC file")->required()->check(CLI::ExistingFile);
+  c_info->add_option("--dbc", info_dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_info->add_flag("--strict", info_strict, "Refuse what lenient parsing skips");
 
   CheckArgs chk;
   auto* c_check = app.add_subcommand(
       "check", "Per message: count, rate, period jitter, checksum/counter failures, length mismatches (exit 1 if any)");
-  c_check->add_option("--dbc", chk.dbc, "DBC file")->required()->check(CLI::ExistingFile);
+  c_check->add_option("--dbc", chk.dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_check->add_option("--checksum", chk.checksum,
                       "Checksum scheme for messages with a CHECKSUM signal: toyota or none (default: only messages "
                       "whose SailChecksum attribute names one)");
@@ -96,7 +97,7 @@ int main(int argc, char** argv) {
   GenArgs gen;
   auto* c_gen = app.add_subcommand(
       "gen", "Send each DBC message at its cycle time with random or given values (to a bus, or to a log in simulated time)");
-  c_gen->add_option("--dbc", gen.dbc, "DBC file")->required()->check(CLI::ExistingFile);
+  c_gen->add_option("--dbc", gen.dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_gen->add_option("--bus", gen.bus, "Bus URI (real time)");
   c_gen->add_option("-o,--output", gen.output, "Write a log instead, in simulated time starting at 1436509052 s");
   c_gen->add_option("--log-bus", gen.output_bus, "Bus name written into the log with -o")->capture_default_str();
@@ -113,7 +114,7 @@ int main(int argc, char** argv) {
   return sail::cli::run("sail-can", [&] {
     if (c_decode->parsed()) return run_decode(dec);
     if (c_convert->parsed()) return run_convert(conv);
-    if (c_info->parsed()) return run_info(info_dbc, info_strict);
+    if (c_info->parsed()) return run_info(info_dbcs, info_strict);
     if (c_check->parsed()) return run_check(chk);
     if (c_record->parsed()) return run_record(rec);
     if (c_replay->parsed()) return run_replay(rep);

@@ -45,12 +45,18 @@ struct DbcLoad {
   std::uint64_t skipped_statements = 0;
 };
 Database load_dbc(const std::string& path, bool strict, DbcLoad* report = nullptr);
+// Every --dbc as one database (combine_databases: an id or a message name defined twice
+// is an error naming both definitions); the report sums the files'.
+Database load_dbcs(const std::vector<std::string>& paths, bool strict, DbcLoad* report = nullptr);
+// The --dbc files as messages name them: "a.dbc" or "a.dbc + b.dbc".
+std::string dbc_names(const std::vector<std::string>& paths);
 LogReadOptions read_options(bool strict, const std::string& format);
 void report_read_stats(const LogReader& r, const std::string& path);
 
 // ---- decode -------------------------------------------------------------------------
 struct DecodeArgs {
-  std::string dbc, format = "jsonl", input = "-", input_format, output = "-";
+  std::vector<std::string> dbcs;
+  std::string format = "jsonl", input = "-", input_format, output = "-";
   bool no_choices = false, strict = false, fill = false;
   std::vector<std::string> messages;
 };
@@ -58,17 +64,19 @@ int run_decode(const DecodeArgs& a);
 
 // ---- convert ------------------------------------------------------------------------
 struct ConvertArgs {
-  std::string in, out, from, to, dbc;
+  std::string in, out, from, to;
+  std::vector<std::string> dbcs;
   bool strict = false;
 };
 int run_convert(const ConvertArgs& a);
 
 // ---- info ---------------------------------------------------------------------------
-int run_info(const std::string& dbc, bool strict);
+int run_info(const std::vector<std::string>& dbcs, bool strict);
 
 // ---- check --------------------------------------------------------------------------
 struct CheckArgs {
-  std::string dbc, log, input_format, checksum;
+  std::vector<std::string> dbcs;
+  std::string log, input_format, checksum;
   bool strict = false;
 };
 int run_check(const CheckArgs& a);
@@ -100,7 +108,8 @@ int run_send(const std::string& bus_uri, const std::vector<std::string>& frames,
 
 // ---- gen ----------------------------------------------------------------------------
 struct GenArgs {
-  std::string dbc, bus, checksum, output, output_bus = "vcan0";
+  std::vector<std::string> dbcs;
+  std::string bus, checksum, output, output_bus = "vcan0";
   std::vector<std::string> messages, sets;
   double duration = 0, default_cycle_ms = 100;
   std::uint64_t count = 0, seed = 1;

@@ -324,7 +324,7 @@ int main(int argc, char** argv) {
       "applies the ACCEL_CMD of ACC_CONTROL by the car's rules.\n"
       "Examples:\n"
       "  sail-plant --bus socketcan:can0 --gps pty:/tmp/gps --scenario vehicle_model/scenarios/i24_morning.json --realtime\n"
-      "  sail-plant --scenario vehicle_model/scenarios/step_up.json --duration 60 --record plant.log --log state.csv\n"
+      "  sail-plant --scenario step_up --duration 60 --record plant.log --log state.csv   # a shipped scenario by name\n"
       "  sail-plant --bus udp://127.0.0.1:20000?peer=127.0.0.1:20001 --gps pty:/tmp/gps --realtime \\\n"
       "      --scenario step_up.json --vsl-url http://127.0.0.1:8080 --vsl-token-file token   # postings to sail-vsl\n"
       "Exit status: 0 when the scenario or route ends (or a signal stopped it), 3 after a collision, 4 when\n"
@@ -334,7 +334,19 @@ int main(int argc, char** argv) {
   Args a;
   app.add_option("--bus", a.bus, "Bus URI: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT, sim:NAME (none: no bus)");
   app.add_option("--gps", a.gps, "GPS NMEA output: pty:[LINK], serial:DEV?baud=N, tcp://IP:PORT, file:PATH, -");
-  app.add_option("--scenario", a.scenario, "Scenario JSON (vehicle_model/scenarios/*.json)")->required()->check(CLI::ExistingFile);
+  app.add_option("--scenario", a.scenario,
+                 "Scenario: a JSON file, or a shipped scenario's name (step_up, i24_morning: vehicle_model/scenarios)")
+      ->required()
+      ->transform(CLI::Validator(
+          [](std::string& arg) {
+            try {
+              arg = sail::vehicle_model::resolve_scenario_path(arg);
+              return std::string();
+            } catch (const std::exception& e) {
+              return std::string(e.what());
+            }
+          },
+          "FILE|NAME"));
   app.add_option("--params", a.params, "Vehicle params JSON (default: the scenario's, else the built-in RAV4 defaults)");
   app.add_flag("--realtime", a.realtime, "Run in real time on the bus's clock (default: simulated time, as fast as it goes)");
   app.add_option("--duration", a.duration, "Override the scenario's duration (s)")->check(sail::cli::finite_above(0, 86400));

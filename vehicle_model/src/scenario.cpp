@@ -436,4 +436,20 @@ Scenario load_scenario(const std::string& path, const std::vector<ScenarioSet>& 
 
 std::string scenarios_dir() { return SAIL_VEHICLE_MODEL_SCENARIOS_DIR; }
 
+std::string resolve_scenario_path(const std::string& arg) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!arg.empty() && fs::exists(arg, ec)) return arg;
+  const std::string dir = scenarios_dir();
+  const std::string shipped = dir + "/" + arg + (arg.ends_with(".json") ? "" : ".json");
+  // A name, not a path: "../x" or "a/b" is a file that was not found.
+  if (!arg.empty() && arg.find('/') == std::string::npos && fs::is_regular_file(shipped, ec)) return shipped;
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.path().extension() == ".json") names.insert(e.path().stem().string());
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw ScenarioError("no scenario " + arg + " (neither a file nor one of " + dir + ": " + list + ")");
+}
+
 }  // namespace sail::vehicle_model

@@ -65,6 +65,9 @@ struct AnalysisConfig {
   // avoidance_min_gap_m): braking at avoid_brake_mps2 after avoid_lag_s (the car's lag).
   std::vector<Hazard> hazards;
   double avoid_lag_s = 0, avoid_brake_mps2 = 3.5;
+  // Whether the samples' collision flag was observed (the plant's state: lockstep, or a
+  // recording with its plant log); false: Safety::collisions is unknown, not 0.
+  bool collisions_observed = true;
 };
 
 enum class EventKind { rise, fall };
@@ -161,6 +164,7 @@ struct VariabilityRow {
 
 struct Safety {
   int collisions = 0;              // rising edges of the collision flag
+  bool collisions_observed = true;  // false: no plant state, collisions unknown (null in report.json)
   double min_gap_m = kNaN;         // smallest lead gap over the run; NaN when never a lead
   double min_time_gap_s = kNaN;    // smallest time gap; NaN when never a lead
   double cbf_active_fraction = 0;  // engaged samples with the CBF binding / engaged samples

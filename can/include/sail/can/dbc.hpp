@@ -140,6 +140,13 @@ Database parse_dbc_file(const std::string& path, const DbcParseOptions& options 
 Database parse_dbc_text(std::string_view text, const std::string& source_name,
                         const DbcParseOptions& options = {});
 
+// Several databases as one (sail-can --dbc A --dbc B): the messages of each, in order, and
+// their nodes, tables, attribute definitions and files. Throws DbcError at the later
+// definition when two define the same id or the same message name, naming both
+// ("id 0x343 is defined twice: ACC_CONTROL (id 0x343) here and X (id 0x343) at B:12:1").
+// Network-level attributes and tables of the same name: the first database's are kept.
+Database combine_databases(std::vector<Database> parts);
+
 // Decodes cp1252 to UTF-8 unless the bytes are already valid UTF-8.
 std::string to_utf8(std::string_view bytes);
 

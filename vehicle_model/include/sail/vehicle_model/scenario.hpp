@@ -150,4 +150,9 @@ Scenario parse_scenario(const std::string& json_text, const std::string& source,
 // Where the shipped scenarios are (vehicle_model/scenarios).
 std::string scenarios_dir();
 
+// A scenario argument as the programs take it: a file that exists, else the name of a
+// shipped scenario ("step_up" or "step_up.json" in scenarios_dir()). Throws ScenarioError
+// "no scenario X (neither a file nor one of DIR: a, b, ...)".
+std::string resolve_scenario_path(const std::string& arg);
+
 }  // namespace sail::vehicle_model
