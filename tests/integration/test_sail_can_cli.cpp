@@ -213,3 +213,75 @@ TEST(SailCanCli, SeveralDbcsDecodeTogether) {
   EXPECT_EQ(twice.status, 1);
   EXPECT_EQ(twice.err, "sail-can: " + fw + ":14:1: id 0x6F0 is defined twice: SAIL_FW_STATE (id 0x6F0) here and SAIL_FW_STATE (id 0x6F0) at " + fw + ":14:1\n");
 }
+
+// dump: what cantools dump shows. The car's ACC_CONTROL (Motorola signals: bit 7 of byte 0
+// down into byte 1), and a multiplexed message whose alternatives share bits.
+TEST(SailCanCli, DumpShowsLayoutSignalsAndMultiplexing) {
+  RunResult r = run(bin("sail-can") + " dump --dbc " + kDbc + " ACC_CONTROL");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out,
+            "ACC_CONTROL\n"
+            "  id         0x343 (835), standard\n"
+            "  length     8 bytes\n"
+            "  cycle      33 ms\n"
+            "  senders    PI\n"
+            "  checksum   toyota (signal CHECKSUM, attribute SailChecksum)\n"
+            "  comment    Acceleration command, 30 Hz as libpanda sends it.\n"
+            "  layout     bit 7 to 0 of each byte; a letter per signal below, '.' unused, '*' shared by multiplexed signals\n"
+            "              7 6 5 4 3 2 1 0\n"
+            "    byte 0    A A A A A A A A\n"
+            "    byte 1    A A A A A A A A\n"
+            "    byte 2    D D C . . B . .\n"
+            "    byte 3    G F . . . . . E\n"
+            "    byte 4    . . . . . . . .\n"
+            "    byte 5    H H H H H H H H\n"
+            "    byte 6    . . . . . . . .\n"
+            "    byte 7    I I I I I I I I\n"
+            "  signals\n"
+            "    A ACCEL_CMD                    7|16@0- (0.001,0) [-3.5|2] \"m/s^2\" signed\n"
+            "        comment  Accepted by the car in -3.5..2.0 m/s^2 (panda safety).\n"
+            "    B ACC_MALFUNCTION              18|1@0+ (1,0) [0|1] \"\" unsigned\n"
+            "        choices  0 ok, 1 faulted\n"
+            "    C MINI_CAR                     21|1@0+ (1,0) [0|1] \"\" unsigned\n"
+            "    D ACC_TYPE                     23|2@0+ (1,0) [0|3] \"\" unsigned\n"
+            "        choices  1 ok, 2 permanent low speed lockout\n"
+            "    E CANCEL_REQ                   24|1@0+ (1,0) [0|1] \"\" unsigned\n"
+            "    F PERMIT_BRAKING               30|1@0+ (1,0) [0|1] \"\" unsigned\n"
+            "    G RELEASE_STANDSTILL           31|1@0+ (1,0) [0|1] \"\" unsigned\n"
+            "    H ACCEL_CMD_ALT                47|8@0- (0.05,0) [-6.4|6.35] \"m/s^2\" signed\n"
+            "    I CHECKSUM                     63|8@0+ (1,0) [0|255] \"\" unsigned\n");
+
+  TempDir d;
+  std::ofstream(d / "mux.dbc") << "VERSION \"\"\nBU_: X\nBO_ 256 MUXED: 2 X\n"
+                                  " SG_ MUX M : 0|2@1+ (1,0) [0|3] \"\" X\n"
+                                  " SG_ A m1 : 8|8@1+ (1,0) [0|255] \"\" X\n"
+                                  " SG_ B m2 : 8|4@1+ (1,0) [0|15] \"\" X\n"
+                                  " SG_ C : 2|6@1+ (1,0) [0|63] \"\" X\n";
+  RunResult mux = run(bin("sail-can") + " dump --dbc " + (d / "mux.dbc"));
+  ASSERT_EQ(mux.status, 0) << mux.err;
+  EXPECT_EQ(mux.out,
+            "MUXED\n"
+            "  id         0x100 (256), standard\n"
+            "  length     2 bytes\n"
+            "  cycle      - (no GenMsgCycleTime)\n"
+            "  senders    X\n"
+            "  checksum   none\n"
+            "  layout     bit 7 to 0 of each byte; a letter per signal below, '.' unused, '*' shared by multiplexed signals\n"
+            "              7 6 5 4 3 2 1 0\n"
+            "    byte 0    D D D D D D A A\n"
+            "    byte 1    B B B B * * * *\n"
+            "  signals\n"
+            "    A MUX                          0|2@1+ (1,0) [0|3] \"\" unsigned multiplexer\n"
+            "    B A                            8|8@1+ (1,0) [0|255] \"\" unsigned when MUX = 1\n"
+            "    C B                            8|4@1+ (1,0) [0|15] \"\" unsigned when MUX = 2\n"
+            "    D C                            2|6@1+ (1,0) [0|63] \"\" unsigned\n"
+            "  multiplexing\n"
+            "    MUX\n"
+            "      = 1          A\n"
+            "      = 2          B\n"
+            "    always     C\n");
+
+  RunResult bad = run(bin("sail-can") + " dump --dbc " + (d / "mux.dbc") + " NOPE");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_EQ(bad.err.rfind("sail-can: no message named NOPE in " + (d / "mux.dbc"), 0), 0u) << bad.err;
+}

@@ -6,6 +6,7 @@ add_executable(sail-can
   decode.cpp
   convert.cpp
   info.cpp
+  dump.cpp
   check.cpp
   record.cpp
   replay.cpp

@@ -14,7 +14,7 @@ using namespace sail::can_tool;
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "sail-can: decode, convert, check, record, replay, send and generate CAN traffic.\n"
+      "sail-can: decode, convert, check, dump, record, replay, send and generate CAN traffic.\n"
       "Logs: candump -L (.log), libpanda CSV (.csv), Vector ASC (.asc); '-' is stdin/stdout.\n"
       "Buses: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT (cannelloni format), sim:NAME.\n"
       "Examples:\n"
@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
       "  sail-can decode --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log\n"
       "  sail-can convert drive.csv drive.log\n"
       "  sail-can check --dbc dbc/toyota_rav4_tss2.dbc --checksum toyota drive.log\n"
+      "  sail-can dump --dbc dbc/toyota_rav4_tss2.dbc ACC_CONTROL\n"
       "  sail-can record --bus socketcan:can0 -o drive.log --filter 343:7FF",
       "sail-can"};
   app.set_version_flag("--version", std::string("sail-can ") + SAIL_VERSION);
@@ -55,6 +56,14 @@ int main(int argc, char** argv) {
   auto* c_info = app.add_subcommand("info", "List a DBC's messages, signals and cycle times");
   c_info->add_option("--dbc", info_dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_info->add_flag("--strict", info_strict, "Refuse what lenient parsing skips");
+
+  std::vector<std::string> dump_dbcs, dump_messages;
+  bool dump_strict = false;
+  auto* c_dump = app.add_subcommand(
+      "dump", "Each message's id, length, cycle, senders, checksum, bit layout, signals, choices and multiplexing");
+  c_dump->add_option("--dbc", dump_dbcs, "DBC file (repeatable)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
+  c_dump->add_flag("--strict", dump_strict, "Refuse what lenient parsing skips");
+  c_dump->add_option("MESSAGE", dump_messages, "Only these messages (names; default: all)");
 
   CheckArgs chk;
   auto* c_check = app.add_subcommand(
@@ -115,6 +124,7 @@ int main(int argc, char** argv) {
     if (c_decode->parsed()) return run_decode(dec);
     if (c_convert->parsed()) return run_convert(conv);
     if (c_info->parsed()) return run_info(info_dbcs, info_strict);
+    if (c_dump->parsed()) return run_dump(dump_dbcs, dump_messages, dump_strict);
     if (c_check->parsed()) return run_check(chk);
     if (c_record->parsed()) return run_record(rec);
     if (c_replay->parsed()) return run_replay(rep);

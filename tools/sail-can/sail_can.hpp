@@ -73,6 +73,10 @@ int run_convert(const ConvertArgs& a);
 // ---- info ---------------------------------------------------------------------------
 int run_info(const std::vector<std::string>& dbcs, bool strict);
 
+// ---- dump ---------------------------------------------------------------------------
+// Each message (all, or those named): header, bit layout, signals, choices, multiplexing.
+int run_dump(const std::vector<std::string>& dbcs, const std::vector<std::string>& messages, bool strict);
+
 // ---- check --------------------------------------------------------------------------
 struct CheckArgs {
   std::vector<std::string> dbcs;
