@@ -106,6 +106,15 @@ std::unique_ptr<LogWriter> open_log_writer(const std::string& path, LogFormat fo
   throw std::invalid_argument("unknown log format");
 }
 
+std::string describe_repairs(const LogReadStats& s) {
+  std::string out;
+  for (const auto& [kind, n] : s.repairs) {
+    if (!out.empty()) out += ", ";
+    out += std::to_string(n) + " " + kind;
+  }
+  return out;
+}
+
 namespace detail {
 
 std::string describe_char(char c) {
@@ -344,8 +353,9 @@ void TextLogReader::report(std::string message) {
   if (opts_.on_error) opts_.on_error(e);
 }
 
-void TextLogReader::warn_repaired(std::string message) {
+void TextLogReader::warn_repaired(const char* kind, std::string message) {
   ++stats_.repaired;
+  ++stats_.repairs[kind];
   if (opts_.on_warning) opts_.on_warning(LogError{in_->source(), in_->line_number(), std::move(message)});
 }
 

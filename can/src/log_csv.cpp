@@ -5,6 +5,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <fnmatch.h>
+
 #include "log_internal.hpp"
 #include "sail/can/codec.hpp"
 
@@ -30,24 +32,39 @@ class DecodedCsvWriter final : public LogWriter {
  public:
   DecodedCsvWriter(const std::string& path, const Codec& codec, DecodedCsvOptions options)
       : codec_(codec), options_(std::move(options)) {
-    if (path == "-") {
-      file_ = stdout;
-    } else {
-      file_ = std::fopen(path.c_str(), "wb");
-      if (!file_) throw std::runtime_error(path + ": cannot open for writing: " + std::strerror(errno));
-      owned_ = true;
-    }
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
-    column_of_.assign(codec.messages().size(), -1);
+    if (options_.resample_ns < 0) throw std::invalid_argument("decoded CSV: the resampling period must be positive");
+    if (options_.resample_ns > 0) options_.fill = true;
+    layout_.resize(codec.messages().size());
+    std::vector<bool> pattern_used(options_.signals.size(), false);
     std::string header = "t";
     auto add = [&](std::size_t idx) {
       const CompiledMessage& m = codec.messages()[idx];
-      column_of_[idx] = static_cast<int>(columns_);
-      for (const auto& s : m.message->signals) {
-        header += ',';
-        append_cell(header, m.message->name + "." + s.name);
+      MessageColumns& mc = layout_[idx];
+      if (mc.first >= 0) return;  // named twice
+      std::vector<std::string> names;  // this message's columns, by signal name
+      for (std::size_t i = 0; i < m.size(); ++i) {
+        const Signal& sig = m.signal(i);
+        if (!options_.signals.empty()) {
+          bool any = false;
+          for (std::size_t p = 0; p < options_.signals.size(); ++p)
+            if (signal_pattern_matches(options_.signals[p], m.message->name, sig.name)) any = pattern_used[p] = true;
+          if (!any) continue;
+        }
+        auto it = std::find(names.begin(), names.end(), sig.name);
+        std::size_t j = static_cast<std::size_t>(it - names.begin());
+        if (it == names.end()) {
+          names.push_back(sig.name);
+          mc.slots.emplace_back();
+          header += ',';
+          std::string title = m.message->name + "." + sig.name;
+          if (options_.units && !sig.unit.empty()) title += " [" + sig.unit + "]";
+          append_cell(header, title);
+        }
+        mc.slots[j].push_back(static_cast<std::uint32_t>(i));
       }
-      columns_ += m.size();
+      if (mc.slots.empty()) return;
+      mc.first = static_cast<int>(columns_);
+      columns_ += mc.slots.size();
     };
     if (options_.messages.empty()) {
       for (std::size_t i = 0; i < codec.messages().size(); ++i) add(i);
@@ -58,9 +75,14 @@ class DecodedCsvWriter final : public LogWriter {
         add(static_cast<std::size_t>(m - codec.messages().data()));
       }
     }
+    for (std::size_t p = 0; p < options_.signals.size(); ++p)
+      if (!pattern_used[p])
+        throw std::invalid_argument("decoded CSV: no signal matches '" + options_.signals[p] + "'" +
+                                    (options_.messages.empty() ? std::string(" in the DBC") : " in the chosen messages"));
     for (const auto& m : codec.messages())
       for (const auto& sig : m.message->signals)
         for (const auto& [_, label] : sig.choices) max_cell_ = std::max(max_cell_, 2 * label.size() + 2);
+    if (file_ == nullptr) open(path);
     header += '\n';
     std::fwrite(header.data(), 1, header.size(), file_);
     cells_.assign(columns_, std::string());
@@ -69,18 +91,19 @@ class DecodedCsvWriter final : public LogWriter {
     raws_.resize(256);
   }
   ~DecodedCsvWriter() override {
-    flush();
+    if (!closed_) finish();
     if (owned_) std::fclose(file_);
   }
 
   void write(const Frame& f) override {
+    if (closed_) throw std::runtime_error("decoded CSV: write after close");
     const CompiledMessage* m = codec_.find(f);
     if (!m) {
       ++not_in_dbc_;
       return;
     }
-    int col = column_of_[static_cast<std::size_t>(m - codec_.messages().data())];
-    if (col < 0) {
+    const MessageColumns& mc = layout_[static_cast<std::size_t>(m - codec_.messages().data())];
+    if (mc.first < 0) {
       ++not_selected_;
       return;
     }
@@ -90,43 +113,57 @@ class DecodedCsvWriter final : public LogWriter {
       ++undecodable_;
       return;
     }
+    std::size_t col = static_cast<std::size_t>(mc.first), k = mc.slots.size();
     // One row in a flat buffer: the hot path of `sail-can decode --format csv`.
     if (!options_.fill) {
-      std::size_t need = 32 + columns_ + n * max_cell_;
+      std::size_t need = 32 + columns_ + k * max_cell_;
       if (row_.size() < need) row_.resize(need);
       char* p = row_.data();
       p = detail::put_seconds(p, f.t_ns, 6, 0, ' ');
-      std::memset(p, ',', static_cast<std::size_t>(col));  // empty cells of other messages
+      std::memset(p, ',', col);  // empty cells of other messages
       p += col;
-      for (std::size_t i = 0; i < n; ++i) {
+      for (const auto& slot : mc.slots) {
         *p++ = ',';
-        if (active_[i]) p = put_value(p, *m, i);
+        for (std::uint32_t i : slot)
+          if (active_[i]) {
+            p = put_value(p, *m, i);
+            break;
+          }
       }
-      std::size_t rest = columns_ - static_cast<std::size_t>(col) - n;
+      std::size_t rest = columns_ - col - k;
       std::memset(p, ',', rest);
       p += rest;
       *p++ = '\n';
       std::fwrite(row_.data(), 1, static_cast<std::size_t>(p - row_.data()), file_);
       return;
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!active_[i]) continue;
-      std::string& cell = cells_[static_cast<std::size_t>(col) + i];
-      char buf[64];
-      cell.assign(buf, static_cast<std::size_t>(put_value(buf, *m, i) - buf));
+    if (options_.resample_ns > 0) {
+      if (!started_) next_row_ns_ = f.t_ns, started_ = true;
+      // Rows strictly before this frame hold what came before it.
+      while (next_row_ns_ < f.t_ns) emit_row(next_row_ns_), next_row_ns_ += options_.resample_ns;
+      last_ns_ = std::max(last_ns_, f.t_ns);
     }
-    std::string row;
-    char tbuf[40];
-    row.append(tbuf, static_cast<std::size_t>(detail::put_seconds(tbuf, f.t_ns, 6, 0, ' ') - tbuf));
-    for (const auto& c : cells_) {
-      row += ',';
-      row += c;
-    }
-    row += '\n';
-    std::fwrite(row.data(), 1, row.size(), file_);
+    for (std::size_t j = 0; j < k; ++j)
+      for (std::uint32_t i : mc.slots[j])
+        if (active_[i]) {
+          const Signal& sig = m->signal(i);
+          if (options_.choices && !sig.is_float() && sig.choice(raws_[i])) {
+            cells_[col + j] = label_cell(*m, i);  // labels can be longer than any number
+          } else {
+            char buf[64];
+            cells_[col + j].assign(buf, static_cast<std::size_t>(put_value(buf, *m, i) - buf));
+          }
+          break;
+        }
+    if (options_.resample_ns == 0) emit_row(f.t_ns);
   }
 
   void flush() override { std::fflush(file_); }
+  void close() override {
+    if (closed_) return;
+    finish();
+    if (std::ferror(file_)) throw std::runtime_error("decoded CSV: cannot write the output");
+  }
   std::uint64_t dropped() const override { return not_in_dbc_ + not_selected_ + undecodable_; }
   std::string dropped_reasons() const override {
     std::string s;
@@ -142,6 +179,50 @@ class DecodedCsvWriter final : public LogWriter {
   }
 
  private:
+  // The columns of one message: the first one's index (-1: none chosen) and, per column,
+  // the signals that write it (several when a name repeats under different mux values).
+  struct MessageColumns {
+    int first = -1;
+    std::vector<std::vector<std::uint32_t>> slots;
+  };
+
+  void open(const std::string& path) {
+    if (path == "-") {
+      file_ = stdout;
+    } else {
+      file_ = std::fopen(path.c_str(), "wb");
+      if (!file_) throw std::runtime_error(path + ": cannot open for writing: " + std::strerror(errno));
+      owned_ = true;
+    }
+    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  }
+
+  // The last resampled rows (up to the last frame's time), then the buffer out.
+  void finish() {
+    closed_ = true;
+    if (options_.resample_ns > 0 && started_)
+      while (next_row_ns_ <= last_ns_) emit_row(next_row_ns_), next_row_ns_ += options_.resample_ns;
+    std::fflush(file_);
+  }
+
+  void emit_row(std::int64_t t_ns) {
+    row_text_.clear();
+    char tbuf[40];
+    row_text_.append(tbuf, static_cast<std::size_t>(detail::put_seconds(tbuf, t_ns, options_.resample_ns > 0 && options_.resample_ns % 1000 ? 9 : 6, 0, ' ') - tbuf));
+    for (const auto& c : cells_) {
+      row_text_ += ',';
+      row_text_ += c;
+    }
+    row_text_ += '\n';
+    std::fwrite(row_text_.data(), 1, row_text_.size(), file_);
+  }
+
+  std::string label_cell(const CompiledMessage& m, std::size_t i) {
+    std::string cell;
+    if (const std::string* label = m.signal(i).choice(raws_[i])) append_cell(cell, *label);
+    return cell;
+  }
+
   // Writes one cell: at most max_cell_ bytes.
   char* put_value(char* p, const CompiledMessage& m, std::size_t i) {
     const Signal& s = m.signal(i);
@@ -169,11 +250,14 @@ class DecodedCsvWriter final : public LogWriter {
   DecodedCsvOptions options_;
   std::uint64_t not_in_dbc_ = 0, not_selected_ = 0, undecodable_ = 0;  // frames dropped() counts
   std::FILE* file_ = nullptr;
-  bool owned_ = false;
-  std::vector<int> column_of_;
+  bool owned_ = false, closed_ = false;
+  std::vector<MessageColumns> layout_;
   std::size_t columns_ = 0;
   std::size_t max_cell_ = 40;  // a number; labels can be longer (quoted, quotes doubled)
   std::vector<std::string> cells_;
+  std::string row_text_;
+  bool started_ = false;
+  std::int64_t next_row_ns_ = 0, last_ns_ = 0;
   std::vector<char> row_;
   std::vector<double> values_;
   std::vector<std::uint8_t> active_;
@@ -181,6 +265,15 @@ class DecodedCsvWriter final : public LogWriter {
 };
 
 }  // namespace
+
+bool signal_pattern_matches(std::string_view pattern, std::string_view message, std::string_view signal) {
+  auto glob = [](std::string_view pat, std::string_view text) {
+    return fnmatch(std::string(pat).c_str(), std::string(text).c_str(), 0) == 0;
+  };
+  auto dot = pattern.find('.');
+  if (dot == std::string_view::npos) return glob(pattern, signal);
+  return glob(pattern.substr(0, dot), message) && glob(pattern.substr(dot + 1), signal);
+}
 
 std::unique_ptr<LogWriter> make_decoded_csv_writer(const std::string& path, const Codec& codec,
                                                    const DecodedCsvOptions& options) {

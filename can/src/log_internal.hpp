@@ -140,7 +140,8 @@ class TextLogReader : public LogReader {
   virtual const char* expected() const = 0;
 
   // Names a line read but repaired (counted in stats_.repaired) through on_warning.
-  void warn_repaired(std::string message);
+  // A frame read from a damaged line: counted under `kind`, `message` to on_warning.
+  void warn_repaired(const char* kind, std::string message);
 
   std::string error_;
   LogReadStats stats_;

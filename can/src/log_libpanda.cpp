@@ -116,7 +116,7 @@ class LibpandaReader final : public TextLogReader {
       }
       std::string restored(want - hex.size(), '0');
       restored.append(hex);
-      warn_repaired("Message " + quote(field(kMessage)) + " repaired: " + std::to_string(hex.size()) +
+      warn_repaired("libpanda payload(s) given leading zeros a spreadsheet dropped", "Message " + quote(field(kMessage)) + " repaired: " + std::to_string(hex.size()) +
                     " hex digits for MessageLength " + std::to_string(len) + ", read as " + restored +
                     " (a spreadsheet dropped its leading zeros)");
     }

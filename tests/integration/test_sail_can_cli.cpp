@@ -120,9 +120,9 @@ TEST(SailCanCli, GeneratedTrafficPassesCheckAndDecodesToWideCsv) {
   RunResult csv = run(bin("sail-can") + " decode --format csv --messages SPEED,ACC_CONTROL --dbc " + kDbc + " " + (d / "g.log"));
   ASSERT_EQ(csv.status, 0) << csv.err;
   EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
-            "t,SPEED.ENCODER,SPEED.SPEED,SPEED.CHECKSUM,ACC_CONTROL.ACCEL_CMD,ACC_CONTROL.ACC_MALFUNCTION,"
+            "t,SPEED.ENCODER,SPEED.SPEED [km/h],SPEED.CHECKSUM,ACC_CONTROL.ACCEL_CMD [m/s^2],ACC_CONTROL.ACC_MALFUNCTION,"
             "ACC_CONTROL.MINI_CAR,ACC_CONTROL.ACC_TYPE,ACC_CONTROL.CANCEL_REQ,ACC_CONTROL.PERMIT_BRAKING,"
-            "ACC_CONTROL.RELEASE_STANDSTILL,ACC_CONTROL.ACCEL_CMD_ALT,ACC_CONTROL.CHECKSUM");
+            "ACC_CONTROL.RELEASE_STANDSTILL,ACC_CONTROL.ACCEL_CMD_ALT [m/s^2],ACC_CONTROL.CHECKSUM");
   EXPECT_EQ(count_lines(csv.out), 1u + 100u + 61u);  // header, SPEED at 50 Hz, ACC_CONTROL at 33 ms
 }
 

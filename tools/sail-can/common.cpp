@@ -73,12 +73,63 @@ LogReadOptions read_options(bool strict, const std::string& format) {
 
 void report_read_stats(const LogReader& r, const std::string& path) {
   const auto& s = r.stats();
-  if (s.bad_lines || s.repaired || s.events_skipped)
-    std::fprintf(stderr,
-                 "sail-can: %s: %llu frames read, %llu bad line(s) skipped, %llu repaired, %llu non-frame event(s) "
-                 "skipped\n",
+  if (s.bad_lines || s.repaired || s.events_skipped) {
+    std::string repaired = std::to_string(s.repaired) + " repaired";
+    if (s.repaired) repaired += " (" + describe_repairs(s) + ", each line named above)";
+    std::fprintf(stderr, "sail-can: %s: %llu frames read, %llu bad line(s) skipped, %s, %llu non-frame event(s) skipped\n",
                  path.c_str(), static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.bad_lines),
-                 static_cast<unsigned long long>(s.repaired), static_cast<unsigned long long>(s.events_skipped));
+                 repaired.c_str(), static_cast<unsigned long long>(s.events_skipped));
+  }
+}
+
+FilterSpec parse_filter_spec(const std::string& text) {
+  FilterSpec spec;
+  std::size_t pos = 0;
+  bool first = true;
+  while (pos <= text.size()) {
+    std::size_t comma = text.find(',', pos);
+    if (comma == std::string::npos) comma = text.size();
+    std::string part = text.substr(pos, comma - pos);
+    pos = comma + 1;
+    if (part.empty()) throw UsageError("--filter '" + text + "': an empty filter between commas");
+    // candump's first item is the interface; a filter always holds ':' or '~'.
+    if (first && part.find_first_of(":~#") == std::string::npos) {
+      spec.bus = part;
+    } else {
+      if (part.find_first_of("jJ") != std::string::npos && part.find_first_of(":~") == std::string::npos)
+        throw UsageError("--filter '" + text + "': candump's 'j' (join filters with AND) is not supported");
+      try {
+        spec.filters.push_back(parse_filter(part));
+      } catch (const std::invalid_argument& e) {
+        throw UsageError("--filter '" + text + "': " + e.what());
+      }
+    }
+    first = false;
+    if (comma == text.size()) break;
+  }
+  if (spec.filters.empty()) throw UsageError("--filter '" + text + "': no ID:MASK or ID~MASK filter after the bus name");
+  return spec;
+}
+
+FrameFilter::FrameFilter(const std::vector<std::string>& specs) {
+  for (const auto& s : specs) {
+    specs_.push_back(parse_filter_spec(s));
+    if (!specs_.back().bus.empty()) names_a_bus_ = true;
+  }
+}
+
+bool FrameFilter::passes(const Frame& f) const {
+  if (specs_.empty()) return true;
+  for (const auto& s : specs_)
+    if ((s.bus.empty() || s.bus == f.bus.view()) && passes_filters(s.filters, f, false)) return true;
+  return false;
+}
+
+std::vector<IdFilter> FrameFilter::bus_independent() const {
+  std::vector<IdFilter> out;
+  if (names_a_bus_) return out;
+  for (const auto& s : specs_) out.insert(out.end(), s.filters.begin(), s.filters.end());
+  return out;
 }
 
 }  // namespace sail::can_tool

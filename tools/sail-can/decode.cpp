@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -85,6 +87,67 @@ class Output {
   bool owned_ = false;
 };
 
+// Frames held on disk between decode --format csv's two passes (the first learns which
+// messages the log carries, for the header): constant memory whatever the log's length.
+// A record: t_ns (8), id (4), flags (1), len (1), bus index (2), data (len).
+class FrameSpool {
+ public:
+  FrameSpool() : f_(std::tmpfile()) {
+    if (!f_) throw std::runtime_error(std::string("cannot create a temporary file: ") + std::strerror(errno));
+    std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
+  }
+  ~FrameSpool() { std::fclose(f_); }
+  FrameSpool(const FrameSpool&) = delete;
+  FrameSpool& operator=(const FrameSpool&) = delete;
+
+  void put(const Frame& fr) {
+    std::uint16_t bus = bus_index(fr.bus);
+    unsigned char rec[16 + kMaxFdLen];
+    std::memcpy(rec, &fr.t_ns, 8);
+    std::memcpy(rec + 8, &fr.id, 4);
+    rec[12] = static_cast<unsigned char>(fr.extended | fr.rtr << 1 | fr.error << 2 | fr.fd << 3 | fr.brs << 4 | fr.esi << 5);
+    rec[13] = fr.len;
+    std::memcpy(rec + 14, &bus, 2);
+    std::memcpy(rec + 16, fr.data.data(), fr.len);
+    if (std::fwrite(rec, 1, 16u + fr.len, f_) != 16u + fr.len)
+      throw std::runtime_error(std::string("cannot write the temporary file: ") + std::strerror(errno));
+  }
+  void rewind() {
+    if (std::fflush(f_) != 0 || std::fseek(f_, 0, SEEK_SET) != 0)
+      throw std::runtime_error(std::string("cannot read back the temporary file: ") + std::strerror(errno));
+  }
+  std::optional<Frame> next() {
+    unsigned char rec[16];
+    std::size_t got = std::fread(rec, 1, 16, f_);
+    if (got == 0) return std::nullopt;
+    Frame fr;
+    std::uint16_t bus = 0;
+    std::memcpy(&fr.t_ns, rec, 8);
+    std::memcpy(&fr.id, rec + 8, 4);
+    fr.extended = rec[12] & 1, fr.rtr = rec[12] & 2, fr.error = rec[12] & 4;
+    fr.fd = rec[12] & 8, fr.brs = rec[12] & 16, fr.esi = rec[12] & 32;
+    fr.len = rec[13];
+    std::memcpy(&bus, rec + 14, 2);
+    if (got != 16 || fr.len > kMaxFdLen || bus >= buses_.size() || std::fread(fr.data.data(), 1, fr.len, f_) != fr.len)
+      throw std::runtime_error("the temporary file of frames is damaged");
+    fr.bus = buses_[bus];
+    return fr;
+  }
+
+ private:
+  std::uint16_t bus_index(const BusName& b) {
+    if (!buses_.empty() && buses_[last_] == b) return last_;
+    for (std::size_t i = 0; i < buses_.size(); ++i)
+      if (buses_[i] == b) return last_ = static_cast<std::uint16_t>(i);
+    if (buses_.size() == 0xFFFF) throw std::runtime_error("more than 65535 bus names in one log");
+    buses_.push_back(b);
+    return last_ = static_cast<std::uint16_t>(buses_.size() - 1);
+  }
+  std::FILE* f_;
+  std::vector<BusName> buses_;
+  std::uint16_t last_ = 0;
+};
+
 }  // namespace
 
 int run_decode(const DecodeArgs& a) {
@@ -98,7 +161,13 @@ int run_decode(const DecodeArgs& a) {
 
   // The frame's message when the DBC has it and --messages (if given) names it; frames the
   // DBC lacks are counted.
+  const FrameFilter filter(a.filters);
+  std::uint64_t filtered = 0;
   auto wanted = [&](const Frame& f) -> const CompiledMessage* {
+    if (!filter.passes(f)) {
+      ++filtered;
+      return nullptr;
+    }
     const CompiledMessage* m = codec.find(f);
     if (!m) {
       ++unknown;
@@ -110,25 +179,110 @@ int run_decode(const DecodeArgs& a) {
     return m;
   };
 
+  if (a.resample < 0 || !std::isfinite(a.resample) || (a.resample > 0 && a.resample < 1e-6) || a.resample > 3600)
+    throw UsageError("--resample must be between 0.000001 and 3600 seconds, got " + format_number(a.resample));
+  if (a.format != "csv" && (a.resample > 0 || a.fill || a.labels || a.all_messages))
+    throw UsageError("--resample, --fill, --labels and --all-messages are for --format csv");
+  // --signals: which signals of each message are written (empty: all).
+  std::vector<std::vector<std::uint8_t>> chosen;
+  if (!a.signals.empty()) {
+    std::vector<bool> used(a.signals.size(), false);
+    chosen.resize(codec.messages().size());
+    for (std::size_t mi = 0; mi < codec.messages().size(); ++mi) {
+      const CompiledMessage& m = codec.messages()[mi];
+      if (!only.empty() && !only.count(m.message->name)) continue;
+      chosen[mi].assign(m.size(), 0);
+      for (std::size_t i = 0; i < m.size(); ++i)
+        for (std::size_t p = 0; p < a.signals.size(); ++p)
+          if (signal_pattern_matches(a.signals[p], m.message->name, m.signal(i).name)) chosen[mi][i] = 1, used[p] = true;
+    }
+    for (std::size_t p = 0; p < a.signals.size(); ++p)
+      if (!used[p])
+        throw UsageError("--signals: no signal matches '" + a.signals[p] + "' in " +
+                         (only.empty() ? dbc_names(a.dbcs) : std::string("the --messages chosen")));
+  }
+  auto chosen_in = [&](const CompiledMessage& m) -> const std::vector<std::uint8_t>* {
+    if (chosen.empty()) return nullptr;
+    return &chosen[static_cast<std::size_t>(&m - codec.messages().data())];
+  };
+  auto any_chosen = [&](const CompiledMessage& m) {
+    const auto* c = chosen_in(m);
+    return !c || std::find(c->begin(), c->end(), 1) != c->end();
+  };
+
   if (a.format == "csv") {
     DecodedCsvOptions o;
-    o.messages = a.messages;
-    o.choices = !a.no_choices;
+    o.signals = a.signals;
+    o.choices = a.labels;
     o.fill = a.fill;
-    auto w = make_decoded_csv_writer(a.output, codec, o);
-    Progress progress("decoded");
-    while (auto f = reader->next()) {
-      progress.tick();
-      const CompiledMessage* m = wanted(*f);
-      if (!m) continue;
-      if (f->len < m->message->length) {
-        ++short_frames;
-        continue;
+    o.resample_ns = static_cast<std::int64_t>(std::llround(a.resample * 1e9));
+    auto decodable = [&](const Frame& f, const CompiledMessage* m) {
+      if (f.len >= m->message->length) return true;
+      ++short_frames;
+      return false;
+    };
+    if (!a.messages.empty() || a.all_messages) {
+      // The columns are known before the first frame: one streaming pass.
+      o.messages = a.messages;
+      auto w = make_decoded_csv_writer(a.output, codec, o);
+      Progress progress("decoded");
+      while (auto f = reader->next()) {
+        progress.tick();
+        const CompiledMessage* m = wanted(*f);
+        if (!m || !decodable(*f, m)) continue;
+        ++decoded;
+        w->write(*f);
       }
-      ++decoded;
-      w->write(*f);
+      w->close();
+    } else {
+      // Only the messages the log carries get columns: a first pass finds them, holding
+      // their frames in a temporary file; the second writes the CSV from it.
+      FrameSpool spool;
+      std::vector<std::uint8_t> seen(codec.messages().size(), 0);
+      Progress progress("read");
+      while (auto f = reader->next()) {
+        progress.tick();
+        const CompiledMessage* m = wanted(*f);
+        if (!m || !decodable(*f, m) || !any_chosen(*m)) continue;
+        seen[static_cast<std::size_t>(m - codec.messages().data())] = 1;
+        spool.put(*f);
+      }
+      for (std::size_t i = 0; i < seen.size(); ++i)
+        if (seen[i]) o.messages.push_back(codec.messages()[i].message->name);
+      // Patterns matched signals of the DBC (checked above); of messages the log lacks,
+      // the writer would call them unmatched.
+      std::vector<std::string> kept;
+      for (const auto& pat : o.signals)
+        for (const auto& name : o.messages) {
+          const CompiledMessage& m = *codec.find(name);
+          bool hit = false;
+          for (std::size_t i = 0; i < m.size() && !hit; ++i) hit = signal_pattern_matches(pat, name, m.signal(i).name);
+          if (hit) {
+            kept.push_back(pat);
+            break;
+          }
+        }
+      for (const auto& pat : o.signals)
+        if (std::find(kept.begin(), kept.end(), pat) == kept.end())
+          std::fprintf(stderr, "sail-can: --signals %s: no frame of a message with such a signal in %s\n", pat.c_str(),
+                       a.input == "-" ? "stdin" : a.input.c_str());
+      o.signals = kept;
+      if (!a.signals.empty() && kept.empty()) o.messages.clear(), o.signals.clear();
+      std::unique_ptr<LogWriter> w;
+      if (!a.signals.empty() && kept.empty()) {
+        // Nothing selected occurs: a header of the time column alone.
+        Output out(a.output);
+        out.write("t\n");
+      } else {
+        w = make_decoded_csv_writer(a.output, codec, o);
+        spool.rewind();
+        while (auto f = spool.next()) {
+          ++decoded;
+          w->write(*f);
+        }
+        w->close();
+      }
     }
-    w->close();
   } else if (a.format == "jsonl" || a.format == "text") {
     bool json = a.format == "jsonl";
     Output out(a.output);
@@ -140,7 +294,8 @@ int run_decode(const DecodeArgs& a) {
     while (auto f = reader->next()) {
       progress.tick();
       const CompiledMessage* m = wanted(*f);
-      if (!m) continue;
+      if (!m || !any_chosen(*m)) continue;
+      const std::vector<std::uint8_t>* pick = chosen_in(*m);
       if (values.size() < m->size()) values.resize(m->size()), active.resize(m->size()), raws.resize(m->size());
       if (codec.decode(*m, *f, values.data(), active.data(), raws.data()) != DecodeStatus::ok) {
         ++short_frames;
@@ -161,7 +316,7 @@ int run_decode(const DecodeArgs& a) {
         line += ", \"signals\": {";
         bool first = true;
         for (std::size_t i = 0; i < m->size(); ++i) {
-          if (!active[i]) continue;
+          if (!active[i] || (pick && !(*pick)[i])) continue;
           if (!first) line += ", ";
           first = false;
           append_json_string(line, m->signal(i).name);
@@ -178,7 +333,7 @@ int run_decode(const DecodeArgs& a) {
         std::snprintf(buf, sizeof buf, f->extended ? "(0x%08X):" : "(0x%03X):", f->id);
         line += buf;
         for (std::size_t i = 0; i < m->size(); ++i) {
-          if (!active[i]) continue;
+          if (!active[i] || (pick && !(*pick)[i])) continue;
           const Signal& s = m->signal(i);
           line += ' ';
           line += s.name;
@@ -208,6 +363,8 @@ int run_decode(const DecodeArgs& a) {
     std::fprintf(stderr, "sail-can: decoded %llu frames; skipped %llu not in the DBC, %llu shorter than their message\n",
                  static_cast<unsigned long long>(decoded), static_cast<unsigned long long>(unknown),
                  static_cast<unsigned long long>(short_frames));
+  if (filtered)
+    std::fprintf(stderr, "sail-can: --filter left out %llu frames\n", static_cast<unsigned long long>(filtered));
   return 0;
 }
 

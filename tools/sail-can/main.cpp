@@ -34,10 +34,25 @@ int main(int argc, char** argv) {
   c_decode->add_option("--dbc", dec.dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_decode->add_option("--format", dec.format, "jsonl (one object per frame), csv (wide: t + one column per signal) or text")
       ->capture_default_str();
-  c_decode->add_flag("--no-choices", dec.no_choices, "Print choice values as numbers, not labels");
+  c_decode->add_flag("--no-choices", dec.no_choices, "jsonl, text: print choice values as numbers, not labels");
+  c_decode->add_flag("--labels", dec.labels, "csv: write choice labels, not numbers (csv writes numbers by default)");
   c_decode->add_flag("--strict", dec.strict, "Refuse DBC and log problems that lenient mode skips with a warning");
   c_decode->add_option("--messages", dec.messages, "Only these messages (names, comma separated)")->delimiter(',')->allow_extra_args(false);
+  c_decode->add_option("--signals", dec.signals,
+                       "Only these signals: MESSAGE.SIGNAL or SIGNAL, globs allowed (comma separated; e.g. 'SPEED.*,*GAS*')")
+      ->delimiter(',')->allow_extra_args(false);
+  c_decode->add_option("--filter", dec.filters,
+                       "candump filter: [BUS,]ID:MASK or ID~MASK (inverted), several comma separated, hex "
+                       "(e.g. can0,343:7FF or 2E4:7FF,300~700); repeatable, a frame passes when any filter of a "
+                       "--filter naming its bus (or none) passes")
+      ->allow_extra_args(false);
   c_decode->add_flag("--fill", dec.fill, "csv: repeat each signal's last value in every row");
+  c_decode->add_option("--resample", dec.resample,
+                       "csv: one row every SECONDS from the first frame, holding each signal's latest value")
+      ->check(sail::cli::finite_above(0, 3600));
+  c_decode->add_flag("--all-messages", dec.all_messages,
+                     "csv: a column for every signal of the DBC, even of messages the log lacks (streams: no "
+                     "first pass; the same header for every log)");
   c_decode->add_option("--input-format", dec.input_format, "candump|libpanda|asc (default: detected from content)");
   c_decode->add_option("-o,--output", dec.output, "Output file (default: stdout)");
   c_decode->add_option("LOG", dec.input, "Log file, or - for stdin")->capture_default_str();
@@ -74,6 +89,11 @@ int main(int argc, char** argv) {
                       "whose SailChecksum attribute names one)");
   c_check->add_option("--input-format", chk.input_format, "candump|libpanda|asc (default: detected)");
   c_check->add_flag("--strict", chk.strict, "Stop at the first bad line");
+  c_check->add_flag("--missing", chk.missing, "List the DBC's messages the log never carries, and fail on them");
+  c_check->add_option("--cycle-tolerance", chk.cycle_tolerance,
+                      "Fail a message whose mean period is further than this fraction from its DBC cycle time "
+                      "(GenMsgCycleTime; 0.5 = 50%)")
+      ->capture_default_str()->check(sail::cli::finite_above(0, 100));
   c_check->add_option("LOG", chk.log, "Log file, or - for stdin")->required();
 
   RecordArgs rec;
@@ -81,14 +101,22 @@ int main(int argc, char** argv) {
   c_record->add_option("--bus", rec.bus, "Bus URI")->required();
   c_record->add_option("-o,--output", rec.output, "Output log (default: stdout)");
   c_record->add_option("--format", rec.format, "candump|libpanda|asc (default: from the extension, else candump)");
-  c_record->add_option("--filter", rec.filters, "ID:MASK acceptance filter (hex, candump style; repeatable)");
+  c_record->add_option("--filter", rec.filters,
+                       "candump filter: [BUS,]ID:MASK or ID~MASK (inverted), several comma separated, hex "
+                       "(e.g. 343:7FF, can0,343:7FF,2E4:7FF, 300~700); repeatable")
+      ->allow_extra_args(false);
   c_record->add_option("--count", rec.count, "Stop after N frames");
   c_record->add_option("--duration", rec.duration, "Stop after S seconds")->check(sail::cli::finite_in(0, sail::cli::kMaxSeconds));
   c_record->add_flag("--fd", rec.fd, "Receive CAN FD frames too (socketcan)");
 
   ReplayArgs rep;
   auto* c_replay = app.add_subcommand("replay", "Send a log's frames with their recorded timing");
-  c_replay->add_option("--bus", rep.bus, "Bus URI")->required();
+  c_replay->add_option("--bus", rep.bus, "Bus URI for every frame (or for the frames no --map routes)");
+  c_replay->add_option("--map", rep.maps,
+                       "canplayer's DEST=SRC: frames the log has on bus SRC go to DEST (an interface name, "
+                       "as socketcan:DEST, or a bus URI); repeatable. With --map and no --bus, unmapped "
+                       "buses' frames are skipped and counted")
+      ->allow_extra_args(false);
   c_replay->add_option("--speed", rep.speed, "Time scale: 2 = twice as fast")->capture_default_str()->check(sail::cli::finite_above(0, 1e6));
   c_replay->add_option("--loop", rep.loop, "Passes over the log (0 = forever)")->capture_default_str()->check(CLI::Range(0, 1'000'000));
   c_replay->add_flag("--fd", rep.fd, "Enable CAN FD on the socket (socketcan)");

@@ -20,12 +20,13 @@ int run_record(const RecordArgs& a) {
   if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > kMaxDurationS)
     throw UsageError("--duration: " + format_number(a.duration) + " is out of range: expected 0 to " +
                      format_number(kMaxDurationS) + " s");
-  std::vector<IdFilter> filters;
-  for (const auto& f : a.filters) filters.push_back(parse_filter(f));
+  const FrameFilter filter(a.filters);
   BusOptions bo;
   bo.fd = a.fd;
   auto bus = open_bus(a.bus, bo);
-  if (!filters.empty()) bus->set_filters(filters);
+  // Filters for any bus go to the kernel (socketcan) so what they drop never wakes us;
+  // filters naming a bus are applied here to the frames' bus names.
+  if (auto kernel = filter.bus_independent(); !kernel.empty()) bus->set_filters(kernel);
   auto writer = open_log_writer(a.output, format);
   sail::cli::stop_on_signals();
   Clock& clock = bus->clock();
@@ -38,7 +39,7 @@ int run_record(const RecordArgs& a) {
     std::int64_t deadline = now + 100'000'000;  // wake to check for signals and the end
     if (end && deadline > end) deadline = end;
     auto f = bus->receive(deadline);
-    if (f) {
+    if (f && filter.passes(*f)) {
       writer->write(*f);
       ++n;
     }

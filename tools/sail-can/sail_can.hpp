@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include "sail/can/bus.hpp"
 #include "sail/can/dbc.hpp"
 #include "sail/can/log.hpp"
 #include "sail/cli/usage_error.hpp"
@@ -53,12 +54,39 @@ std::string dbc_names(const std::vector<std::string>& paths);
 LogReadOptions read_options(bool strict, const std::string& format);
 void report_read_stats(const LogReader& r, const std::string& path);
 
+// candump's filter argument without the interface's own spelling: "[BUS,]F[,F...]", each F
+// an ID:MASK or ID~MASK filter (parse_filter). "can0,343:7FF" passes can0's 0x343 only;
+// "343:7FF,300~700" (no bus) applies to every bus. A frame passes a set of specs when some
+// spec naming its bus, or naming none, has a filter that passes it (so with only specs that
+// name buses, other buses' frames pass nothing, as candump hears only the buses it names).
+// Error frames pass no filter.
+struct FilterSpec {
+  std::string bus;  // empty: every bus
+  std::vector<IdFilter> filters;
+};
+FilterSpec parse_filter_spec(const std::string& text);
+class FrameFilter {
+ public:
+  FrameFilter() = default;
+  explicit FrameFilter(const std::vector<std::string>& specs);
+  bool empty() const { return specs_.empty(); }
+  bool passes(const Frame& f) const;
+  // The filters for a bus's kernel (set_filters) when no spec names a bus; else empty.
+  std::vector<IdFilter> bus_independent() const;
+
+ private:
+  std::vector<FilterSpec> specs_;
+  bool names_a_bus_ = false;
+};
+
 // ---- decode -------------------------------------------------------------------------
 struct DecodeArgs {
   std::vector<std::string> dbcs;
   std::string format = "jsonl", input = "-", input_format, output = "-";
   bool no_choices = false, strict = false, fill = false;
-  std::vector<std::string> messages;
+  bool labels = false, all_messages = false;  // csv: choice labels; every DBC message's columns
+  double resample = 0;                        // csv: seconds between fixed-rate rows (0: per frame)
+  std::vector<std::string> messages, signals, filters;
 };
 int run_decode(const DecodeArgs& a);
 
@@ -82,6 +110,8 @@ struct CheckArgs {
   std::vector<std::string> dbcs;
   std::string log, input_format, checksum;
   bool strict = false;
+  bool missing = false;          // list (and fail on) the DBC's messages the log lacks
+  double cycle_tolerance = 0.5;  // a mean period further than this fraction from the DBC cycle fails
 };
 int run_check(const CheckArgs& a);
 
@@ -101,6 +131,7 @@ int run_record(const RecordArgs& a);
 // ---- replay -------------------------------------------------------------------------
 struct ReplayArgs {
   std::string bus, input, input_format;
+  std::vector<std::string> maps;  // canplayer's DEST=SRC: frames of log bus SRC go to DEST
   double speed = 1.0;
   int loop = 1;
   bool fd = false, strict = false;

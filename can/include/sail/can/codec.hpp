@@ -140,12 +140,26 @@ std::string format_number(double v);
 // Appends the shortest round-trip form to `out`; returns chars written.
 std::size_t append_number(char* out, double v);
 
-// Decoded wide CSV: "t" then one "MESSAGE.SIGNAL" column per signal of the chosen
-// messages; one row per decoded frame with that message's active signals filled.
+// Whether a signal pattern names `signal` of `message`: "MESSAGE.SIGNAL", or "SIGNAL" in
+// any message, each part a glob (* ? [..], as fnmatch takes them).
+bool signal_pattern_matches(std::string_view pattern, std::string_view message, std::string_view signal);
+
+// Decoded wide CSV for pandas and PlotJuggler: "t" (seconds) then one column per signal
+// of the chosen messages, headed "MESSAGE.SIGNAL [unit]" ("MESSAGE.SIGNAL" when the DBC
+// gives no unit). Signals of one message that share a name (the same name under different
+// multiplexer values) share one column. One row per decoded frame with that message's
+// active signals filled, or with `resample_ns` one row every resample_ns from the first
+// frame's time holding each column's latest value.
 struct DecodedCsvOptions {
   std::vector<std::string> messages;  // empty: every message of the database
-  bool choices = true;                // write choice labels instead of numbers
+  // Only the signals these patterns match: "MESSAGE.SIGNAL" or "SIGNAL" (in any message),
+  // with glob wildcards (* ? [..]) in either part. Empty: every signal. A pattern that
+  // matches no signal of the chosen messages is refused (std::invalid_argument).
+  std::vector<std::string> signals;
+  bool choices = false;               // write choice labels instead of numbers
+  bool units = true;                  // " [unit]" in the headers
   bool fill = false;                  // repeat each column's last value in later rows
+  std::int64_t resample_ns = 0;       // > 0: fixed-rate rows of the latest values
 };
 std::unique_ptr<LogWriter> make_decoded_csv_writer(const std::string& path, const Codec& codec,
                                                    const DecodedCsvOptions& options = {});

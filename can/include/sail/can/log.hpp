@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -66,7 +67,13 @@ struct LogReadStats {
                                      // (ASC ErrorFrame, Statistic, Status, SV:, ...)
   std::uint64_t repaired = 0;     // frames read from a damaged but recoverable line, each
                                   // passed to LogReadOptions::on_warning
+  // Of repaired, how many of each kind of repair ("payload's dropped leading zeros restored").
+  std::map<std::string, std::uint64_t> repairs;
 };
+
+// "3 repaired (3 payload's dropped leading zeros restored)"-style summary of the repairs:
+// "N kind, M kind"; empty when none.
+std::string describe_repairs(const LogReadStats& s);
 
 class LogReader {
  public:
