@@ -404,7 +404,13 @@ EncodeResult Codec::encode(const CompiledMessage& m, const std::map<std::string,
   }
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_active(m, i, raws.data())) {
-      if (inputs.count(msg.signals[i].name)) {
+      // A name the message's multiplexed twins share is given to whichever is selected.
+      auto twin_selected = [&] {
+        for (std::size_t j = 0; j < n; ++j)
+          if (j != i && msg.signals[j].name == msg.signals[i].name && is_active(m, j, raws.data())) return true;
+        return false;
+      };
+      if (inputs.count(msg.signals[i].name) && !twin_selected()) {
         if (options.strict) throw EncodeError(msg.name + "." + msg.signals[i].name + " is not selected by the multiplexer value given");
         r.ignored.push_back(msg.signals[i].name);
       }

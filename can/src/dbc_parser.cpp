@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "sail/can/dbc.hpp"
@@ -163,6 +164,8 @@ struct ParseState {
   };
   std::map<std::pair<std::uint64_t, std::string>, MuxSource> mux_sources;
   std::uint64_t mux_statements = 0;
+  // Messages holding signals that share a name (under different multiplexer values).
+  std::unordered_set<std::uint64_t> twins;
 };
 
 class Parser {
@@ -694,9 +697,23 @@ class Parser {
     }
     if (s.factor == 0) warn("signal " + s.name + ": factor 0 makes every value equal its offset", bits_where);
     check_fits(*current_, s, bits_where);
-    if (signal_index(current_key_, *current_, s.name) != kNoSignal) {
-      warn("duplicate signal " + s.name + " in message " + current_->name + "; the later definition is ignored", start);
-      return;
+    if (std::size_t first = signal_index(current_key_, *current_, s.name); first != kNoSignal) {
+      // The same name under different values of the message's switch (m1 NAME, m2 NAME)
+      // is how several real DBCs spell one quantity laid out per page: each is kept.
+      auto plain_mux = [](const Signal& x) { return !x.is_multiplexer && x.multiplexer_signal == "\x01"; };
+      bool twin = plain_mux(s);
+      for (std::size_t i = first; twin && i < current_->signals.size(); ++i) {
+        const Signal& o = current_->signals[i];
+        if (o.name != s.name) continue;
+        twin = plain_mux(o) && o.mux_ranges.front().low != s.mux_ranges.front().low;
+      }
+      if (!twin) {
+        warn("duplicate signal " + s.name + " in message " + current_->name +
+                 (plain_mux(s) ? " under the same multiplexer value" : "") + "; the later definition is ignored",
+             start);
+        return;
+      }
+      st_.twins.insert(current_key_);
     }
     current_->signals.push_back(std::move(s));
   }
@@ -757,8 +774,9 @@ class Parser {
       std::uint64_t id = unsigned_integer("a message id after CM_ SG_");
       std::string sig = identifier("a signal name after the message id");
       std::string text = quoted("the comment text");
-      if (Signal* s = find_signal(id, sig)) s->comment = text;
-      else warn("CM_ SG_ names unknown signal " + std::to_string(id) + " " + sig, start);
+      auto all = find_signals(id, sig);
+      for (Signal* s : all) s->comment = text;
+      if (all.empty()) warn("CM_ SG_ names unknown signal " + std::to_string(id) + " " + sig, start);
     } else if (kind == "EV_") {
       identifier("an environment variable name");
       quoted("the comment text");
@@ -806,6 +824,20 @@ class Parser {
     if (!m) return nullptr;
     std::size_t i = signal_index(key_of(id), *m, name);
     return i == kNoSignal ? nullptr : &m->signals[i];
+  }
+  // Every signal of that name: one, or the twins that share it under different
+  // multiplexer values (a statement naming them applies to each).
+  std::vector<Signal*> find_signals(std::uint64_t id, const std::string& name) {
+    std::vector<Signal*> out;
+    Message* m = message_by_dbc_id(id);
+    if (!m) return out;
+    std::size_t i = signal_index(key_of(id), *m, name);
+    if (i == kNoSignal) return out;
+    out.push_back(&m->signals[i]);
+    if (st_.twins.count(key_of(id)))
+      for (std::size_t j = i + 1; j < m->signals.size(); ++j)
+        if (m->signals[j].name == name) out.push_back(&m->signals[j]);
+    return out;
   }
 
   // The index of signal `name` in m (whose key is `key`), or kNoSignal. Messages of a few
@@ -900,6 +932,7 @@ class Parser {
     const AttributeDefinition* def = it == db_.attribute_definitions.end() ? nullptr : &it->second;
     skip_ws();
     std::map<std::string, AttributeValue>* target = &db_.attributes;
+    std::vector<std::map<std::string, AttributeValue>*> also;  // the twins of a signal target
     Message* msg = nullptr;
     bool unknown_target = false;
     if (peek_identifier()) {
@@ -916,9 +949,9 @@ class Parser {
       } else if (obj == "SG_") {
         std::uint64_t id = unsigned_integer("a message id");
         std::string sig = identifier("a signal name");
-        Signal* s = find_signal(id, sig);
-        if (s) target = &s->attributes;
-        else unknown_target = true;
+        auto all = find_signals(id, sig);
+        if (all.empty()) unknown_target = true;
+        for (std::size_t i = 0; i < all.size(); ++i) (i == 0 ? target : also.emplace_back()) = &all[i]->attributes;
       } else if (obj == "EV_") {
         identifier("an environment variable name");
         target = &node_attrs_;
@@ -931,6 +964,7 @@ class Parser {
     if (unknown_target) return warn("BA_ \"" + name + "\" names an unknown message or signal", start);
     if (!def) warn("BA_ for undefined attribute \"" + name + "\"", start);
     (*target)[name] = v;
+    for (auto* t : also) (*t)[name] = v;
   }
 
   void value_descriptions(const SourceLocation& start) {
@@ -944,8 +978,9 @@ class Parser {
     std::uint64_t id = unsigned_integer("a message id after VAL_");
     std::string sig = identifier("a signal name after the message id in VAL_");
     auto c = choices("VAL_");
-    if (Signal* s = find_signal(id, sig)) s->choices = std::move(c);
-    else warn("VAL_ names unknown signal " + std::to_string(id) + " " + sig, start);
+    auto all = find_signals(id, sig);
+    for (Signal* s : all) s->choices = c;
+    if (all.empty()) warn("VAL_ names unknown signal " + std::to_string(id) + " " + sig, start);
   }
 
   void signal_value_type(const SourceLocation& start) {
@@ -956,11 +991,13 @@ class Parser {
     std::int64_t t = integer("the value type 0 (integer), 1 (float) or 2 (double)");
     end_statement("SIG_VALTYPE_");
     if (t < 0 || t > 3) fail("expected value type 0, 1 or 2, found " + std::to_string(t), where);
-    Signal* s = find_signal(id, sig);
-    if (!s) return warn("SIG_VALTYPE_ names unknown signal " + std::to_string(id) + " " + sig, start);
+    auto all = find_signals(id, sig);
+    if (all.empty()) return warn("SIG_VALTYPE_ names unknown signal " + std::to_string(id) + " " + sig, start);
+    for (Signal* s : all) {
     if (t == 1 && s->length != 32) fail("signal " + sig + ": float (SIG_VALTYPE_ 1) needs 32 bits, has " + std::to_string(s->length), where);
     if (t == 2 && s->length != 64) fail("signal " + sig + ": double (SIG_VALTYPE_ 2) needs 64 bits, has " + std::to_string(s->length), where);
     s->value_type = t == 1 ? ValueType::float32 : t == 2 ? ValueType::float64 : ValueType::integer;
+    }
   }
 
   void mux_values(const SourceLocation& start) {
@@ -982,6 +1019,10 @@ class Parser {
     Signal* s = find_signal(id, sig);
     if (!s) return warn("SG_MUL_VAL_ names unknown signal " + std::to_string(id) + " " + sig, start);
     Message* m = message_by_dbc_id(id);
+    if (find_signals(id, sig).size() > 1)
+      return warn("SG_MUL_VAL_ names " + sig + ", which several signals of " + m->name +
+                      " share under different multiplexer values; it cannot say which: ignored",
+                  start);
     if (!find_signal(id, sw)) return warn("SG_MUL_VAL_ names unknown multiplexer " + sw + " in " + m->name, start);
     // The first SG_MUL_VAL_ for a signal replaces what its mN said; later ones add ranges.
     auto [source, first] = st_.mux_sources.try_emplace(std::pair<std::uint64_t, std::string>(key_of(id), sig));
@@ -1029,6 +1070,7 @@ class Parser {
         }
       }
       check_mux_cycles(key, m);
+      use_long_names(m);
       m.cycle_time_s.reset();
       if (auto v = attr(m, "GenMsgCycleTime")) {
         double ms = std::holds_alternative<std::int64_t>(*v) ? static_cast<double>(std::get<std::int64_t>(*v))
@@ -1050,6 +1092,32 @@ class Parser {
         if (name.find("FD") != std::string::npos) m.fd = true;
       }
     }
+  }
+
+  // Vector's long names: CANdb++ writes a name past 32 characters cut short on the BO_ or
+  // SG_ line and whole in SystemMessageLongSymbol / SystemSignalLongSymbol, and shows (as
+  // cantools does) the whole one. Run last: switches are named by their long names after.
+  void use_long_names(Message& m) {
+    auto long_name = [](const std::map<std::string, AttributeValue>& attrs, const char* key) -> const std::string* {
+      auto it = attrs.find(key);
+      if (it == attrs.end()) return nullptr;
+      const auto* text = std::get_if<std::string>(&it->second);
+      return text && !text->empty() ? text : nullptr;
+    };
+    if (const std::string* n = long_name(m.attributes, "SystemMessageLongSymbol")) m.name = *n;
+    std::map<std::string, std::string> renamed;
+    for (auto& sig : m.signals)
+      if (const std::string* n = long_name(sig.attributes, "SystemSignalLongSymbol")) {
+        renamed[sig.name] = *n;
+        sig.name = *n;
+      }
+    if (renamed.empty()) return;
+    for (auto& sig : m.signals)
+      if (auto it = renamed.find(sig.multiplexer_signal); it != renamed.end()) sig.multiplexer_signal = it->second;
+    st_.signals.erase(key_of_message(m));  // the name index is stale
+  }
+  static std::uint64_t key_of_message(const Message& m) {
+    return static_cast<std::uint64_t>(m.id) | (m.extended ? 1ull << 32 : 0);
   }
 
   // A signal selected, through its switches, by itself can never be decoded: an error at
