@@ -94,47 +94,67 @@ class FrameSpool {
  public:
   FrameSpool() : f_(std::tmpfile()) {
     if (!f_) throw std::runtime_error(std::string("cannot create a temporary file: ") + std::strerror(errno));
-    std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
+    buf_.resize(kBuffer);
   }
   ~FrameSpool() { std::fclose(f_); }
   FrameSpool(const FrameSpool&) = delete;
   FrameSpool& operator=(const FrameSpool&) = delete;
 
+  // Records go through our own buffer: a stdio call per field costs more than the decode.
   void put(const Frame& fr) {
+    if (len_ + kRecordMax > buf_.size()) spill();
+    unsigned char* rec = buf_.data() + len_;
     std::uint16_t bus = bus_index(fr.bus);
-    unsigned char rec[16 + kMaxFdLen];
     std::memcpy(rec, &fr.t_ns, 8);
     std::memcpy(rec + 8, &fr.id, 4);
     rec[12] = static_cast<unsigned char>(fr.extended | fr.rtr << 1 | fr.error << 2 | fr.fd << 3 | fr.brs << 4 | fr.esi << 5);
     rec[13] = fr.len;
     std::memcpy(rec + 14, &bus, 2);
     std::memcpy(rec + 16, fr.data.data(), fr.len);
-    if (std::fwrite(rec, 1, 16u + fr.len, f_) != 16u + fr.len)
-      throw std::runtime_error(std::string("cannot write the temporary file: ") + std::strerror(errno));
+    len_ += 16u + fr.len;
   }
   void rewind() {
+    spill();
     if (std::fflush(f_) != 0 || std::fseek(f_, 0, SEEK_SET) != 0)
       throw std::runtime_error(std::string("cannot read back the temporary file: ") + std::strerror(errno));
+    pos_ = len_ = 0;
   }
   std::optional<Frame> next() {
-    unsigned char rec[16];
-    std::size_t got = std::fread(rec, 1, 16, f_);
-    if (got == 0) return std::nullopt;
+    if (len_ - pos_ < kRecordMax && !eof_) refill();
+    if (pos_ == len_) return std::nullopt;
+    const unsigned char* rec = buf_.data() + pos_;
     Frame fr;
     std::uint16_t bus = 0;
+    if (len_ - pos_ < 16) damaged();
     std::memcpy(&fr.t_ns, rec, 8);
     std::memcpy(&fr.id, rec + 8, 4);
     fr.extended = rec[12] & 1, fr.rtr = rec[12] & 2, fr.error = rec[12] & 4;
     fr.fd = rec[12] & 8, fr.brs = rec[12] & 16, fr.esi = rec[12] & 32;
     fr.len = rec[13];
     std::memcpy(&bus, rec + 14, 2);
-    if (got != 16 || fr.len > kMaxFdLen || bus >= buses_.size() || std::fread(fr.data.data(), 1, fr.len, f_) != fr.len)
-      throw std::runtime_error("the temporary file of frames is damaged");
+    if (fr.len > kMaxFdLen || bus >= buses_.size() || len_ - pos_ < 16u + fr.len) damaged();
+    std::memcpy(fr.data.data(), rec + 16, fr.len);
     fr.bus = buses_[bus];
+    pos_ += 16u + fr.len;
     return fr;
   }
 
  private:
+  static constexpr std::size_t kBuffer = 1 << 20, kRecordMax = 16 + kMaxFdLen;
+  [[noreturn]] static void damaged() { throw std::runtime_error("the temporary file of frames is damaged"); }
+  void spill() {
+    if (len_ && std::fwrite(buf_.data(), 1, len_, f_) != len_)
+      throw std::runtime_error(std::string("cannot write the temporary file: ") + std::strerror(errno));
+    len_ = 0;
+  }
+  void refill() {
+    std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
+    len_ -= pos_;
+    pos_ = 0;
+    std::size_t got = std::fread(buf_.data() + len_, 1, buf_.size() - len_, f_);
+    if (got == 0) eof_ = true;
+    len_ += got;
+  }
   std::uint16_t bus_index(const BusName& b) {
     if (!buses_.empty() && buses_[last_] == b) return last_;
     for (std::size_t i = 0; i < buses_.size(); ++i)
@@ -144,6 +164,9 @@ class FrameSpool {
     return last_ = static_cast<std::uint16_t>(buses_.size() - 1);
   }
   std::FILE* f_;
+  std::vector<unsigned char> buf_;
+  std::size_t len_ = 0, pos_ = 0;  // writing: bytes held; reading: the window [pos_, len_)
+  bool eof_ = false;
   std::vector<BusName> buses_;
   std::uint16_t last_ = 0;
 };
