@@ -91,7 +91,7 @@ TEST(SailCanReview, CheckPassesACleanLogStampedFromZeroAndPrintsTheCounts) {
                           "3 read, 0 bad, 0 repaired, 0 non-frame events skipped, 0 other skipped"));
   // stdout stays the table alone.
   EXPECT_EQ(r.out.substr(r.out.find('\n') + 1),
-            "M                                   3    150.00    10.000        10     0.000      0      0      0      -\n");
+            "M                                   3    150.00    10.000        10     0.000      0      0      0      - -\n");  // cycle: 2 periods are too few to judge
 }
 
 TEST(SailCanReview, CheckFailsOnALogWithNothingToJudge) {
@@ -143,7 +143,8 @@ TEST(SailCanReview, CheckFailsOnDbcWarningsAndBadRepairedOrSkippedLines) {
   EXPECT_EQ(p.err, "sail-can: warning: " + panda + ":3: Message '200' repaired: 3 hex digits for MessageLength 2, "
                    "read as 0200 (a spreadsheet dropped its leading zeros)\n" +
                        counts(panda, dbc, clean_frames, "3 read, 0 bad, 1 repaired, 0 non-frame events skipped, 1 other skipped") +
-                       "sail-can: check failed: 1 repaired line(s)\n");
+                       "sail-can: check failed: 1 repaired line(s): 1 libpanda payload(s) given leading zeros a "
+                       "spreadsheet dropped\n");
 
   std::string asc = write(d / "a.asc", "date Fri Jul 10 06:17:32 2015\nbase hex  timestamps absolute\n"
                                        "   0.000000 1  100             Rx   d 2 01 00\n"
