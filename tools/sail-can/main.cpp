@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   DecodeArgs dec;
   auto* c_decode = app.add_subcommand("decode", "Decode a log with a DBC to JSON lines, wide CSV or text");
   c_decode->add_option("--dbc", dec.dbcs, "DBC file (repeatable: --dbc A --dbc B decodes with both; an id or message name defined twice is an error)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
-  c_decode->add_option("--format", dec.format, "jsonl (one object per frame), csv (wide: t + one column per signal) or text")
+  c_decode->add_option("--format", dec.format, "jsonl (one object per frame), csv (wide: t + one \"MESSAGE.SIGNAL [unit]\" column per signal of the messages the log carries) or text")
       ->capture_default_str();
   c_decode->add_flag("--no-choices", dec.no_choices, "jsonl, text: print choice values as numbers, not labels");
   c_decode->add_flag("--labels", dec.labels, "csv: write choice labels, not numbers (csv writes numbers by default)");
