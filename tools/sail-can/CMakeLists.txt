@@ -12,6 +12,8 @@ add_executable(sail-can
   replay.cpp
   send.cpp
   gen.cpp
+  monitor.cpp
+  plot.cpp
 )
 target_link_libraries(sail-can PRIVATE sail_can sail_cli sail_text CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(sail-can PRIVATE SAIL_VERSION="${PROJECT_VERSION}")

@@ -1,5 +1,5 @@
 // sail-can: CAN logs and buses from the command line, in the spirit of can-utils and
-// cantools: decode, convert, info, check, record, replay, send, gen. This file is the command
+// cantools: decode, convert, info, check, record, replay, send, gen, monitor, plot. This file is the command
 // line; each subcommand is a file of its own (decode.cpp, ...).
 #include <CLI/CLI.hpp>
 
@@ -14,7 +14,7 @@ using namespace sail::can_tool;
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "sail-can: decode, convert, check, dump, record, replay, send and generate CAN traffic.\n"
+      "sail-can: decode, convert, check, dump, monitor, plot, record, replay, send and generate CAN traffic.\n"
       "Logs: candump -L (.log), libpanda CSV (.csv), Vector ASC (.asc); '-' is stdin/stdout.\n"
       "Buses: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT (cannelloni format), sim:NAME.\n"
       "Examples:\n"
@@ -23,7 +23,9 @@ int main(int argc, char** argv) {
       "  sail-can convert drive.csv drive.log\n"
       "  sail-can check --dbc dbc/toyota_rav4_tss2.dbc --checksum toyota drive.log\n"
       "  sail-can dump --dbc dbc/toyota_rav4_tss2.dbc ACC_CONTROL\n"
-      "  sail-can record --bus socketcan:can0 -o drive.log --filter 343:7FF",
+      "  sail-can record --bus socketcan:can0 -o drive.log --filter 343:7FF\n"
+      "  candump -L can0 | sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc\n"
+      "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc drive.log 'SPEED.*' -o speed.html",
       "sail-can"};
   app.set_version_flag("--version", std::string("sail-can ") + SAIL_VERSION);
   app.require_subcommand(1);
@@ -119,6 +121,47 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   c_gen->add_option("--checksum", gen.checksum, "Write checksums with this scheme (toyota) into CHECKSUM signals");
 
+  MonitorArgs mon;
+  auto* c_monitor = app.add_subcommand(
+      "monitor", "Live table of each message's latest signal values, rate and age (like cantools monitor)");
+  c_monitor->footer(
+      "SOURCE is a bus URI (socketcan:can0, udp://HOST:PORT, sim:NAME) or a log file; '-' or none is stdin.\n"
+      "On a terminal the table redraws up to 10 times a second until q or Ctrl-C; otherwise, or with\n"
+      "--once, it is printed once at the end of input. Rates count the last --window seconds; ages are\n"
+      "seconds since a message's newest frame; ids the DBC lacks get one line each.\n"
+      "Examples:\n"
+      "  candump -L can0 | sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc\n"
+      "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc socketcan:can0\n"
+      "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc --realtime traffic.log     # paced: looks live\n"
+      "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc --once tests/fuzz/seeds/sample.log");
+  c_monitor->add_option("--dbc", mon.dbcs, "DBC file (repeatable)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
+  c_monitor->add_flag("--once", mon.once, "Print the table once at the end of input (a bus: at Ctrl-C), even on a terminal");
+  c_monitor->add_flag("--realtime", mon.realtime, "A log: deliver its frames at their recorded pace (default: as fast as read)");
+  c_monitor->add_option("--window", mon.window, "Seconds of frames the rate counts")->capture_default_str();
+  c_monitor->add_flag("--no-choices", mon.no_choices, "Choice values as numbers alone, not 'label (number)'");
+  c_monitor->add_option("--input-format", mon.input_format, "candump|libpanda|asc (default: detected)");
+  c_monitor->add_flag("--strict", mon.strict, "Refuse DBC and log problems that lenient mode skips with a warning");
+  c_monitor->add_option("SOURCE", mon.source, "Bus URI, log file, or - for stdin")->capture_default_str();
+
+  PlotArgs plt;
+  auto* c_plot = app.add_subcommand(
+      "plot", "Signals of a log as one self-contained HTML page of SVG charts, one per unit (like cantools plot)");
+  c_plot->footer(
+      "SIGNAL is MESSAGE.SIGNAL or a signal's name, with glob patterns (* any run, ? one character):\n"
+      "'SPEED.*' is every signal of SPEED, '*WHEEL*' every signal whose name holds WHEEL. A pattern\n"
+      "matching no signal of the DBC is an error; no SIGNAL plots every signal the log carries.\n"
+      "Time runs in seconds from the log's first frame; long logs keep each pixel column's min and max.\n"
+      "Examples:\n"
+      "  sail-can gen --dbc dbc/toyota_rav4_tss2.dbc --duration 10 -o traffic.log\n"
+      "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc traffic.log 'SPEED.*' '*WHEEL*' -o speeds.html\n"
+      "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log ACC_CONTROL.ACCEL_CMD");
+  c_plot->add_option("--dbc", plt.dbcs, "DBC file (repeatable)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
+  c_plot->add_option("-o,--output", plt.output, "HTML file, or - for stdout")->capture_default_str();
+  c_plot->add_option("--input-format", plt.input_format, "candump|libpanda|asc (default: detected)");
+  c_plot->add_flag("--strict", plt.strict, "Refuse DBC and log problems that lenient mode skips with a warning");
+  c_plot->add_option("LOG", plt.log, "Log file, or - for stdin")->required();
+  c_plot->add_option("SIGNAL", plt.signals, "MESSAGE.SIGNAL or SIGNAL glob patterns (default: every signal in the log)");
+
   if (auto rc = sail::cli::parse(app, argc, argv)) return *rc;
   return sail::cli::run("sail-can", [&] {
     if (c_decode->parsed()) return run_decode(dec);
@@ -130,6 +173,8 @@ int main(int argc, char** argv) {
     if (c_replay->parsed()) return run_replay(rep);
     if (c_send->parsed()) return run_send(send_bus, send_frames, send_fd);
     if (c_gen->parsed()) return run_gen(gen);
+    if (c_monitor->parsed()) return run_monitor(mon);
+    if (c_plot->parsed()) return run_plot(plt);
     return 0;
   });
 }

@@ -121,4 +121,22 @@ struct GenArgs {
 };
 int run_gen(const GenArgs& a);
 
+// ---- monitor ------------------------------------------------------------------------
+struct MonitorArgs {
+  std::vector<std::string> dbcs;
+  std::string source = "-", input_format;
+  double window = 2.0;
+  bool once = false, realtime = false, no_choices = false, strict = false;
+};
+int run_monitor(const MonitorArgs& a);
+
+// ---- plot ---------------------------------------------------------------------------
+struct PlotArgs {
+  std::vector<std::string> dbcs;
+  std::string log, output = "plot.html", input_format;
+  std::vector<std::string> signals;
+  bool strict = false;
+};
+int run_plot(const PlotArgs& a);
+
 }  // namespace sail::can_tool
