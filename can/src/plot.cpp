@@ -88,8 +88,9 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
   std::vector<Entry> entries;
   double x = ml;
   int row = 0;
+  const auto legend_text = [](const PlotSeries& s) { return s.label + (s.data.empty() ? " (no samples)" : ""); };
   for (const auto& s : chart.series) {
-    const double w = 40 + 7.0 * static_cast<double>(s.label.size());
+    const double w = 44 + 8.0 * static_cast<double>(legend_text(s).size());  // capitals: about 8 px each at 12 px
     if (x > ml && x + w > kPlotWidth - mr) x = ml, ++row;
     entries.push_back({x, row});
     x += w;
@@ -100,7 +101,12 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
   for (const auto& s : chart.series)
     if (!s.data.empty()) lo = std::min(lo, s.data.min()), hi = std::max(hi, s.data.max());
   const PlotScale sy = plot_scale(lo, hi, 6);
-  const PlotScale sx = plot_scale(0, duration_s > 0 ? duration_s : 1, 10);
+  // Time runs from the first frame to the last exactly (the decimation's columns are the
+  // plot's pixels), with round ticks inside.
+  PlotScale sx = plot_scale(0, duration_s > 0 ? duration_s : 1, 10);
+  sx.lo = 0;
+  sx.hi = duration_s > 0 ? duration_s : 1;
+  std::erase_if(sx.ticks, [&](double t) { return t > sx.hi * (1 + 1e-9); });
   const auto px = [&](double t) { return ml + (t - sx.lo) / (sx.hi - sx.lo) * (kPlotWidth - ml - mr); };
   const auto py = [&](double v) { return mt + inner - (v - sy.lo) / (sy.hi - sy.lo) * inner; };
   const std::string unit = chart.unit.empty() ? "(no unit)" : chart.unit;
@@ -156,7 +162,7 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
          plot_num(entries[i].x + 24) + "\" y2=\"" + plot_num(ly - 4) + "\" " + plot_stroke(i) +
          " stroke-width=\"3\"/>\n";
     s += "<text x=\"" + plot_num(entries[i].x + 30) + "\" y=\"" + plot_num(ly) + "\" fill=\"#333333\">" +
-         plot_escape(chart.series[i].label) + (chart.series[i].data.empty() ? " (no samples)" : "") + "</text>\n";
+         plot_escape(legend_text(chart.series[i])) + "</text>\n";
   }
   return s + "</svg>\n";
 }

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <exception>
 #include <filesystem>
 #include <mutex>
 #include <thread>
@@ -43,22 +44,12 @@ bool monitor_is_bus(const std::string& source) {
 // paced by its time stamps.
 class MonitorSource {
  public:
-  MonitorSource(const MonitorArgs& a, std::atomic<bool>& quit) : quit_(quit), realtime_(a.realtime) {
-    if (monitor_is_bus(a.source)) {
-      bus_ = open_bus(a.source);
-    } else {
-      LogReadOptions o = read_options(a.strict, a.input_format);
-      if (isatty(STDOUT_FILENO) && !a.once) {
-        // On the table's screen a line printed to stderr would scroll it: the status line
-        // counts them and names the last instead.
-        o.on_error = [this](const LogError& e) {
-          std::lock_guard lock(bad_mutex_);
-          ++bad_lines_;
-          last_bad_ = e.source + ":" + std::to_string(e.line) + ": " + e.message;
-        };
-      }
-      reader_ = open_log_reader(a.source, o);
-    }
+  // `live`: the table is on a terminal. Stdin is then opened by the first next(), on the
+  // reading thread, as opening waits for the first line (a quiet bus's candump may send
+  // none for a while) and the screen should not.
+  MonitorSource(const MonitorArgs& a, bool live, std::atomic<bool>& quit) : a_(a), live_(live), quit_(quit) {
+    if (monitor_is_bus(a.source)) bus_ = open_bus(a.source);
+    else if (!(live && a.source == "-")) open_log();
   }
   bool is_bus() const { return bus_ != nullptr; }
   Bus& bus() { return *bus_; }
@@ -67,12 +58,13 @@ class MonitorSource {
   // asked to stop (ended() says which).
   std::optional<Frame> next() {
     if (bus_) return bus_->receive(bus_->clock().now_ns() + 100'000'000);
+    if (!reader_) open_log();
     auto f = reader_->next();
     if (!f) {
       ended_ = true;
       return f;
     }
-    if (realtime_) {
+    if (a_.realtime) {
       // Absolute deadlines from the first frame, in slices so q and Ctrl-C stay quick.
       if (!paced_) paced_ = true, t0_ns_ = f->t_ns, wall0_ = SteadyClock::now();
       const auto due = wall0_ + std::chrono::nanoseconds(f->t_ns - t0_ns_);
@@ -93,8 +85,23 @@ class MonitorSource {
   }
 
  private:
+  void open_log() {
+    LogReadOptions o = read_options(a_.strict, a_.input_format);
+    if (live_) {
+      // On the table's screen a line printed to stderr would scroll it: the status line
+      // counts them and names the last instead.
+      o.on_error = [this](const LogError& e) {
+        std::lock_guard lock(bad_mutex_);
+        ++bad_lines_;
+        last_bad_ = e.source + ":" + std::to_string(e.line) + ": " + e.message;
+      };
+    }
+    reader_ = open_log_reader(a_.source, o);
+  }
+
+  const MonitorArgs& a_;
+  bool live_;
   std::atomic<bool>& quit_;
-  bool realtime_;
   std::unique_ptr<Bus> bus_;
   std::unique_ptr<LogReader> reader_;
   bool ended_ = false, paced_ = false;
@@ -216,17 +223,24 @@ int monitor_live(MonitorSource& source, MonitorTable& table, const MonitorArgs& 
   std::deque<Frame> queue;
   std::atomic<bool> ended{false}, finished{false};
   constexpr std::size_t kMaxQueued = 1 << 16;
+  std::exception_ptr failure;  // what stopped the reading thread (a strict-mode error...)
+  std::atomic<bool> failed{false};
   std::thread producer([&] {
-    while (!source.stopping()) {
-      auto f = source.next();
-      if (!f) {
-        if (!source.ended()) continue;  // a quiet bus
-        ended = true;
-        break;
+    try {
+      while (!source.stopping()) {
+        auto f = source.next();
+        if (!f) {
+          if (!source.ended()) continue;  // a quiet bus
+          ended = true;
+          break;
+        }
+        std::unique_lock lock(m);
+        room.wait(lock, [&] { return queue.size() < kMaxQueued || source.stopping(); });
+        queue.push_back(*f);
       }
-      std::unique_lock lock(m);
-      room.wait(lock, [&] { return queue.size() < kMaxQueued || source.stopping(); });
-      queue.push_back(*f);
+    } catch (...) {
+      failure = std::current_exception();
+      failed = true;
     }
     finished = true;
   });
@@ -240,7 +254,7 @@ int monitor_live(MonitorSource& source, MonitorTable& table, const MonitorArgs& 
     double last = 0;
     auto last_wall = SteadyClock::now(), last_draw = SteadyClock::time_point{};
     std::vector<Frame> batch;
-    while (!sail::cli::stop_requested()) {
+    while (!sail::cli::stop_requested() && !failed) {
       if (term.quit_key(10)) break;
       {
         std::lock_guard lock(m);
@@ -282,6 +296,7 @@ int monitor_live(MonitorSource& source, MonitorTable& table, const MonitorArgs& 
     std::_Exit(rc);
   }
   producer.join();
+  if (failure) std::rethrow_exception(failure);
   if (source.reader()) report_read_stats(*source.reader(), a.source);
   return rc;
 }
@@ -292,15 +307,19 @@ int run_monitor(const MonitorArgs& a) {
   if (!(a.window > 0) || a.window > 3600) throw UsageError("--window must be above 0 and at most 3600 s");
   if (a.realtime && monitor_is_bus(a.source))
     throw UsageError("--realtime paces a log by its time stamps; " + a.source + " is a bus, live already");
+  if (a.source == "-" && isatty(STDIN_FILENO))
+    throw UsageError("monitor reads stdin, which is a terminal: give a bus URI (socketcan:can0) or a log, or pipe "
+                     "one in (candump -L can0 | sail-can monitor --dbc FILE)");
   Codec codec(load_dbcs(a.dbcs, a.strict));
   MonitorOptions mo;
   mo.rate_window_s = a.window;
   mo.choices = !a.no_choices;
   MonitorTable table(codec, mo);
   std::atomic<bool> quit{false};
-  MonitorSource source(a, quit);
+  const bool live = !a.once && isatty(STDOUT_FILENO);
+  MonitorSource source(a, live, quit);
   sail::cli::stop_on_signals();
-  if (a.once || !isatty(STDOUT_FILENO)) return monitor_once(source, table, a);
+  if (!live) return monitor_once(source, table, a);
   return monitor_live(source, table, a, quit);
 }
 
