@@ -33,7 +33,7 @@ std::string monitor_id(bool extended, std::uint32_t id) {
   return buf;
 }
 
-constexpr int kNameColumn = 28;
+constexpr int kMonitorNameColumn = 28;
 
 // The decimals that write x exactly, at most 9 (0.01 -> 2, 0.03125 -> 5, 2^-10 -> 9).
 int monitor_decimals(double x) {
@@ -135,11 +135,11 @@ std::vector<std::string> MonitorTable::render(double now_s, std::size_t width) c
                   ", " + monitor_plural(unknown_.size(), "unknown id", "unknown ids") + ", " +
                   monitor_plural(error_frames_, "error frame", "error frames"));
   char buf[160];
-  std::snprintf(buf, sizeof buf, "%-*s %-10s %8s %9s %9s", kNameColumn, "MESSAGE", "ID", "FRAMES", "RATE Hz", "AGE s");
+  std::snprintf(buf, sizeof buf, "%-*s %-10s %8s %9s %9s", kMonitorNameColumn, "MESSAGE", "ID", "FRAMES", "RATE Hz", "AGE s");
   lines.emplace_back(buf);
   for (const auto& [name, st] : messages_) {
     const Message& msg = *st.message->message;
-    std::snprintf(buf, sizeof buf, "%-*s %-10s", kNameColumn, name.c_str(), monitor_id(msg.extended, msg.id).c_str());
+    std::snprintf(buf, sizeof buf, "%-*s %-10s", kMonitorNameColumn, name.c_str(), monitor_id(msg.extended, msg.id).c_str());
     std::string line = buf;
     line += rate_columns(st.rate, now_s);
     if (st.short_frames) line += "  (" + std::to_string(st.short_frames) + " shorter than " + std::to_string(msg.length) + " bytes)";
@@ -147,13 +147,13 @@ std::vector<std::string> MonitorTable::render(double now_s, std::size_t width) c
     for (std::size_t i = 0; i < st.message->size(); ++i) {
       const Signal& s = st.message->signal(i);
       std::string row = "  " + s.name;
-      row.resize(std::max<std::size_t>(row.size() + 1, kNameColumn + 1), ' ');
+      row.resize(std::max<std::size_t>(row.size() + 1, kMonitorNameColumn + 1), ' ');
       row += st.seen[i] ? format_signal_value(s, st.values[i], st.raws[i], options_.choices) : std::string("-");
       lines.push_back(std::move(row));
     }
   }
   for (const auto& [key, rate] : unknown_) {
-    std::snprintf(buf, sizeof buf, "%-*s %-10s", kNameColumn, "(unknown)", monitor_id(key.first, key.second).c_str());
+    std::snprintf(buf, sizeof buf, "%-*s %-10s", kMonitorNameColumn, "(unknown)", monitor_id(key.first, key.second).c_str());
     lines.push_back(buf + rate_columns(rate, now_s));
   }
   for (auto& l : lines) l = monitor_clip(std::move(l), width);

@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
       "  candump -L can0 | sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc\n"
       "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc socketcan:can0\n"
       "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc --realtime traffic.log     # paced: looks live\n"
-      "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc --once tests/fuzz/seeds/sample.log");
+      "  sail-can monitor --dbc dbc/toyota_rav4_tss2.dbc --once tests/fuzz/seeds/sample.log\n");
   c_monitor->add_option("--dbc", mon.dbcs, "DBC file (repeatable)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_monitor->add_flag("--once", mon.once, "Print the table once at the end of input (a bus: at Ctrl-C), even on a terminal");
   c_monitor->add_flag("--realtime", mon.realtime, "A log: deliver its frames at their recorded pace (default: as fast as read)");
@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  sail-can gen --dbc dbc/toyota_rav4_tss2.dbc --duration 10 -o traffic.log\n"
       "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc traffic.log 'SPEED.*' '*WHEEL*' -o speeds.html\n"
-      "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log ACC_CONTROL.ACCEL_CMD");
+      "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log ACC_CONTROL.ACCEL_CMD\n");
   c_plot->add_option("--dbc", plt.dbcs, "DBC file (repeatable)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_plot->add_option("-o,--output", plt.output, "HTML file, or - for stdout")->capture_default_str();
   c_plot->add_option("--input-format", plt.input_format, "candump|libpanda|asc (default: detected)");
