@@ -216,6 +216,31 @@ TEST(SailCanMonitor, LiveInTmuxFromAStreamOnStdinQuitsOnQ) {
   EXPECT_TRUE(tmux.wait_exit(5)) << "sail-can monitor still runs after q:\n" << tmux.capture();
 }
 
+TEST(SailCanMonitor, LiveInASmallTmuxPaneClipsTheTableAndCtrlCQuits) {
+  if (!fs::exists(kMonTmux)) GTEST_SKIP() << "tmux is absent (" << kMonTmux << ", Debian package tmux)";
+  TempDir d;
+  write_mon_log(d / "paced.log", 60.0);
+  // The shell ignores SIGINT (the monitor installs its own handler), so it lives to print
+  // the monitor's exit status.
+  std::ofstream(d / "paced.sh") << "trap '' INT\n"
+                                << bin("sail-can") << " monitor --realtime --dbc " << kMonDbc << " "
+                                << (d / "paced.log") << "\necho \"monitor exit status $?\"\nsleep 30\n";
+  MonTmux tmux;
+  ASSERT_EQ(run(tmux.cmd("new-session -d -s mon -x 60 -y 12 'sh " + (d / "paced.sh") + "'")).status, 0);
+  // 60 columns, 12 rows: the status line, 10 of the table's 17 lines, then what is left out.
+  const std::string screen = tmux.wait_for(
+      [](const std::string& s) { return !mon_line(s, "... 7 more lines").empty(); }, 10);
+  EXPECT_EQ(mon_line(screen, "... "), "... 7 more lines: a taller terminal shows them") << screen;
+  EXPECT_EQ(mon_line(screen, "MESSAGE "), "MESSAGE                      ID           FRAMES   RATE Hz") << screen;  // 60 columns
+  EXPECT_EQ(mon_line(screen, "  ACCEL_CMD "), "  ACCEL_CMD                  -0.500 m/s^2") << screen;
+  EXPECT_EQ(mon_line(screen, "SPEED "), "") << "SPEED's lines are below the pane's last row:\n" << screen;
+  ASSERT_EQ(run(tmux.cmd("send-keys -t mon C-c")).status, 0);
+  const std::string after =
+      tmux.wait_for([](const std::string& s) { return !mon_line(s, "monitor exit status").empty(); }, 5);
+  EXPECT_EQ(mon_line(after, "monitor exit status"), "monitor exit status 0") << "still running after Ctrl-C?\n" << after;
+  EXPECT_EQ(after.find("MESSAGE "), std::string::npos) << after;
+}
+
 TEST(SailCanPlot, OneSvgChartPerUnitWithTheLegendAndNoUrl) {
   TempDir d;
   write_mon_log(d / "drive.log", 3.0);
