@@ -55,12 +55,13 @@ std::string mon_line(const std::string& screen, const std::string& prefix) {
   return "";
 }
 
-// A tmux server of its own (-L: parallel tests never share one), killed with its sessions
-// when the test ends.
+// A tmux server of its own, its socket in the test's scratch directory (-S: parallel tests
+// never share one, and nothing is left in /tmp/tmux-UID), killed with its sessions when the
+// test ends.
 struct MonTmux {
-  std::string socket = "sail-mon-" + std::to_string(getpid()) + "-" +
-                       std::to_string(std::chrono::steady_clock::now().time_since_epoch().count());
-  std::string cmd(const std::string& args) const { return "env -u TMUX tmux -L " + socket + " " + args; }
+  explicit MonTmux(const TempDir& d) : socket(d / "tmux.sock") {}
+  std::string socket;
+  std::string cmd(const std::string& args) const { return "env -u TMUX tmux -S " + socket + " " + args; }
   ~MonTmux() { std::system((cmd("kill-server") + " >/dev/null 2>&1").c_str()); }
   std::string capture() const { return run(cmd("capture-pane -p -t mon")).out; }
   bool alive() const { return run(cmd("has-session -t mon")).status == 0; }
@@ -158,7 +159,7 @@ TEST(SailCanMonitor, LiveInTmuxShowsTheLatestValuesAndRatesAndQuitsOnQ) {
   if (!fs::exists(kMonTmux)) GTEST_SKIP() << "tmux is absent (" << kMonTmux << ", Debian package tmux)";
   TempDir d;
   write_mon_log(d / "paced.log", 60.0);
-  MonTmux tmux;
+  MonTmux tmux(d);
   // After the monitor the script prints its exit status and stays a while, so the terminal
   // the monitor leaves behind can be read (tmux's own #{pane_dead_status} is not always set).
   std::ofstream(d / "paced.sh") << bin("sail-can") << " monitor --realtime --dbc " << kMonDbc << " "
@@ -201,7 +202,7 @@ TEST(SailCanMonitor, LiveInTmuxFromAStreamOnStdinQuitsOnQ) {
   // The stream stays open (blank lines, which readers skip) until the monitor is gone.
   std::ofstream(d / "stream.sh") << "(cat " << (d / "drive.log") << "; while echo; do sleep 0.2; done) | "
                                  << bin("sail-can") << " monitor --dbc " << kMonDbc << "\n";
-  MonTmux tmux;
+  MonTmux tmux(d);
   ASSERT_EQ(run(tmux.cmd("new-session -d -s mon -x 120 -y 40 'sh " + (d / "stream.sh") + "'")).status, 0);
   const std::string screen =
       tmux.wait_for([](const std::string& s) { return !mon_line(s, "  ACC_TYPE ").empty(); }, 10);
@@ -225,7 +226,7 @@ TEST(SailCanMonitor, LiveInASmallTmuxPaneClipsTheTableAndCtrlCQuits) {
   std::ofstream(d / "paced.sh") << "trap '' INT\n"
                                 << bin("sail-can") << " monitor --realtime --dbc " << kMonDbc << " "
                                 << (d / "paced.log") << "\necho \"monitor exit status $?\"\nsleep 30\n";
-  MonTmux tmux;
+  MonTmux tmux(d);
   ASSERT_EQ(run(tmux.cmd("new-session -d -s mon -x 60 -y 12 'sh " + (d / "paced.sh") + "'")).status, 0);
   // 60 columns, 12 rows: the status line, 10 of the table's 17 lines, then what is left out.
   const std::string screen = tmux.wait_for(
