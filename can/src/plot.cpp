@@ -283,7 +283,7 @@ PlotBuilder::PlotBuilder(const Codec& codec, std::vector<PlotSignal> signals, st
 }
 
 void PlotBuilder::add(const Frame& f) {
-  if (frames_++ == 0) t0_ns_ = f.t_ns;
+  if (frames_++ == 0) t0_ns_ = last_ns_ = f.t_ns;
   last_ns_ = std::max(last_ns_, f.t_ns);
   if (f.error || f.rtr) return;
   const CompiledMessage* m = codec_->find(f);
