@@ -3,6 +3,9 @@
 // and the page rendered by a browser (Chromium, when installed).
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -126,6 +129,38 @@ TEST(SailCanMonitor, AStreamOnStdinNotATerminalPrintsTheTableOnce) {
   EXPECT_EQ(mon_line(r.out, "  ACC_TYPE "), "  ACC_TYPE                   ok (1)");
   EXPECT_EQ(mon_line(r.out, "(unknown) "), kMonUnknown);
   EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "186 frames, 2 messages, 1 unknown id, 0 error frames");
+}
+
+TEST(SailCanMonitor, OnceOnABusPrintsTheTableWhenStopped) {
+  // A free UDP port for the monitor: bind one, note it, release it.
+  int probe = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(probe, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(probe, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  socklen_t len = sizeof addr;
+  ::getsockname(probe, reinterpret_cast<sockaddr*>(&addr), &len);
+  ::close(probe);
+  const std::string port = std::to_string(ntohs(addr.sin_port));
+  char hex_port[8];
+  std::snprintf(hex_port, sizeof hex_port, "%04X", static_cast<unsigned>(ntohs(addr.sin_port)));
+  // The monitor listens; five cannelloni datagrams of two frames come; SIGTERM stops it.
+  TempDir d;
+  std::ofstream(d / "bus.sh") << bin("sail-can") << " monitor --once --dbc " << kMonDbc << " udp://127.0.0.1:" << port
+                              << " & m=$!\n"
+                              // Until the monitor's socket is bound (/proc/net/udp: local address 0100007F:PORT).
+                              << "for i in $(seq 100); do grep -q ':" << hex_port << " ' /proc/net/udp && break; sleep 0.1; done\n"
+                              << "for i in 1 2 3 4 5; do " << bin("sail-can")
+                              << " send --bus 'udp://127.0.0.1:0?peer=127.0.0.1:" << port
+                              << "' 343#FE0C000000000000 7FF#01; sleep 0.1; done\nkill -TERM $m\nwait $m\n";
+  RunResult r = run("sh " + (d / "bus.sh"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "10 frames, 1 message, 1 unknown id, 0 error frames") << r.out;
+  // Rates and ages follow the sends' timing; the counts and values do not.
+  EXPECT_EQ(mon_line(r.out, "ACC_CONTROL ").substr(0, 48), "ACC_CONTROL                  0x343             5") << r.out;
+  EXPECT_EQ(mon_line(r.out, "  ACCEL_CMD "), "  ACCEL_CMD                  -0.500 m/s^2") << r.out;
+  EXPECT_EQ(mon_line(r.out, "(unknown) ").substr(0, 48), "(unknown)                    0x7FF             5") << r.out;
 }
 
 TEST(SailCanMonitor, RealtimePacesALogByItsTimeStamps) {
