@@ -277,6 +277,23 @@ TEST(SailCanMonitor, LiveInASmallTmuxPaneClipsTheTableAndCtrlCQuits) {
   EXPECT_EQ(after.find("MESSAGE "), std::string::npos) << after;
 }
 
+TEST(SailCanMonitor, LiveInTmuxAStrictModeErrorEndsTheScreenAndIsReported) {
+  if (!fs::exists(kMonTmux)) GTEST_SKIP() << "tmux is absent (" << kMonTmux << ", Debian package tmux)";
+  TempDir d;
+  std::ofstream(d / "bad.sh") << "printf '(1.0) vcan0 343#FE0C000000000000\\ngarbage\\n' | " << bin("sail-can")
+                              << " monitor --strict --dbc " << kMonDbc << "\necho \"monitor exit status $?\"\nsleep 30\n";
+  MonTmux tmux(d);
+  ASSERT_EQ(run(tmux.cmd("new-session -d -s mon -x 120 -y 40 'sh " + (d / "bad.sh") + "'")).status, 0);
+  const std::string after =
+      tmux.wait_for([](const std::string& s) { return !mon_line(s, "monitor exit status").empty(); }, 10);
+  EXPECT_EQ(mon_line(after, "sail-can: "),
+            "sail-can: -:2: expected '(seconds.micros) iface ID#DATA', the line must start with '(' and the timestamp, "
+            "got 'g'")
+      << after;
+  EXPECT_EQ(mon_line(after, "monitor exit status"), "monitor exit status 1") << after;
+  EXPECT_EQ(tmux.pane("#{alternate_on}"), "0\n");
+}
+
 TEST(SailCanPlot, OneSvgChartPerUnitWithTheLegendAndNoUrl) {
   TempDir d;
   write_mon_log(d / "drive.log", 3.0);
