@@ -18,6 +18,7 @@ add_library(sail_can
   src/bus_socketcan.cpp
   src/monitor.cpp
   src/plot.cpp
+  src/signal_pattern.cpp
 )
 target_include_directories(sail_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
 target_link_libraries(sail_can PUBLIC Threads::Threads PRIVATE sail_text)

@@ -5,8 +5,6 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <fnmatch.h>
-
 #include "log_internal.hpp"
 #include "sail/can/codec.hpp"
 
@@ -265,15 +263,6 @@ class DecodedCsvWriter final : public LogWriter {
 };
 
 }  // namespace
-
-bool signal_pattern_matches(std::string_view pattern, std::string_view message, std::string_view signal) {
-  auto glob = [](std::string_view pat, std::string_view text) {
-    return fnmatch(std::string(pat).c_str(), std::string(text).c_str(), 0) == 0;
-  };
-  auto dot = pattern.find('.');
-  if (dot == std::string_view::npos) return glob(pattern, signal);
-  return glob(pattern.substr(0, dot), message) && glob(pattern.substr(dot + 1), signal);
-}
 
 std::unique_ptr<LogWriter> make_decoded_csv_writer(const std::string& path, const Codec& codec,
                                                    const DecodedCsvOptions& options) {

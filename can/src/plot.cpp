@@ -169,26 +169,6 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
 
 }  // namespace
 
-bool glob_match(std::string_view pattern, std::string_view text) {
-  // Iterative with one backtrack point: the last '*' seen.
-  std::size_t p = 0, t = 0, star = std::string_view::npos, resume = 0;
-  while (t < text.size()) {
-    if (p < pattern.size() && (pattern[p] == '?' || pattern[p] == text[t])) {
-      ++p, ++t;
-    } else if (p < pattern.size() && pattern[p] == '*') {
-      star = p++;
-      resume = t;
-    } else if (star != std::string_view::npos) {
-      p = star + 1;
-      t = ++resume;
-    } else {
-      return false;
-    }
-  }
-  while (p < pattern.size() && pattern[p] == '*') ++p;
-  return p == pattern.size();
-}
-
 std::vector<PlotSignal> select_signals(const Codec& codec, const std::vector<std::string>& patterns) {
   std::vector<PlotSignal> out;
   std::set<std::pair<std::size_t, std::size_t>> taken;
@@ -208,7 +188,7 @@ std::vector<PlotSignal> select_signals(const Codec& codec, const std::vector<std
     bool matched = false;
     each([&](std::size_t m, std::size_t s) {
       const std::string& sig = messages[m].signal(s).name;
-      if (!(qualified ? glob_match(pattern, messages[m].message->name + "." + sig) : glob_match(pattern, sig))) return;
+      if (!signal_pattern_matches(pattern, messages[m].message->name, sig)) return;
       matched = true;
       take(m, s);
     });

@@ -140,8 +140,12 @@ std::string format_number(double v);
 // Appends the shortest round-trip form to `out`; returns chars written.
 std::size_t append_number(char* out, double v);
 
-// Whether a signal pattern names `signal` of `message`: "MESSAGE.SIGNAL", or "SIGNAL" in
-// any message, each part a glob (* ? [..], as fnmatch takes them).
+// Shell-style glob: `*` any run of characters (also none), `?` any one character, every
+// other character itself (case-sensitive, as DBC names are).
+bool glob_match(std::string_view pattern, std::string_view text);
+// Whether a signal pattern (sail-can's --signals, plot's SIGNAL) names `signal` of
+// `message`: a pattern with a '.' is matched against "MESSAGE.SIGNAL" ("SPEED.*",
+// "*.CHECKSUM"), one without against the signal's name alone ("SPEED" in any message).
 bool signal_pattern_matches(std::string_view pattern, std::string_view message, std::string_view signal);
 
 // Decoded wide CSV for pandas and PlotJuggler: "t" (seconds) then one column per signal
@@ -152,9 +156,9 @@ bool signal_pattern_matches(std::string_view pattern, std::string_view message, 
 // frame's time holding each column's latest value.
 struct DecodedCsvOptions {
   std::vector<std::string> messages;  // empty: every message of the database
-  // Only the signals these patterns match: "MESSAGE.SIGNAL" or "SIGNAL" (in any message),
-  // with glob wildcards (* ? [..]) in either part. Empty: every signal. A pattern that
-  // matches no signal of the chosen messages is refused (std::invalid_argument).
+  // Only the signals these patterns match (signal_pattern_matches: "MESSAGE.SIGNAL" or
+  // "SIGNAL", globs). Empty: every signal. A pattern that matches no signal of the chosen
+  // messages is refused (std::invalid_argument).
   std::vector<std::string> signals;
   bool choices = false;               // write choice labels instead of numbers
   bool units = true;                  // " [unit]" in the headers

@@ -15,10 +15,6 @@
 
 namespace sail::can {
 
-// Shell-style glob: `*` any run of characters (also none), `?` any one character, every
-// other character itself (case-sensitive, as DBC names are).
-bool glob_match(std::string_view pattern, std::string_view text);
-
 struct PlotSignal {
   std::size_t message = 0;  // index into Codec::messages()
   std::size_t signal = 0;   // index into that message's signals
