@@ -8,6 +8,7 @@ add_library(sail_can
   src/log_candump.cpp
   src/log_libpanda.cpp
   src/log_asc.cpp
+  src/log_blf.cpp
   src/log_csv.cpp
   src/log.cpp
   src/line_reader.cpp
@@ -19,3 +20,6 @@ add_library(sail_can
 )
 target_include_directories(sail_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE src)
 target_link_libraries(sail_can PUBLIC Threads::Threads PRIVATE sail_text)
+# BLF's containers are zlib-compressed (Debian zlib1g-dev).
+find_package(ZLIB REQUIRED)
+target_link_libraries(sail_can PRIVATE ZLIB::ZLIB)

@@ -137,6 +137,32 @@ std::string_view LineReader::peek(std::size_t n) {
   return {buf_.get() + begin_, std::min(n, end_ - begin_)};
 }
 
+std::size_t LineReader::read_bytes(char* dst, std::size_t n) {
+  std::size_t got = 0;
+  while (got < n) {
+    if (begin_ < end_) {
+      std::size_t k = std::min(n - got, end_ - begin_);
+      std::memcpy(dst + got, buf_.get() + begin_, k);
+      begin_ += k;
+      scan_ = std::max(scan_, begin_);
+      got += k;
+      continue;
+    }
+    if (eof_) break;
+    begin_ = scan_ = end_ = 0;
+    if (n - got >= cap_ / 2) {
+      // Large reads go straight to the caller's memory.
+      ssize_t r = ::read(fd_, dst + got, n - got);
+      if (r > 0) got += static_cast<std::size_t>(r);
+      else if (r == 0) eof_ = true;
+      else if (errno != EINTR) throw_errno("read", source_, errno);
+    } else if (!fill()) {
+      eof_ = true;
+    }
+  }
+  return got;
+}
+
 OutFile::OutFile(int fd, bool owns_fd, std::string target, std::size_t buffer_size)
     : fd_(fd), owns_fd_(owns_fd), target_(std::move(target)), buf_(new char[buffer_size]), cap_(buffer_size) {}
 

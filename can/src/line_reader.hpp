@@ -40,6 +40,9 @@ class LineReader {
   std::string_view peek(std::size_t n);
   const std::string& source() const { return source_; }
   std::size_t max_line() const { return max_line_; }
+  // Binary formats (BLF): up to n raw bytes into dst, those buffered (peeked) first;
+  // fewer only at end of input. Not to be mixed with next().
+  std::size_t read_bytes(char* dst, std::size_t n);
 
  private:
   // Appends what one read() gives to the buffer; false at end of input.

@@ -15,16 +15,17 @@ std::string_view to_string(LogFormat f) {
     case LogFormat::candump: return "candump";
     case LogFormat::libpanda: return "libpanda";
     case LogFormat::asc: return "asc";
+    case LogFormat::blf: return "blf";
     case LogFormat::csv: return "csv";
   }
   return "unknown";
 }
 
 LogFormat parse_log_format(std::string_view name) {
-  for (auto f : {LogFormat::candump, LogFormat::libpanda, LogFormat::asc, LogFormat::csv})
+  for (auto f : {LogFormat::candump, LogFormat::libpanda, LogFormat::asc, LogFormat::blf, LogFormat::csv})
     if (iequals(name, to_string(f))) return f;
   throw std::invalid_argument("unknown log format '" + std::string(name) +
-                              "': expected one of candump, libpanda, asc, csv");
+                              "': expected one of candump, libpanda, asc, blf, csv");
 }
 
 std::optional<LogFormat> format_from_extension(std::string_view path) {
@@ -36,10 +37,12 @@ std::optional<LogFormat> format_from_extension(std::string_view path) {
   if (iequals(ext, "log")) return LogFormat::candump;
   if (iequals(ext, "csv")) return LogFormat::libpanda;
   if (iequals(ext, "asc")) return LogFormat::asc;
+  if (iequals(ext, "blf")) return LogFormat::blf;
   return std::nullopt;
 }
 
 std::optional<LogFormat> detect_format(std::string_view head) {
+  if (head.substr(0, 4) == "LOGG") return LogFormat::blf;  // the BLF file header's signature
   if (head.substr(0, 3) == "\xEF\xBB\xBF") head.remove_prefix(3);  // spreadsheets add a BOM
   while (!head.empty() && (is_blank(head.front()) || head.front() == '\r' || head.front() == '\n'))
     head.remove_prefix(1);
@@ -59,7 +62,7 @@ std::optional<LogFormat> detect_format(std::string_view head) {
 std::unique_ptr<LogReader> open_log_reader(const std::string& path, const LogReadOptions& opts) {
   if (opts.format == LogFormat::csv)
     throw std::invalid_argument("reading the decoded CSV format is not supported: it is an output of "
-                                "sail-can convert --dbc; read the raw log (candump, libpanda or asc) instead");
+                                "sail-can convert --dbc; read the raw log (candump, libpanda, asc or blf) instead");
   auto in = LineReader::open(path);
   LogFormat format = LogFormat::candump;
   if (opts.format) {
@@ -72,7 +75,7 @@ std::unique_ptr<LogReader> open_log_reader(const std::string& path, const LogRea
     } else if (trim(head).find_first_not_of("\r\n") == std::string_view::npos) {
       // Nothing to read, so any format reads it correctly as empty.
       format = by_ext && *by_ext != LogFormat::csv ? *by_ext : LogFormat::candump;
-    } else if (by_ext == LogFormat::candump || by_ext == LogFormat::asc) {
+    } else if (by_ext == LogFormat::candump || by_ext == LogFormat::asc || by_ext == LogFormat::blf) {
       // The name is a hint and a damaged first line should not hide the good ones: the
       // reader reports the bad lines one by one.
       format = *by_ext;
@@ -80,13 +83,14 @@ std::unique_ptr<LogReader> open_log_reader(const std::string& path, const LogRea
       throw std::runtime_error("cannot tell the log format of '" + path +
                                "' from its first line " + quote(head.substr(0, head.find('\n'))) +
                                ": expected '(' of candump -L, a 'Time,Bus,MessageID,Message,MessageLength' "
-                               "libpanda header or an ASC 'date'/'base' header; name the format explicitly");
+                               "libpanda header, an ASC 'date'/'base' header or a BLF 'LOGG' file header; name the format explicitly");
     }
   }
   switch (format) {
     case LogFormat::candump: return make_candump_reader(std::move(in), opts);
     case LogFormat::libpanda: return make_libpanda_reader(std::move(in), opts);
     case LogFormat::asc: return make_asc_reader(std::move(in), opts);
+    case LogFormat::blf: return make_blf_reader(std::move(in), opts);
     case LogFormat::csv: break;
   }
   throw std::invalid_argument("reading the decoded CSV format is not supported");
@@ -96,11 +100,14 @@ std::unique_ptr<LogWriter> open_log_writer(const std::string& path, LogFormat fo
   if (format == LogFormat::csv)
     throw std::invalid_argument("the decoded CSV format needs a DBC to decode frames into signals: use "
                                 "sail-can convert --dbc FILE (make_decoded_csv_writer in codec.hpp)");
+  // BLF patches its file header on close, so it opens (and checks) a seekable file itself.
+  if (format == LogFormat::blf) return make_blf_writer(path);
   auto out = OutFile::open(path);
   switch (format) {
     case LogFormat::candump: return make_candump_writer(std::move(out));
     case LogFormat::libpanda: return make_libpanda_writer(std::move(out));
     case LogFormat::asc: return make_asc_writer(std::move(out));
+    case LogFormat::blf:
     case LogFormat::csv: break;
   }
   throw std::invalid_argument("unknown log format");

@@ -156,6 +156,8 @@ class TextLogReader : public LogReader {
 std::unique_ptr<LogReader> make_candump_reader(std::unique_ptr<LineReader> in, const LogReadOptions& opts);
 std::unique_ptr<LogReader> make_libpanda_reader(std::unique_ptr<LineReader> in, const LogReadOptions& opts);
 std::unique_ptr<LogReader> make_asc_reader(std::unique_ptr<LineReader> in, const LogReadOptions& opts);
+// Binary: reads `in` with LineReader::read_bytes (the bytes peeked for detection included).
+std::unique_ptr<LogReader> make_blf_reader(std::unique_ptr<LineReader> in, const LogReadOptions& opts);
 
 // ---- writers -------------------------------------------------------------------------------
 
@@ -193,5 +195,8 @@ class TextLogWriter : public LogWriter {
 std::unique_ptr<LogWriter> make_candump_writer(std::unique_ptr<OutFile> out);
 std::unique_ptr<LogWriter> make_libpanda_writer(std::unique_ptr<OutFile> out);
 std::unique_ptr<LogWriter> make_asc_writer(std::unique_ptr<OutFile> out);
+// Opens `path` ("-" = stdout) itself: the file header is patched on close, so the output
+// must be seekable; throws std::runtime_error for a pipe.
+std::unique_ptr<LogWriter> make_blf_writer(const std::string& path);
 
 }  // namespace sail::can::detail

@@ -19,14 +19,15 @@ using namespace sail::can;
 using namespace sail::can::test;
 
 TEST(LogFormatNames, RoundTripAndErrors) {
-  for (auto f : {LogFormat::candump, LogFormat::libpanda, LogFormat::asc, LogFormat::csv})
+  for (auto f : {LogFormat::candump, LogFormat::libpanda, LogFormat::asc, LogFormat::blf, LogFormat::csv})
     EXPECT_EQ(parse_log_format(to_string(f)), f);
   EXPECT_EQ(parse_log_format("ASC"), LogFormat::asc);
+  EXPECT_EQ(parse_log_format("BLF"), LogFormat::blf);
   try {
-    parse_log_format("blf");
+    parse_log_format("mf4");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("candump, libpanda, asc, csv"), std::string::npos) << e.what();
+    EXPECT_STREQ(e.what(), "unknown log format 'mf4': expected one of candump, libpanda, asc, blf, csv");
   }
 }
 
@@ -35,7 +36,9 @@ TEST(LogFormatNames, FromExtension) {
   EXPECT_EQ(format_from_extension("/a.b/drive.LOG"), LogFormat::candump);
   EXPECT_EQ(format_from_extension("x/CAN_Message_.csv"), LogFormat::libpanda);
   EXPECT_EQ(format_from_extension("trace.asc"), LogFormat::asc);
-  EXPECT_EQ(format_from_extension("trace.blf"), std::nullopt);
+  EXPECT_EQ(format_from_extension("trace.blf"), LogFormat::blf);
+  EXPECT_EQ(format_from_extension("TRACE.BLF"), LogFormat::blf);
+  EXPECT_EQ(format_from_extension("trace.mf4"), std::nullopt);
   EXPECT_EQ(format_from_extension("dir.log/file"), std::nullopt);
   EXPECT_EQ(format_from_extension(".log"), std::nullopt);
   EXPECT_EQ(format_from_extension("-"), std::nullopt);
@@ -50,6 +53,8 @@ TEST(LogDetect, FromFirstBytes) {
   EXPECT_EQ(detect_format("date Fri Jul 10 06:17:32 2015\n"), LogFormat::asc);
   EXPECT_EQ(detect_format("base hex  timestamps absolute\n"), LogFormat::asc);
   EXPECT_EQ(detect_format("// version 9.0.0\n"), LogFormat::asc);
+  EXPECT_EQ(detect_format(std::string_view("LOGG\x90\0\0\0", 8)), LogFormat::blf);
+  EXPECT_EQ(detect_format(" LOGG"), std::nullopt);  // binary: the signature is the first four bytes
   EXPECT_EQ(detect_format(""), std::nullopt);
   EXPECT_EQ(detect_format("time_s,speed_kph\n0,1\n"), std::nullopt);
   EXPECT_EQ(detect_format("\x7F" "ELF"), std::nullopt);

@@ -12,7 +12,7 @@ int run_convert(const ConvertArgs& a) {
   LogFormat to;
   if (!a.to.empty()) to = parse_log_format(a.to);
   else if (auto f = format_from_extension(a.out)) to = *f;
-  else throw UsageError("cannot tell the output format from '" + a.out + "': give --to candump|libpanda|asc|csv");
+  else throw UsageError("cannot tell the output format from '" + a.out + "': give --to candump|libpanda|asc|blf|csv");
   auto reader = open_log_reader(a.in, read_options(a.strict, a.from));
   std::unique_ptr<LogWriter> writer;
   std::unique_ptr<Codec> codec;

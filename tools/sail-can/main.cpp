@@ -15,12 +15,13 @@ using namespace sail::can_tool;
 int main(int argc, char** argv) {
   CLI::App app{
       "sail-can: decode, convert, check, dump, record, replay, send and generate CAN traffic.\n"
-      "Logs: candump -L (.log), libpanda CSV (.csv), Vector ASC (.asc); '-' is stdin/stdout.\n"
+      "Logs: candump -L (.log), libpanda CSV (.csv), Vector ASC (.asc), Vector BLF (.blf); '-' is stdin/stdout.\n"
       "Buses: socketcan:IFACE, udp://HOST:PORT?peer=HOST:PORT (cannelloni format), sim:NAME.\n"
       "Examples:\n"
       "  sail-can decode --dbc dbc/toyota_rav4_tss2.dbc drive.csv\n"
       "  sail-can decode --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log\n"
       "  sail-can convert drive.csv drive.log\n"
+      "  sail-can convert bus.log bus.blf\n"
       "  sail-can check --dbc dbc/toyota_rav4_tss2.dbc --checksum toyota drive.log\n"
       "  sail-can dump --dbc dbc/toyota_rav4_tss2.dbc ACC_CONTROL\n"
       "  sail-can record --bus socketcan:can0 -o drive.log --filter 343:7FF",
@@ -38,16 +39,16 @@ int main(int argc, char** argv) {
   c_decode->add_flag("--strict", dec.strict, "Refuse DBC and log problems that lenient mode skips with a warning");
   c_decode->add_option("--messages", dec.messages, "Only these messages (names, comma separated)")->delimiter(',')->allow_extra_args(false);
   c_decode->add_flag("--fill", dec.fill, "csv: repeat each signal's last value in every row");
-  c_decode->add_option("--input-format", dec.input_format, "candump|libpanda|asc (default: detected from content)");
+  c_decode->add_option("--input-format", dec.input_format, "candump|libpanda|asc|blf (default: detected from content)");
   c_decode->add_option("-o,--output", dec.output, "Output file (default: stdout)");
   c_decode->add_option("LOG", dec.input, "Log file, or - for stdin")->capture_default_str();
 
   ConvertArgs conv;
-  auto* c_convert = app.add_subcommand("convert", "Convert a log between candump, libpanda CSV, ASC and decoded CSV");
+  auto* c_convert = app.add_subcommand("convert", "Convert a log between candump, libpanda CSV, ASC, BLF and decoded CSV");
   c_convert->add_option("IN", conv.in, "Input log (- for stdin)")->required();
   c_convert->add_option("OUT", conv.out, "Output log (- for stdout)")->required();
   c_convert->add_option("--from", conv.from, "Input format (default: detected)");
-  c_convert->add_option("--to", conv.to, "Output format: candump|libpanda|asc|csv (default: from OUT's extension)");
+  c_convert->add_option("--to", conv.to, "Output format: candump|libpanda|asc|blf|csv (default: from OUT's extension; blf needs a seekable OUT, not a pipe)");
   c_convert->add_option("--dbc", conv.dbcs, "DBC for --to csv (decoded wide CSV; repeatable)")->allow_extra_args(false)->check(CLI::ExistingFile);
   c_convert->add_flag("--strict", conv.strict, "Stop at the first bad line instead of skipping it");
 
@@ -72,7 +73,7 @@ int main(int argc, char** argv) {
   c_check->add_option("--checksum", chk.checksum,
                       "Checksum scheme for messages with a CHECKSUM signal: toyota or none (default: only messages "
                       "whose SailChecksum attribute names one)");
-  c_check->add_option("--input-format", chk.input_format, "candump|libpanda|asc (default: detected)");
+  c_check->add_option("--input-format", chk.input_format, "candump|libpanda|asc|blf (default: detected)");
   c_check->add_flag("--strict", chk.strict, "Stop at the first bad line");
   c_check->add_option("LOG", chk.log, "Log file, or - for stdin")->required();
 
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
   auto* c_record = app.add_subcommand("record", "Record a bus to a log (candump -L format by default) until Ctrl-C");
   c_record->add_option("--bus", rec.bus, "Bus URI")->required();
   c_record->add_option("-o,--output", rec.output, "Output log (default: stdout)");
-  c_record->add_option("--format", rec.format, "candump|libpanda|asc (default: from the extension, else candump)");
+  c_record->add_option("--format", rec.format, "candump|libpanda|asc|blf (default: from the extension, else candump)");
   c_record->add_option("--filter", rec.filters, "ID:MASK acceptance filter (hex, candump style; repeatable)");
   c_record->add_option("--count", rec.count, "Stop after N frames");
   c_record->add_option("--duration", rec.duration, "Stop after S seconds")->check(sail::cli::finite_in(0, sail::cli::kMaxSeconds));
@@ -92,7 +93,7 @@ int main(int argc, char** argv) {
   c_replay->add_option("--speed", rep.speed, "Time scale: 2 = twice as fast")->capture_default_str()->check(sail::cli::finite_above(0, 1e6));
   c_replay->add_option("--loop", rep.loop, "Passes over the log (0 = forever)")->capture_default_str()->check(CLI::Range(0, 1'000'000));
   c_replay->add_flag("--fd", rep.fd, "Enable CAN FD on the socket (socketcan)");
-  c_replay->add_option("--input-format", rep.input_format, "candump|libpanda|asc (default: detected)");
+  c_replay->add_option("--input-format", rep.input_format, "candump|libpanda|asc|blf (default: detected)");
   c_replay->add_option("LOG", rep.input, "Log file, or - for stdin")->required();
 
   std::string send_bus;

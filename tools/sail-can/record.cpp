@@ -16,7 +16,7 @@ int run_record(const RecordArgs& a) {
   LogFormat format = LogFormat::candump;
   if (!a.format.empty()) format = parse_log_format(a.format);
   else if (auto f = format_from_extension(a.output); f && a.output != "-") format = *f;
-  if (format == LogFormat::csv) throw UsageError("record writes raw logs (candump, libpanda, asc); decode them afterwards");
+  if (format == LogFormat::csv) throw UsageError("record writes raw logs (candump, libpanda, asc, blf); decode them afterwards");
   if (!std::isfinite(a.duration) || a.duration < 0 || a.duration > kMaxDurationS)
     throw UsageError("--duration: " + format_number(a.duration) + " is out of range: expected 0 to " +
                      format_number(kMaxDurationS) + " s");

@@ -351,7 +351,7 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", a.realtime, "Run in real time on the bus's clock (default: simulated time, as fast as it goes)");
   app.add_option("--duration", a.duration, "Override the scenario's duration (s)")->check(sail::cli::finite_above(0, 86400));
   app.add_option("--log", a.log, "10 Hz state CSV (t, mile marker, speed, command, cruise, lead...); - for stdout");
-  app.add_option("--record", a.record, "Record the bus (the car's frames and what it receives) to a log (.log candump, .asc, .csv)");
+  app.add_option("--record", a.record, "Record the bus (the car's frames and what it receives) to a log (.log candump, .asc, .blf, .csv)");
   app.add_option("--postings", a.postings, "Write the traffic operations' VSL postings as JSON lines");
   app.add_option("--vsl-url", a.vsl_url,
                  "Also POST each step's postings to sail-vsl at this base URL (http://HOST:PORT; POST /vsl/postings,\n"

@@ -3,6 +3,7 @@
 //            after the data only a " R"/" T" direction (candump -x, asc2log) may follow
 //   libpanda libpanda CSV: "Time,Bus,MessageID,Message,MessageLength" (id decimal, hex data)
 //   asc      Vector ASC, classic frames, absolute or relative time
+//   blf      Vector BLF (binary logging format, as python-can's BLFReader/BLFWriter exchange it)
 //   csv      decoded wide CSV (time plus one column per signal; write only, needs a DBC)
 //
 // What each format keeps (everything else a Frame holds is lost on the way through):
@@ -24,6 +25,27 @@
 //            ("can0" is channel 1). Dates are written and read as UTC; offsets count
 //            from the "Begin Triggerblock" date when it has one, else from the "date"
 //            line (python-can stamps "date" with the time of writing).
+//   blf      classic and CAN FD frames (BRS, ESI), 29-bit ids, RTR, error frames (id and up to
+//            8 data bytes), time to the ns. Channel N reads as bus N-1 as in ASC; writing
+//            takes the bus name's number plus 1 (frames whose channel would not fit, above
+//            255 for CAN FD, are dropped). Read: the file header's start time (SYSTEMTIME,
+//            read and written as UTC; python-can and Vector's tools write the local time, so
+//            run python-can with TZ=UTC to match) plus each object's offset (10 us or 1 ns
+//            units); LOG_CONTAINER objects stored or zlib-compressed (at most 4 MiB each,
+//            read one at a time), object headers v1 and v2, CAN_MESSAGE, CAN_MESSAGE2,
+//            CAN_FD_MESSAGE, CAN_FD_MESSAGE_64 and CAN_ERROR_EXT; other objects are skipped
+//            and counted in LogReadStats::events_skipped; lines counts objects. The position
+//            of a LogError (LogError::line) is the byte offset in the file of the container
+//            or top-level object where the problem is (0: the file header); a message about
+//            an object inside a container names it by its index in the file ("object 17").
+//            Lenient reading skips a bad object, drops a bad container and goes on with the
+//            next, finds the next object after garbage, and stops at a truncated end.
+//            Written: the header (object count, start and stop times patched in by close()
+//            and by every flush(), so the output must be seekable: '-' works only when
+//            stdout is a file, and a pipe is refused), zlib containers of 128 KiB,
+//            CAN_MESSAGE for classic frames, CAN_FD_MESSAGE_64 for CAN FD, CAN_ERROR_EXT for
+//            error frames; stamps count in ns from the first frame's millisecond, so they
+//            read back exactly (a frame stamped before the first is written at its time).
 #pragma once
 
 #include <cstdint>
@@ -39,21 +61,21 @@
 
 namespace sail::can {
 
-enum class LogFormat { candump, libpanda, asc, csv };
+enum class LogFormat { candump, libpanda, asc, blf, csv };
 
 std::string_view to_string(LogFormat f);
-// "candump", "libpanda", "asc", "csv"; throws std::invalid_argument naming the choices.
+// "candump", "libpanda", "asc", "blf", "csv"; throws std::invalid_argument naming the choices.
 LogFormat parse_log_format(std::string_view name);
-// From a file name's extension (.log -> candump, .csv -> libpanda, .asc -> asc); nullopt
+// From a file name's extension (.log -> candump, .csv -> libpanda, .asc -> asc, .blf -> blf); nullopt
 // when the extension says nothing.
 std::optional<LogFormat> format_from_extension(std::string_view path);
-// From the first bytes of the content; nullopt when unrecognised.
+// From the first bytes of the content (BLF: the "LOGG" signature); nullopt when unrecognised.
 std::optional<LogFormat> detect_format(std::string_view head);
 
 // A line that could not be read: where and why.
 struct LogError {
   std::string source;   // file name or "-"
-  std::uint64_t line = 0;
+  std::uint64_t line = 0;  // BLF: a byte offset (see the table above)
   std::string message;
 };
 
@@ -93,7 +115,7 @@ struct LogReadOptions {
   // Called per line read but repaired (libpanda: leading zeros a spreadsheet dropped), in
   // both modes: the frame is returned and counted in LogReadStats::repaired.
   std::function<void(const LogError&)> on_warning;
-  // For formats that carry a bus number (libpanda, asc): bus N is named by this name's
+  // For formats that carry a bus number (libpanda, asc, blf): bus N is named by this name's
   // prefix and its trailing number plus N ("can0": 0 -> can0, 2 -> can2; "vcan1":
   // 0 -> vcan1).
   std::string default_bus = "can0";
@@ -110,7 +132,8 @@ class LogWriter {
   // above 8 for a classic frame).
   virtual void write(const Frame& f) = 0;
   virtual void flush() = 0;
-  // Writes what ends the log (ASC: "End TriggerBlock") and flushes; throws
+  // Writes what ends the log (ASC: "End TriggerBlock"; BLF: the last container and the
+  // file header's counts) and flushes; throws
   // std::runtime_error when the output cannot be written. Later writes are errors.
   virtual void close() { flush(); }
   // Frames that write() accepted but the format cannot carry, so were left out.
