@@ -33,7 +33,8 @@ void mutate(std::vector<std::uint8_t>& v, std::mt19937_64& rng) {
   static const char* kTokens[] = {"BO_ ", "SG_ ", " : ", "|", "@0-", "@1+", "(", ")", "[", "]", "\"", ";", "\n",
                                   "#", "##", "(1436509052.249713) ", "vcan0 ", "R", "0x", "-", "9999999999999999999",
                                   "CM_ ", "VAL_ ", "SG_MUL_VAL_ ", "m1M", " M ", ",", "\r\n", "Rx", "d 8 ",
-                                  "{", "}", "null", "true", "1e400", "-0.5", "$GPRMC,", "$GPGGA,", "*", "&", "="};
+                                  "{", "}", "null", "true", "1e400", "-0.5", "$GPRMC,", "$GPGGA,", "*", "&", "=",
+                                  "LOBJ", "LOGG"};
   int edits = 1 + static_cast<int>(rng() % 8);
   for (int e = 0; e < edits; ++e) {
     std::size_t pos = v.empty() ? 0 : rng() % (v.size() + 1);

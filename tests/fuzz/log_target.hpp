@@ -1,6 +1,6 @@
 // One log reader on arbitrary bytes, lenient and strict (fuzz_candump, fuzz_libpanda,
-// fuzz_asc). Invariants: lenient reading never throws and reports every bad line it skips
-// (file:line, counted); strict reading throws only LogFormatError naming a line; frames
+// fuzz_asc, fuzz_blf). Invariants: lenient reading never throws and reports every bad line
+// it skips (file:line, counted; BLF's positions are byte offsets, 0 the file header); strict reading throws only LogFormatError naming a line; frames
 // have a legal length; what was read, written back in the same format and read again,
 // reads back to the same frames, and that text is a fixed point of write -> read -> write
 // (the first pass may round times to the format's precision).
@@ -52,8 +52,9 @@ inline std::vector<Frame> read_frames(const std::string& path, LogFormat format,
   o.strict = strict;
   o.format = format;
   std::uint64_t errors = 0;
+  const bool offsets = format == LogFormat::blf;  // positions are byte offsets from 0
   o.on_error = [&](const LogError& e) {
-    if (e.line == 0 || e.message.empty()) __builtin_trap();  // a skipped line is named and explained
+    if ((e.line == 0 && !offsets) || e.message.empty()) __builtin_trap();  // a skipped line is named and explained
     ++errors;
   };
   auto r = open_log_reader(path, o);
@@ -95,7 +96,8 @@ inline int fuzz_log(LogFormat format, const std::uint8_t* data, std::size_t size
       if (!strict) lenient = std::move(frames);
       else if (frames.size() != lenient.size()) __builtin_trap();  // strict passed: nothing was skipped
     } catch (const LogFormatError& e) {
-      if (!strict || e.error.line == 0) __builtin_trap();  // lenient readers skip; strict names the line
+      // Lenient readers skip; strict names the line (BLF: any byte offset, 0 the header).
+      if (!strict || (e.error.line == 0 && format != LogFormat::blf) || e.error.message.empty()) __builtin_trap();
     }
   }
   if (lenient.empty()) return 0;
