@@ -319,7 +319,7 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
   if (!fs::exists(bus_path)) throw std::runtime_error("no " + bus_path.string());
   ReportFromLog out;
 
-  // bus.log is candump -L when the bench wrote it; a log from the car (libpanda CSV, ASC)
+  // bus.log is candump -L when the bench wrote it; a log from the car (libpanda CSV, ASC, BLF)
   // renamed to bus.log reads too: the format is detected from the content.
   can::BadLines bad;
   auto reader = can::open_log_reader(bus_path.string(), can::naming_bad_lines(bad, o.warn));

@@ -701,7 +701,7 @@ int main(int argc, char** argv) {
   auto* replay = app.add_subcommand(
       "replay", "feed a recorded drive's inputs (bus log, GPS, VSL responses) to the firmware core on their\n"
                 "recorded timing and diff its ACC_CONTROL stream against the recorded one; exit 1 on divergence");
-  replay->add_option("log", pa.log, "bus log (candump, libpanda or ASC), or a sail-bench run folder")->required();
+  replay->add_option("log", pa.log, "bus log (candump, libpanda, ASC or BLF), or a sail-bench run folder")->required();
   replay->add_option("--gps", pa.gps, "NMEA log \"(seconds) sentence\" (default: gps.nmea beside the log)");
   replay->add_option("--vsl", pa.vsl, "VSL responses (default: vsl.jsonl beside the log)");
   replay->add_option("--firmware-config", pa.firmware_config,
