@@ -5,6 +5,7 @@
 // container (and the start of an object its end cut) at a time; the writer one container.
 // Layout facts from python-can 4.1 (can/io/blf.py, after Toby Lorenz' vector_blf).
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -897,14 +898,17 @@ std::unique_ptr<LogReader> make_blf_reader(std::unique_ptr<LineReader> in, const
 std::unique_ptr<LogWriter> make_blf_writer(const std::string& path) {
   const bool stdout_ = path == "-";
   int fd = 1;
-  if (!stdout_) {
+  struct stat st {};
+  // A named pipe would block open() until a reader came, and then not seek.
+  const bool fifo = !stdout_ && ::stat(path.c_str(), &st) == 0 && (S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
+  if (!stdout_ && !fifo) {
     fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) blf_throw_errno("create", path, errno);
   }
-  const off_t origin = ::lseek(fd, 0, SEEK_CUR);
-  const int fl = ::fcntl(fd, F_GETFL);
+  const off_t origin = fifo ? -1 : ::lseek(fd, 0, SEEK_CUR);
+  const int fl = fifo ? 0 : ::fcntl(fd, F_GETFL);
   if (origin < 0 || (fl >= 0 && (fl & O_APPEND))) {
-    if (!stdout_) ::close(fd);
+    if (!stdout_ && !fifo) ::close(fd);
     throw std::runtime_error(
         "cannot write BLF to '" + path + "': " + (stdout_ ? "standard output" : std::string("it")) +
         (origin < 0 ? " is not seekable (a pipe or terminal)" : " is open for appending") +

@@ -5,6 +5,7 @@
 // files and our reader on python-can's BLFWriter's, both ways frame for frame.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -335,6 +336,10 @@ TEST(LogBlf, RefusesToWriteToAPipe) {
   }
   close(fds[0]);
   close(fds[1]);
+  // A named pipe too, without waiting for a reader to open it.
+  std::string fifo = temp_path("fifo.blf");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW(open_log_writer(fifo, LogFormat::blf), std::runtime_error);
 }
 
 TEST(LogBlf, ReadsWhatOtherWritersWrite) {

@@ -285,3 +285,27 @@ TEST(SailCanCli, DumpShowsLayoutSignalsAndMultiplexing) {
   EXPECT_EQ(bad.status, 2);
   EXPECT_EQ(bad.err.rfind("sail-can: no message named NOPE in " + (d / "mux.dbc"), 0), 0u) << bad.err;
 }
+
+TEST(SailCanCli, ConvertsToBlfThatDecodesLikeTheOriginal) {
+  TempDir d;
+  const std::string sail_can = bin("sail-can");
+  ASSERT_EQ(run(sail_can + " gen --dbc " + kDbc + " --count 500 --seed 3 --log-bus can0 -o " + (d / "g.log")).status, 0);
+  RunResult c = run(sail_can + " convert " + (d / "g.log") + " " + (d / "g.blf"));
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_EQ(c.err, "sail-can: converted 500 frames\n");
+  EXPECT_EQ(slurp(d / "g.blf").substr(0, 4), "LOGG");
+  RunResult a = run(sail_can + " decode --format text --dbc " + kDbc + " " + (d / "g.log"));
+  RunResult b = run(sail_can + " decode --format text --dbc " + kDbc + " " + (d / "g.blf"));
+  ASSERT_EQ(b.status, 0) << b.err;
+  EXPECT_EQ(count_lines(b.out), 500u);
+  EXPECT_EQ(b.out, a.out);
+  // stdout works when it is a file, and is refused when it is a pipe.
+  RunResult file = run(sail_can + " convert " + (d / "g.log") + " - --to blf");
+  ASSERT_EQ(file.status, 0) << file.err;
+  EXPECT_EQ(file.out, slurp(d / "g.blf"));
+  RunResult pipe = run("{ { " + sail_can + " convert " + (d / "g.log") + " - --to blf 2>&1; echo \"exit $?\"; } | cat; }");
+  EXPECT_EQ(pipe.out,
+            "sail-can: cannot write BLF to '-': standard output is not seekable (a pipe or terminal), and BLF's file "
+            "header is patched with the object count and times when the log is closed; write to a file instead (name "
+            "one, or redirect stdout with '>')\nexit 1\n");
+}
