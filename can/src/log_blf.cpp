@@ -58,22 +58,22 @@ constexpr std::size_t kBlfWriteContainer = 128 * 1024;  // uncompressed bytes a 
 constexpr std::size_t kBlfMaxContainer = 4 * 1024 * 1024;
 constexpr std::size_t kBlfMaxFrameObject = 4096;  // a frame object, header included
 
-std::uint16_t get16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | p[1] << 8); }
-std::uint32_t get32(const std::uint8_t* p) {
+std::uint16_t blf_get16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | p[1] << 8); }
+std::uint32_t blf_get32(const std::uint8_t* p) {
   return std::uint32_t{p[0]} | std::uint32_t{p[1]} << 8 | std::uint32_t{p[2]} << 16 | std::uint32_t{p[3]} << 24;
 }
-std::uint64_t get64(const std::uint8_t* p) { return std::uint64_t{get32(p)} | std::uint64_t{get32(p + 4)} << 32; }
-void put16(std::uint8_t* p, std::uint64_t v) {
+std::uint64_t blf_get64(const std::uint8_t* p) { return std::uint64_t{blf_get32(p)} | std::uint64_t{blf_get32(p + 4)} << 32; }
+void blf_put16(std::uint8_t* p, std::uint64_t v) {
   p[0] = static_cast<std::uint8_t>(v);
   p[1] = static_cast<std::uint8_t>(v >> 8);
 }
-void put32(std::uint8_t* p, std::uint64_t v) {
-  put16(p, v);
-  put16(p + 2, v >> 16);
+void blf_put32(std::uint8_t* p, std::uint64_t v) {
+  blf_put16(p, v);
+  blf_put16(p + 2, v >> 16);
 }
-void put64(std::uint8_t* p, std::uint64_t v) {
-  put32(p, v);
-  put32(p + 4, v >> 32);
+void blf_put64(std::uint8_t* p, std::uint64_t v) {
+  blf_put32(p, v);
+  blf_put32(p + 4, v >> 32);
 }
 
 const char* blf_type_name(std::uint32_t type) {
@@ -98,17 +98,17 @@ std::size_t blf_body_size(std::uint32_t type) {
 }
 
 // SYSTEMTIME: year, month, day of week, day, hour, minute, second, milliseconds (UTC here).
-struct SystemTime {
+struct BlfSystemTime {
   std::uint16_t v[8] = {};
 };
 
-SystemTime blf_systemtime(std::int64_t ms) {
+BlfSystemTime blf_systemtime(std::int64_t ms) {
   using namespace std::chrono;
   const sys_time<milliseconds> t{milliseconds{ms}};
   const auto day = floor<days>(t);
   const year_month_day date{day};
   const hh_mm_ss<milliseconds> hms{t - day};
-  SystemTime s;
+  BlfSystemTime s;
   s.v[0] = static_cast<std::uint16_t>(int{date.year()});
   s.v[1] = static_cast<std::uint16_t>(unsigned{date.month()});
   s.v[2] = static_cast<std::uint16_t>(weekday{day}.c_encoding());
@@ -126,7 +126,7 @@ std::optional<std::int64_t> blf_systemtime_ns(const std::uint8_t* p) {
   std::uint16_t v[8];
   bool zero = true;
   for (int i = 0; i < 8; ++i) {
-    v[i] = get16(p + 2 * i);
+    v[i] = blf_get16(p + 2 * i);
     zero = zero && v[i] == 0;
   }
   if (zero) return 0;
@@ -143,8 +143,8 @@ std::optional<std::int64_t> blf_systemtime_ns(const std::uint8_t* p) {
 
 std::string blf_describe_systemtime(const std::uint8_t* p) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%04u-%02u-%02u %02u:%02u:%02u.%03u", get16(p), get16(p + 2), get16(p + 6),
-                get16(p + 8), get16(p + 10), get16(p + 12), get16(p + 14));
+  std::snprintf(buf, sizeof buf, "%04u-%02u-%02u %02u:%02u:%02u.%03u", blf_get16(p), blf_get16(p + 2), blf_get16(p + 6),
+                blf_get16(p + 8), blf_get16(p + 10), blf_get16(p + 12), blf_get16(p + 14));
   return buf;
 }
 
@@ -240,7 +240,7 @@ class BlfReader final : public LogReader {
       quiet_resync_ = true;
       return;
     }
-    const std::uint32_t size = get32(h + 4);
+    const std::uint32_t size = blf_get32(h + 4);
     if (size < kBlfFileHeaderFields || size > kBlfMaxFileHeader) {
       report(0, "file header size " + std::to_string(size) + ": expected " + std::to_string(kBlfFileHeaderFields) +
                     " to " + std::to_string(kBlfMaxFileHeader) + " (writers write " +
@@ -316,8 +316,8 @@ class BlfReader final : public LogReader {
         drop_data();
       }
       quiet_resync_ = false;
-      const std::uint32_t size = get32(h + 8);
-      const std::uint32_t type = get32(h + 12);
+      const std::uint32_t size = blf_get32(h + 8);
+      const std::uint32_t type = blf_get32(h + 12);
       const std::uint64_t padded = std::uint64_t{size} + size % 4;  // Vector pads by size % 4
       if (size < kBlfObjBase) {
         report(at, "object size " + std::to_string(size) + " is smaller than the object header's " +
@@ -358,8 +358,8 @@ class BlfReader final : public LogReader {
         return false;
       }
       discard(size % 4);  // padding; a file may end without it
-      const std::uint16_t method = get16(packed_.data());
-      const std::uint32_t declared = get32(packed_.data() + 8);
+      const std::uint16_t method = blf_get16(packed_.data());
+      const std::uint32_t declared = blf_get32(packed_.data() + 8);
       const std::uint8_t* z = packed_.data() + kBlfContainerHeader;
       const std::size_t zn = body - kBlfContainerHeader;
 
@@ -464,9 +464,9 @@ class BlfReader final : public LogReader {
     }
     pos_ = p;
     if (size - p < kBlfObjBase) return Step::more;
-    const std::uint16_t version = get16(d + p + 6);
-    const std::uint32_t osize = get32(d + p + 8);
-    const std::uint32_t type = get32(d + p + 12);
+    const std::uint16_t version = blf_get16(d + p + 6);
+    const std::uint32_t osize = blf_get32(d + p + 8);
+    const std::uint32_t type = blf_get32(d + p + 12);
     const std::uint64_t index = objects_ + 1;
     if (osize < kBlfObjBase) {
       report(origin(p), object_name(index, type) + ": size " + std::to_string(osize) +
@@ -518,8 +518,8 @@ class BlfReader final : public LogReader {
       return Step::again;
     }
     const std::uint8_t* o = d + p;
-    const std::uint32_t time_flags = get32(o + 16);
-    const std::uint64_t stamp = get64(o + 24);  // same place in both header versions
+    const std::uint32_t time_flags = blf_get32(o + 16);
+    const std::uint64_t stamp = blf_get64(o + 24);  // same place in both header versions
     const unsigned unit = time_flags == kBlfTimeTenMicros ? 10'000 : 1;  // else 1 ns (python-can's rule)
     const __int128 at_ns = static_cast<__int128>(base_ns_) + static_cast<__int128>(stamp) * unit;
     if (at_ns > INT64_MAX || at_ns < INT64_MIN) {
@@ -543,18 +543,18 @@ class BlfReader final : public LogReader {
     switch (type) {
       case kBlfCanMessage:
       case kBlfCanMessage2:
-        channel = get16(b);
+        channel = blf_get16(b);
         f.rtr = b[2] & kBlfRemote;
         dlc = b[3];
-        id = get32(b + 4);
+        id = blf_get32(b + 4);
         data = b + 8;
         valid = 8;
         break;
       case kBlfCanFdMessage:
-        channel = get16(b);
+        channel = blf_get16(b);
         f.rtr = b[2] & kBlfRemote;
         dlc = b[3];
-        id = get32(b + 4);
+        id = blf_get32(b + 4);
         f.fd = b[13] & kBlfFdEdl;
         f.brs = f.fd && (b[13] & kBlfFdBrs);
         f.esi = f.fd && (b[13] & kBlfFdEsi);
@@ -565,8 +565,8 @@ class BlfReader final : public LogReader {
         channel = b[0];
         dlc = b[1];
         valid = b[2];
-        id = get32(b + 4);
-        const std::uint32_t flags = get32(b + 12);
+        id = blf_get32(b + 4);
+        const std::uint32_t flags = blf_get32(b + 12);
         f.rtr = flags & kBlf64Rtr;
         f.fd = flags & kBlf64Edl;
         f.brs = f.fd && (flags & kBlf64Brs);
@@ -580,10 +580,10 @@ class BlfReader final : public LogReader {
         break;
       }
       default: {  // CAN_ERROR_EXT: channel, length, flags, ecc, position, dlc, frame length, id, ext flags, data
-        channel = get16(b);
+        channel = blf_get16(b);
         f.error = true;
         f.extended = b[19] & 0x80;
-        f.id = get32(b + 16) & kMaxExtendedId;
+        f.id = blf_get32(b + 16) & kMaxExtendedId;
         f.len = static_cast<std::uint8_t>(std::min<std::size_t>(b[10], kMaxClassicLen));
         std::memcpy(f.data.data(), b + 24, f.len);
         f.bus = buses_.name(channel > 0 ? channel - 1 : 0);
@@ -622,7 +622,7 @@ class BlfReader final : public LogReader {
     while (p < data_.size() && d[p] == 0) ++p;
     if (p == data_.size()) return;
     if (data_.size() - p >= kBlfObjBase && std::memcmp(d + p, "LOBJ", 4) == 0) {
-      report(origin(p), object_name(objects_ + 1, get32(d + p + 12)) + " of " + std::to_string(get32(d + p + 8)) +
+      report(origin(p), object_name(objects_ + 1, blf_get32(d + p + 12)) + " of " + std::to_string(blf_get32(d + p + 8)) +
                             " bytes is cut short: the file ends after " + std::to_string(data_.size() - p) +
                             " of them");
     } else {
@@ -659,7 +659,7 @@ class BlfReader final : public LogReader {
   throw std::runtime_error(std::string("cannot ") + what + " '" + name + "': " + std::strerror(err));
 }
 
-std::int64_t floor_ms(std::int64_t ns) { return ns >= 0 ? ns / 1'000'000 : -((-(ns + 1)) / 1'000'000) - 1; }
+std::int64_t blf_floor_ms(std::int64_t ns) { return ns >= 0 ? ns / 1'000'000 : -((-(ns + 1)) / 1'000'000) - 1; }
 
 class BlfWriter final : public LogWriter {
  public:
@@ -699,7 +699,7 @@ class BlfWriter final : public LogWriter {
     if (!started_) {
       started_ = true;
       // Stamps count from the first frame's millisecond, which the header's SYSTEMTIME holds.
-      start_ms_ = floor_ms(f.t_ns);
+      start_ms_ = blf_floor_ms(f.t_ns);
       // The earliest millisecond has no whole start in an int64 of ns: take the next.
       if (start_ms_ < INT64_MIN / 1'000'000) ++start_ms_;
       stop_ns_ = f.t_ns;
@@ -717,9 +717,9 @@ class BlfWriter final : public LogWriter {
     if (f.error) {
       type = kBlfCanErrorExt;
       body = kBlfErrorExtBody;
-      put16(b, channel);
+      blf_put16(b, channel);
       b[10] = f.len;
-      put32(b + 16, id);
+      blf_put32(b + 16, id);
       std::memcpy(b + 24, f.data.data(), f.len);
     } else if (f.fd) {
       type = kBlfCanFdMessage64;
@@ -727,26 +727,26 @@ class BlfWriter final : public LogWriter {
       b[0] = static_cast<std::uint8_t>(channel);
       b[1] = len_to_dlc(f.len);
       b[2] = f.len;
-      put32(b + 4, id);
-      put32(b + 12, kBlf64Edl | (f.brs ? kBlf64Brs : 0) | (f.esi ? kBlf64Esi : 0));
+      blf_put32(b + 4, id);
+      blf_put32(b + 12, kBlf64Edl | (f.brs ? kBlf64Brs : 0) | (f.esi ? kBlf64Esi : 0));
       std::memcpy(b + kBlfCanFd64Body, f.data.data(), f.len);
     } else {
       type = kBlfCanMessage;
       body = kBlfCanMsgBody;
-      put16(b, channel);
+      blf_put16(b, channel);
       b[2] = f.rtr ? kBlfRemote : 0;
       b[3] = f.len;
-      put32(b + 4, id);
+      blf_put32(b + 4, id);
       if (!f.rtr) std::memcpy(b + 8, f.data.data(), f.len);
     }
     const std::size_t size = kBlfObjHeaderV1 + body;
     std::memcpy(o, "LOBJ", 4);
-    put16(o + 4, kBlfObjHeaderV1);
-    put16(o + 6, 1);
-    put32(o + 8, size);
-    put32(o + 12, type);
-    put32(o + 16, kBlfTimeOneNanos);
-    put64(o + 24, stamp);
+    blf_put16(o + 4, kBlfObjHeaderV1);
+    blf_put16(o + 6, 1);
+    blf_put32(o + 8, size);
+    blf_put32(o + 12, type);
+    blf_put32(o + 16, kBlfTimeOneNanos);
+    blf_put64(o + 24, stamp);
     const std::size_t padded = size + size % 4;  // zeros, as Vector pads
     if (buf_.size() + padded > kBlfWriteContainer) write_container();
     buf_.insert(buf_.end(), o, o + padded);
@@ -782,7 +782,8 @@ class BlfWriter final : public LogWriter {
   std::string dropped_reasons() const override {
     std::string s;
     if (dropped_errors_)
-      s += std::to_string(dropped_errors_) + " error frame(s) marked CAN FD or longer than 8 bytes (CAN_ERROR_EXT holds 8)";
+      s += std::to_string(dropped_errors_) +
+           " error frame(s) marked CAN FD or longer than 8 bytes (CAN_ERROR_EXT holds 8)";
     if (dropped_channels_) {
       if (!s.empty()) s += ", ";
       s += std::to_string(dropped_channels_) +
@@ -820,14 +821,13 @@ class BlfWriter final : public LogWriter {
     const std::size_t size = head + zn;
     std::uint8_t* h = packed_.data();
     std::memcpy(h, "LOBJ", 4);
-    put16(h + 4, kBlfObjBase);
-    put16(h + 6, 1);
-    put32(h + 8, size);
-    put32(h + 12, kBlfLogContainer);
-    put16(h + 16, kBlfZlib);
-    put32(h + 24, buf_.size());
-    const std::size_t padded = size + size % 4;
-    std::fill(packed_.begin() + static_cast<std::ptrdiff_t>(size), packed_.begin() + static_cast<std::ptrdiff_t>(padded), 0);
+    blf_put16(h + 4, kBlfObjBase);
+    blf_put16(h + 6, 1);
+    blf_put32(h + 8, size);
+    blf_put32(h + 12, kBlfLogContainer);
+    blf_put16(h + 16, kBlfZlib);
+    blf_put32(h + 24, buf_.size());
+    const std::size_t padded = size + size % 4;  // packed_ was zeroed: the padding is
     const std::size_t raw = buf_.size();
     buf_.clear();
     write_all(packed_.data(), padded);
@@ -838,20 +838,20 @@ class BlfWriter final : public LogWriter {
   std::array<std::uint8_t, kBlfFileHeaderSize> header() const {
     std::array<std::uint8_t, kBlfFileHeaderSize> h{};
     std::memcpy(h.data(), "LOGG", 4);
-    put32(h.data() + 4, kBlfFileHeaderSize);
+    blf_put32(h.data() + 4, kBlfFileHeaderSize);
     // Application 0 (unknown) 0.0.0; the BLF version python-can writes, 2.6.8.1.
     h[12] = 2;
     h[13] = 6;
     h[14] = 8;
     h[15] = 1;
-    put64(h.data() + 16, file_size_);
-    put64(h.data() + 24, uncompressed_);
-    put32(h.data() + 32, objects_);
+    blf_put64(h.data() + 16, file_size_);
+    blf_put64(h.data() + 24, uncompressed_);
+    blf_put32(h.data() + 32, objects_);
     if (started_) {
-      SystemTime a = blf_systemtime(start_ms_), z = blf_systemtime(std::max(start_ms_, floor_ms(stop_ns_)));
+      BlfSystemTime a = blf_systemtime(start_ms_), z = blf_systemtime(std::max(start_ms_, blf_floor_ms(stop_ns_)));
       for (int i = 0; i < 8; ++i) {
-        put16(h.data() + 40 + 2 * i, a.v[i]);
-        put16(h.data() + 56 + 2 * i, z.v[i]);
+        blf_put16(h.data() + 40 + 2 * i, a.v[i]);
+        blf_put16(h.data() + 56 + 2 * i, z.v[i]);
       }
     }
     return h;
