@@ -26,9 +26,10 @@
 //            from the "Begin Triggerblock" date when it has one, else from the "date"
 //            line (python-can stamps "date" with the time of writing).
 //   blf      classic and CAN FD frames (BRS, ESI), 29-bit ids, RTR, error frames (id and up to
-//            8 data bytes), time to the ns. Channel N reads as bus N-1 as in ASC; writing
-//            takes the bus name's number plus 1 (frames whose channel would not fit, above
-//            255 for CAN FD, are dropped). Read: the file header's start time (SYSTEMTIME,
+//            8 data bytes), time to the ns; not the Rx/Tx direction (a Frame has none).
+//            Channel N reads as bus N-1 as in ASC; writing takes the bus name's number plus
+//            1 (frames whose channel would not fit, above 255 for CAN FD and 65535 for
+//            classic, are dropped). Read: the file header's start time (SYSTEMTIME,
 //            read and written as UTC; python-can and Vector's tools write the local time, so
 //            run python-can with TZ=UTC to match) plus each object's offset (10 us or 1 ns
 //            units); LOG_CONTAINER objects stored or zlib-compressed (at most 4 MiB each,
@@ -43,8 +44,8 @@
 //            Written: the header (object count, start and stop times patched in by close()
 //            and by every flush(), so the output must be seekable: '-' works only when
 //            stdout is a file, and a pipe is refused), zlib containers of 128 KiB,
-//            CAN_MESSAGE for classic frames, CAN_FD_MESSAGE_64 for CAN FD, CAN_ERROR_EXT for
-//            error frames; stamps count in ns from the first frame's millisecond, so they
+//            CAN_MESSAGE for classic frames, CAN_FD_MESSAGE_64 for CAN FD (as CANoe does;
+//            python-can 4.1 writes CAN_FD_MESSAGE, both read), CAN_ERROR_EXT for error frames; stamps count in ns from the first frame's millisecond, so they
 //            read back exactly (a frame stamped before the first is written at its time).
 #pragma once
 
@@ -80,12 +81,13 @@ struct LogError {
 };
 
 struct LogReadStats {
-  std::uint64_t lines = 0;
+  std::uint64_t lines = 0;        // BLF: objects (containers not counted)
   std::uint64_t frames = 0;
   std::uint64_t bad_lines = 0;    // skipped in lenient mode
   std::uint64_t skipped = 0;      // comments, headers, blank lines, non-frame events
   std::uint64_t events_skipped = 0;  // of skipped: stamped events that hold no frame
-                                     // (ASC ErrorFrame, Statistic, Status, SV:, ...)
+                                     // (ASC ErrorFrame, Statistic, Status, SV:, ...;
+                                     // BLF objects of other types)
   std::uint64_t repaired = 0;     // frames read from a damaged but recoverable line, each
                                   // passed to LogReadOptions::on_warning
 };
@@ -143,7 +145,7 @@ class LogWriter {
 };
 
 // Opens `path` ("-" = stdout) for writing, creating or truncating it; throws
-// std::runtime_error when it cannot. The csv (decoded) format needs a Codec: use
+// std::runtime_error when it cannot (BLF: also when it is a pipe, see the table above). The csv (decoded) format needs a Codec: use
 // make_decoded_csv_writer in codec.hpp instead (this throws std::invalid_argument).
 std::unique_ptr<LogWriter> open_log_writer(const std::string& path, LogFormat format);
 
