@@ -273,6 +273,26 @@ TEST(LogBlf, AnEmptyFileIsAnEmptyLogAndAnEmptyLogIsAHeader) {
   EXPECT_EQ(r.stats.bad_lines, 0u);
 }
 
+TEST(LogBlf, FlushLeavesAFileThatReadsToThereWithItsCounts) {
+  // What sail-can record relies on: a recorder killed after a flush() leaves a whole file.
+  auto frames = blf_mix();
+  std::string path = temp_path("flushed.blf");
+  auto w = open_log_writer(path, LogFormat::blf);
+  for (std::size_t i = 0; i < 5; ++i) w->write(frames[i]);
+  w->flush();
+  std::string s = slurp(path);
+  EXPECT_EQ(blf_u32(s, 16), s.size());
+  EXPECT_EQ(blf_u32(s, 32), 5u);
+  blf_expect_same(blf_read_strict(path), std::vector<Frame>(frames.begin(), frames.begin() + 5));
+  for (std::size_t i = 5; i < frames.size(); ++i) w->write(frames[i]);
+  w->close();
+  EXPECT_THROW(w->write(frames[0]), std::logic_error);
+  s = slurp(path);
+  EXPECT_EQ(blf_u32(s, 16), s.size());
+  EXPECT_EQ(blf_u32(s, 32), frames.size());
+  blf_expect_same(blf_read_strict(path), frames);  // two containers
+}
+
 TEST(LogBlf, StampsCountFromTheFirstFramesMillisecond) {
   // A frame stamped before the first one is written at the first one's millisecond.
   std::string path = temp_path("order.blf");
