@@ -532,7 +532,7 @@ TEST(LogBlf, HostileSizesAreRefusedBeforeUse) {
                                                    "1970");
 }
 
-// ---- python-can ---------------------------------------------------------------------------
+// ---- python-can (suite LogBlfIntegration: they run a program, so ctest labels them so) ----
 
 namespace {
 
@@ -589,7 +589,7 @@ std::vector<Frame> blf_python_frames() {
 
 }  // namespace
 
-TEST(LogBlf, PythonCanReadsOurFilesFrameForFrame) {
+TEST(LogBlfIntegration, PythonCanReadsOurFilesFrameForFrame) {
   BLF_REQUIRE_PYTHON_CAN();
   auto frames = blf_python_frames();
   // And enough classic frames for a second container.
@@ -604,7 +604,7 @@ TEST(LogBlf, PythonCanReadsOurFilesFrameForFrame) {
     ASSERT_EQ(got[i], blf_describe(frames[i])) << "frame " << i << ": " << format_candump_line(frames[i]);
 }
 
-TEST(LogBlf, WeReadPythonCansFilesFrameForFrame) {
+TEST(LogBlfIntegration, WeReadPythonCansFilesFrameForFrame) {
   BLF_REQUIRE_PYTHON_CAN();
   // python-can writes classic frames as CAN_MESSAGE, CAN FD as CAN_FD_MESSAGE, error frames
   // as CAN_ERROR_EXT; small containers cut objects in two. Stamps k/64 s apart are exact
