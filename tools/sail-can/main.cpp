@@ -168,7 +168,7 @@ int main(int argc, char** argv) {
   c_monitor->add_flag("--realtime", mon.realtime, "A log: deliver its frames at their recorded pace (default: as fast as read)");
   c_monitor->add_option("--window", mon.window, "Seconds of frames the rate counts")->capture_default_str();
   c_monitor->add_flag("--no-choices", mon.no_choices, "Choice values as numbers alone, not 'label (number)'");
-  c_monitor->add_option("--input-format", mon.input_format, "candump|libpanda|asc (default: detected)");
+  c_monitor->add_option("--input-format", mon.input_format, "candump|libpanda|asc|blf (default: detected)");
   c_monitor->add_flag("--strict", mon.strict, "Refuse DBC and log problems that lenient mode skips with a warning");
   c_monitor->add_option("SOURCE", mon.source, "Bus URI, log file, or - for stdin")->capture_default_str();
 
@@ -186,7 +186,7 @@ int main(int argc, char** argv) {
       "  sail-can plot --dbc dbc/toyota_rav4_tss2.dbc --dbc dbc/sail_firmware.dbc bench-out/i24_morning/bus.log ACC_CONTROL.ACCEL_CMD\n");
   c_plot->add_option("--dbc", plt.dbcs, "DBC file (repeatable)")->required()->allow_extra_args(false)->check(CLI::ExistingFile);
   c_plot->add_option("-o,--output", plt.output, "HTML file, or - for stdout")->capture_default_str();
-  c_plot->add_option("--input-format", plt.input_format, "candump|libpanda|asc (default: detected)");
+  c_plot->add_option("--input-format", plt.input_format, "candump|libpanda|asc|blf (default: detected)");
   c_plot->add_flag("--strict", plt.strict, "Refuse DBC and log problems that lenient mode skips with a warning");
   c_plot->add_option("LOG", plt.log, "Log file, or - for stdin")->required();
   c_plot->add_option("SIGNAL", plt.signals, "MESSAGE.SIGNAL or SIGNAL glob patterns (default: every signal in the log)");
