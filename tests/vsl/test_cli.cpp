@@ -158,6 +158,63 @@ TEST(VslIntegrationCli, ServeAnswersCurlAndStopsCleanlyOnSigterm) {
   EXPECT_NE(srv.err().find("sail-vsl: stopping\nsail-vsl: stopped\n"), std::string::npos) << srv.err();
 }
 
+// post says when the feed shows a posting (the server's next snapshot build), and --wait
+// waits until the served snapshot does, or fails after --wait-timeout.
+TEST(VslIntegrationCli, PostWaitsUntilTheServedSnapshotShowsThePosting) {
+  TempDir d;
+  std::string db = make_db(d);
+  std::string token = write_file(d, "token", "t0ken\n");
+  chmod(token.c_str(), 0600);
+  const std::string msg_prefix = "{\"accepted\": 1, ";
+  auto direct = run(kVsl + " post --db " + db + " --gantry 52 --mph 45");
+  ASSERT_EQ(direct.status, 0) << direct.err;
+  EXPECT_EQ(direct.err,
+            "sail-vsl: posted: the feed (GET /vsl/current.json) shows it from the server's next snapshot build, up to "
+            "its --snapshot-period (15 s by default) from now; --wait waits until it does\n");
+  auto no_url = run(kVsl + " post --db " + db + " --gantry 52 --mph 45 --wait");
+  EXPECT_EQ(no_url.status, 2);
+  EXPECT_EQ(no_url.err, "sail-vsl: --wait needs --url: it polls the server's GET /vsl/current.json until the posting shows\n");
+
+  {
+    Child srv({kVsl, "serve", "--db", db, "--listen", "127.0.0.1:0", "--token-file", token, "--snapshot-period", "1"}, d,
+              "serve");
+    const int port = srv.wait_for_port();
+    ASSERT_GT(port, 0) << srv.err();
+    const std::string base = "http://127.0.0.1:" + std::to_string(port);
+    auto post = run(kVsl + " post --url " + base + " --token-file " + token + " --gantry 52 --mph 40 --wait");
+    ASSERT_EQ(post.status, 0) << post.err;
+    EXPECT_EQ(post.out.rfind(msg_prefix, 0), 0u) << post.out;
+    const std::string shown = "sail-vsl: gantry 52 shows 40 mph in " + base + "/vsl/current.json after ";
+    EXPECT_EQ(post.err.rfind(shown, 0), 0u) << post.err;
+    // Right after it returns, the feed has it.
+    json snap = json::parse(http("GET", base + "/vsl/current.json").body);
+    int shows = -1;
+    for (const auto& g : snap["gantries"])
+      if (g["id"] == 52) shows = g["posted_mph"].get<int>();
+    EXPECT_EQ(shows, 40);
+    kill(srv.pid, SIGTERM);
+    EXPECT_EQ(srv.wait(), 0);
+  }
+  {
+    // A server that builds its snapshot once a minute: a 1 s wait fails, naming what it saw.
+    Child srv({kVsl, "serve", "--db", db, "--listen", "127.0.0.1:0", "--token-file", token, "--snapshot-period", "60"}, d,
+              "serve_slow");
+    const int port = srv.wait_for_port();
+    ASSERT_GT(port, 0) << srv.err();
+    const std::string base = "http://127.0.0.1:" + std::to_string(port);
+    auto post = run(kVsl + " post --url " + base + " --token-file " + token + " --gantry 52 --mph 35 --wait --wait-timeout 1");
+    EXPECT_EQ(post.status, 1);
+    EXPECT_EQ(post.out.rfind(msg_prefix, 0), 0u) << post.out;  // it was posted all the same
+    EXPECT_EQ(post.err.rfind("sail-vsl: --wait: the posting (gantry 52, 35 mph, posted_at 20", 0), 0u) << post.err;
+    const std::string tail = ") is not in " + base + "/vsl/current.json after 1 s; it shows 40 mph (posted_at 20";
+    EXPECT_NE(post.err.find(tail), std::string::npos) << post.err;
+    const std::string end = "): is the server building snapshots (its --snapshot-period, its log)?\n";
+    EXPECT_EQ(post.err.substr(post.err.size() - end.size()), end) << post.err;
+    kill(srv.pid, SIGTERM);
+    EXPECT_EQ(srv.wait(), 0);
+  }
+}
+
 // Postings acknowledged (201) before a SIGKILL are all in the database afterwards.
 TEST(VslIntegrationDurability, EveryAcknowledgedPostingSurvivesKill9) {
   TempDir d;

@@ -3,10 +3,12 @@
 // around it (init, post, show, replay a scenario's schedule, CSV import/export).
 #include <CLI/CLI.hpp>
 #include <httplib.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <cctype>
 #include <memory>
+#include <optional>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -229,12 +231,79 @@ struct PostArgs {
   int gantry = 0, mph = 0;
   std::string operator_name;
   std::string source = "cli";
+  bool wait = false;
+  double wait_timeout_s = 60;
 };
 
+// What the served snapshot shows for one gantry: posted_mph and posted_at ("" when null).
+struct Shown {
+  int mph = -1;
+  std::string posted_at;
+};
+
+std::optional<Shown> shown_in_feed(httplib::Client& client, int gantry) {
+  auto res = client.Get("/vsl/current.json");
+  if (!res || res->status != 200) return std::nullopt;  // not up yet, or a build failing: ask again
+  const auto doc = nlohmann::json::parse(res->body, nullptr, false);
+  if (doc.is_discarded() || !doc.contains("gantries") || !doc["gantries"].is_array()) return std::nullopt;
+  for (const auto& g : doc["gantries"])
+    if (g.value("id", -1) == gantry) {
+      Shown s;
+      s.mph = g.value("posted_mph", -1);
+      if (g.contains("posted_at") && g["posted_at"].is_string()) s.posted_at = g["posted_at"].get<std::string>();
+      return s;
+    }
+  return std::nullopt;
+}
+
 int run_post(const PostArgs& a) {
+  if (a.wait && a.target.url.empty())
+    throw UsageError("--wait needs --url: it polls the server's GET /vsl/current.json until the posting shows");
   Poster poster(a.target);
-  std::fputs(poster.post({{a.gantry, a.mph, a.source, a.operator_name}}).c_str(), stdout);
-  return 0;
+  const std::string accepted = poster.post({{a.gantry, a.mph, a.source, a.operator_name}});
+  std::fputs(accepted.c_str(), stdout);
+  std::fflush(stdout);
+  if (!a.wait) {
+    log("posted: the feed (GET /vsl/current.json) shows it from the server's next snapshot build, up to its "
+        "--snapshot-period (15 s by default) from now; --wait waits until it does");
+    return 0;
+  }
+  // The posting as the server stored it: the snapshot shows it when it carries this posted_at.
+  const auto doc = nlohmann::json::parse(accepted, nullptr, false);
+  std::string posted_at;
+  if (!doc.is_discarded() && doc.contains("postings") && doc["postings"].is_array() && !doc["postings"].empty() &&
+      doc["postings"][0].contains("posted_at") && doc["postings"][0]["posted_at"].is_string())
+    posted_at = doc["postings"][0]["posted_at"].get<std::string>();
+  if (posted_at.empty()) throw std::runtime_error("--wait: the server's answer names no posted_at: " + accepted);
+  httplib::Client client(a.target.url);
+  client.set_connection_timeout(5, 0);
+  client.set_read_timeout(10, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto waited = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  std::optional<Shown> last;
+  while (true) {
+    if (auto s = shown_in_feed(client, a.gantry)) {
+      last = s;
+      if (s->mph == a.mph && s->posted_at == posted_at) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.1f", waited());
+        log("gantry " + std::to_string(a.gantry) + " shows " + std::to_string(a.mph) + " mph in " + a.target.url +
+            "/vsl/current.json after " + b + " s");
+        return 0;
+      }
+    }
+    if (waited() >= a.wait_timeout_s || sail::cli::stop_requested()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::ostringstream timeout;
+  timeout << a.wait_timeout_s;
+  const std::string shows = last ? std::to_string(last->mph) + " mph (posted_at " +
+                                       (last->posted_at.empty() ? std::string("null") : last->posted_at) + ")"
+                                 : std::string("no answer with that gantry");
+  throw std::runtime_error("--wait: the posting (gantry " + std::to_string(a.gantry) + ", " + std::to_string(a.mph) +
+                           " mph, posted_at " + posted_at + ") is not in " + a.target.url + "/vsl/current.json after " +
+                           timeout.str() + " s; it shows " + shows +
+                           ": is the server building snapshots (its --snapshot-period, its log)?");
 }
 
 struct ReplayArgs {
@@ -338,7 +407,7 @@ int main(int argc, char** argv) {
       "  sail-vsl init  --db vsl.db                      # schema + gantries from the corridor table\n"
       "  head -c 32 /dev/urandom | base64 > token; chmod 600 token\n"
       "  sail-vsl serve --db vsl.db --token-file token   # http://127.0.0.1:8080\n"
-      "  sail-vsl post  --url http://127.0.0.1:8080 --token-file token --gantry 65 --mph 45\n"
+      "  sail-vsl post  --url http://127.0.0.1:8080 --token-file token --gantry 65 --mph 45 --wait\n"
       "  curl -s http://127.0.0.1:8080/vsl/current.json?direction=w\n"
       "  sail-vsl show  --db vsl.db\n"
       "  sail-vsl replay --db vsl.db --schedule vehicle_model/scenarios/step_down.json\n"
@@ -391,6 +460,13 @@ int main(int argc, char** argv) {
   c_post->add_option("--mph", post.mph, "Speed to show, 30-70 in steps of 5")->required();
   c_post->add_option("--operator", post.operator_name, "Who posts it (recorded with the posting)");
   c_post->add_option("--source", post.source, "Source recorded with the posting")->capture_default_str();
+  c_post->add_flag("--wait", post.wait,
+                   "With --url: wait until the served snapshot (GET /vsl/current.json) shows the posting. Without it\n"
+                   "post returns at once, and the feed shows the posting from the server's next snapshot build,\n"
+                   "up to its --snapshot-period (15 s by default) later");
+  c_post->add_option("--wait-timeout", post.wait_timeout_s, "Seconds --wait waits before it fails (exit 1)")
+      ->capture_default_str()
+      ->check(sail::cli::finite_above(0, 3600));
   add_rules(c_post, post.target.rules);
 
   ShowArgs show;
