@@ -2,11 +2,14 @@
 // code the README documents; SIGINT and SIGTERM only raise the stop flag.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <stdexcept>
 
 #include "sail/cli/exit.hpp"
 #include "sail/cli/numbers.hpp"
+#include "sail/cli/progress.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/cli/usage_error.hpp"
 
@@ -92,6 +95,67 @@ TEST(CliSignals, SigintAndSigtermRaiseTheStopFlagOnly) {
   std::raise(SIGTERM);
   EXPECT_TRUE(stop_requested());
   stop_requested() = false;
+}
+
+TEST(CliProgress, DoneTotalElapsedAndTheTimeLeft) {
+  EXPECT_EQ(progress_text(0, 40, 3, "jobs"), "0/40 jobs, 0:03 elapsed");
+  EXPECT_EQ(progress_text(10, 40, 65, "jobs"), "10/40 jobs, 1:05 elapsed, about 3:15 left");
+  EXPECT_EQ(progress_text(40, 40, 260, "jobs"), "40/40 jobs, 4:20 elapsed, done");
+  EXPECT_EQ(progress_text(12.34, 60, 12.4, "s"), "12.3/60 s, 0:12 elapsed, about 0:48 left");
+  EXPECT_EQ(progress_text(1, 3, 3725), "1/3, 1:02:05 elapsed, about 2:04:10 left");
+  EXPECT_EQ(progress_text(0, 0, 0), "0/0, 0:00 elapsed");
+  EXPECT_EQ(clock_text(-1), "0:00");
+  EXPECT_EQ(clock_text(std::nan("")), "0:00");
+  EXPECT_EQ(clock_text(59.6), "1:00");
+}
+
+TEST(CliProgress, TheLineIsRewrittenWithCarriageReturnsAndEndsOnce) {
+  std::FILE* f = std::tmpfile();
+  ASSERT_NE(f, nullptr);
+  {
+    ProgressLine line("sweep ", "jobs", /*force=*/true, f);
+    EXPECT_TRUE(line.active());
+    line.update(0, 2);
+    line.update(2, 2);  // the last one always shows
+    line.finish();
+    line.finish();  // once
+  }
+  std::rewind(f);
+  char buf[256] = {};
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  EXPECT_EQ(std::string(buf, n), "\rsweep 0/2 jobs, 0:00 elapsed\rsweep 2/2 jobs, 0:00 elapsed, done\n");
+}
+
+TEST(CliProgress, AMessageClearsTheLineWhichIsDrawnAgain) {
+  std::FILE* f = std::tmpfile();
+  ASSERT_NE(f, nullptr);
+  {
+    ProgressLine line("", "s", /*force=*/true, f);
+    line.update(1, 4);
+    line.print("sail-bench: killed sail-firmware");
+    line.update(1, 4);  // within 200 ms, but the line was cleared: drawn again
+  }
+  std::rewind(f);
+  char buf[256] = {};
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  // The time counts from the first update: no estimate yet at 0 s.
+  const std::string first = "1/4 s, 0:00 elapsed";
+  EXPECT_EQ(std::string(buf, n), "\r" + first + "\r" + std::string(first.size(), ' ') +
+                                     "\rsail-bench: killed sail-firmware\n\r1/4 s, 0:00 elapsed, about 0:00 left\n");
+}
+
+TEST(CliProgress, SilentWhenTheStreamIsNotATerminal) {
+  std::FILE* f = std::tmpfile();
+  ASSERT_NE(f, nullptr);
+  {
+    ProgressLine line("sweep ", "jobs", /*force=*/false, f);
+    EXPECT_FALSE(line.active());
+    line.update(1, 2);
+  }
+  EXPECT_EQ(std::ftell(f), 0);
+  std::fclose(f);
 }
 
 }  // namespace
