@@ -8,6 +8,7 @@
 
 #include "sail/can/log_bad_lines.hpp"
 #include "sail/can/codec.hpp"
+#include "sail/can/integrity.hpp"
 #include "sail/can/log.hpp"
 #include "sail/firmware/firmware.hpp"
 #include "sail/firmware/nmea.hpp"
@@ -201,7 +202,19 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
   const can::Codec& codec = firmware::project_codec();
   const can::CompiledMessage* acc = codec.find("ACC_CONTROL");
   if (!acc) throw std::logic_error("the project DBC has no ACC_CONTROL");
-  for (std::size_t k = 0; k < acc->size(); ++k) result.signals.push_back({acc->signal(k).name, 0.0});
+  if (!(o.time_tolerance_s >= 0) || !std::isfinite(o.time_tolerance_s))
+    throw std::invalid_argument("time tolerance must be a finite number of seconds >= 0");
+  if (!(o.value_tolerance >= 0) || !std::isfinite(o.value_tolerance))
+    throw std::invalid_argument("value tolerance must be a finite number >= 0");
+  // The integrity signals as the monitor of can/integrity.hpp finds them.
+  const bool has_checksum = !can::checksum_scheme_for(*acc->message, can::MessageMonitor::Options{}.default_checksum).empty();
+  const std::string counter_name = can::MessageMonitor::Options{}.counter_signal;
+  for (std::size_t k = 0; k < acc->size(); ++k) {
+    const std::string& name = acc->signal(k).name;
+    result.signals.push_back({name, 0.0, (has_checksum && name == "CHECKSUM") || name == counter_name, 0});
+  }
+  // Times at the log's microsecond; the tolerance in whole microseconds.
+  const std::int64_t time_tol_us = std::llround(o.time_tolerance_s * 1e6);
   std::vector<double> a(acc->size()), b(acc->size());
   const std::size_t common = std::min(recorded.size(), replayed.size());
   for (std::size_t k = 0; k < common; ++k) {
@@ -209,23 +222,29 @@ ReplayResult replay_firmware(const ReplayOptions& o) {
     const can::Frame& p = replayed[k];
     codec.decode(*acc, r, a.data());
     codec.decode(*acc, p, b.data());
-    bool same = true;
+    bool same = true, within = true;
     for (std::size_t s = 0; s < a.size(); ++s) {
       const double err = std::fabs(a[s] - b[s]);
-      result.signals[s].max_abs_error = std::max(result.signals[s].max_abs_error, err);
-      if (a[s] != b[s]) {
-        same = false;
+      SignalError& se = result.signals[s];
+      se.max_abs_error = std::max(se.max_abs_error, err);
+      if (a[s] != b[s]) same = false;
+      if (!(err <= o.value_tolerance)) {
+        ++se.frames_differing;
+        if (se.integrity) continue;
+        within = false;
         if (!result.first_divergence)
-          result.first_divergence = Divergence{k, static_cast<double>(r.t_ns - start) * 1e-9, acc->signal(s).name, a[s], b[s]};
+          result.first_divergence = Divergence{k, static_cast<double>(r.t_ns - start) * 1e-9, se.signal, a[s], b[s]};
       }
     }
-    // The log keeps microseconds: compare times at that resolution.
-    const bool same_time = r.t_ns / 1000 == p.t_ns / 1000;
-    if (!same_time && !result.first_divergence)
+    const std::int64_t dt_us = std::llabs(r.t_ns / 1000 - p.t_ns / 1000);
+    result.max_time_error_s = std::max(result.max_time_error_s, static_cast<double>(dt_us) * 1e-6);
+    const bool time_within = dt_us <= time_tol_us;
+    if (!time_within && !result.first_divergence)
       result.first_divergence = Divergence{k, static_cast<double>(r.t_ns - start) * 1e-9, "<timing>",
                                            static_cast<double>(r.t_ns - start) * 1e-9,
                                            static_cast<double>(p.t_ns - start) * 1e-9};
-    if (same && same_time && std::equal(r.data.begin(), r.data.begin() + r.len, p.data.begin()) && r.len == p.len)
+    if (within && time_within) ++result.matching_frames;
+    if (same && dt_us == 0 && std::equal(r.data.begin(), r.data.begin() + r.len, p.data.begin()) && r.len == p.len)
       ++result.identical_frames;
   }
   if (recorded.size() != replayed.size() && !result.first_divergence) {

@@ -27,6 +27,13 @@ struct ReplayOptions {
   std::string firmware_config_text;          // JSON; "" = the firmware's defaults
   std::optional<std::int64_t> start_ns;      // first firmware step; default: first recorded ACC_CONTROL
   std::optional<std::filesystem::path> out;  // write the replayed firmware frames here (candump)
+  // A real-time recording (processes, vm, hil) is not reproduced to the microsecond: the
+  // programs ran on the wall clock. A replayed frame matches its recorded one when their
+  // times differ by at most time_tolerance_s and every signal by at most value_tolerance
+  // (in the signal's unit, as openpilot's process replay allows). 0 and 0: exact, the
+  // log's microsecond and the DBC's bit, what a lockstep recording replays to.
+  double time_tolerance_s = 0;
+  double value_tolerance = 0;
   // Each recorded input that is not delivered as recorded, as "FILE:LINE: why": a bus.log
   // line the reader cannot read (ReplayResult::bad_lines), an NMEA sentence or a VSL body
   // or row the firmware skips (it only counts them). None: not shown.
@@ -36,6 +43,11 @@ struct ReplayOptions {
 struct SignalError {
   std::string signal;
   double max_abs_error = 0;
+  // A checksum or counter signal (can/integrity.hpp: the message's CHECKSUM when it has a
+  // checksum scheme, MessageMonitor's COUNTER): it follows the bytes, not the controller, so
+  // it is not a signal error and never the first divergence; frames_differing counts it.
+  bool integrity = false;
+  std::size_t frames_differing = 0;  // common frames whose values differ (beyond value_tolerance)
 };
 
 struct Divergence {
@@ -56,8 +68,11 @@ struct ReplayResult {
   std::size_t recorded_frames = 0;   // ACC_CONTROL frames in the bus log
   std::size_t replayed_frames = 0;   // ACC_CONTROL frames the firmware produced
   std::size_t identical_frames = 0;  // same payload and same time (to the log's microsecond)
+  // Same time within time_tolerance_s, every non-integrity signal within value_tolerance.
+  std::size_t matching_frames = 0;
+  double max_time_error_s = 0;       // over the common frames
   std::size_t inputs_frames = 0, inputs_sentences = 0, inputs_vsl = 0;
-  std::vector<SignalError> signals;  // every ACC_CONTROL signal, in DBC order
+  std::vector<SignalError> signals;  // every ACC_CONTROL signal, in DBC order (integrity ones marked)
   std::optional<Divergence> first_divergence;
   std::optional<TelemetryDivergence> first_telemetry_divergence;  // the firmware's own state frames
   std::uint64_t bad_lines = 0;  // bus.log lines the reader could not read: inputs the replay lacks
