@@ -80,13 +80,16 @@ Scale nice_scale(Span s, int target = 6) {
   return sc;
 }
 
-constexpr int kWidth = 960;
+// The figures' own coordinates: drawn at the page's width (width 100%, the viewBox scaled),
+// so a 1,500 s trace gets the whole window, not a fixed box.
+constexpr int kWidth = 1200;
+constexpr double kMps_per_mph = 0.44704;  // the postings are whole mph
 
 // A plot area: data ranges mapped to pixels (x_left may exceed x_right: reversed axis).
 struct Axes {
   double x_left = 0, x_right = 1, y_bottom = 0, y_top = 1;
   int width = kWidth, height = 320;
-  int ml = 64, mr = 20, mt = 34, mb = 50;
+  int ml = 64, mr = 64, mt = 34, mb = 50;
   [[nodiscard]] double px(double x) const { return ml + (x - x_left) / (x_right - x_left) * (width - ml - mr); }
   [[nodiscard]] double py(double y) const { return height - mb - (y - y_bottom) / (y_top - y_bottom) * (height - mt - mb); }
   [[nodiscard]] double left() const { return ml; }
@@ -97,8 +100,7 @@ struct Axes {
 
 std::string svg_open(const Axes& a, const std::string& label) {
   // No xmlns: inline SVG in HTML needs none, and the page names no URL at all.
-  return "<svg width=\"" + std::to_string(a.width) + "\" height=\"" +
-         std::to_string(a.height) + "\" viewBox=\"0 0 " + std::to_string(a.width) + " " + std::to_string(a.height) +
+  return "<svg width=\"100%\" style=\"height: auto; display: block\" viewBox=\"0 0 " + std::to_string(a.width) + " " + std::to_string(a.height) +
          "\" role=\"img\" aria-label=\"" + escape(label) + "\" font-family=\"sans-serif\" font-size=\"12\">\n"
          "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(a.width) + "\" height=\"" + std::to_string(a.height) +
          "\" fill=\"#ffffff\"/>\n";
@@ -122,6 +124,25 @@ void draw_axes(std::string& s, const Axes& a, const std::vector<double>& xticks,
   s += "<text x=\"16\" y=\"" + num((a.top() + a.bottom()) / 2) + "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " +
        num((a.top() + a.bottom()) / 2) + ")\">" + escape(ylabel) + "</text>\n";
   s += "</g>\n";
+}
+
+// A second y axis on the right in mph, for a speed axis in m/s: the postings are mph.
+void draw_mph_axis(std::string& s, const Axes& a) {
+  const Scale mph = nice_scale(Span{a.y_bottom / kMps_per_mph, a.y_top / kMps_per_mph});
+  s += "<g stroke=\"#333333\" stroke-width=\"1\">\n";
+  std::string labels = "<g fill=\"#333333\">\n";
+  for (double m : mph.ticks) {
+    const double mps = m * kMps_per_mph;
+    if (mps < a.y_bottom - 1e-9 || mps > a.y_top + 1e-9) continue;
+    s += "<line x1=\"" + num(a.right()) + "\" y1=\"" + num(a.py(mps)) + "\" x2=\"" + num(a.right() + 5) + "\" y2=\"" +
+         num(a.py(mps)) + "\"/>\n";
+    labels += "<text x=\"" + num(a.right() + 8) + "\" y=\"" + num(a.py(mps) + 4) + "\" text-anchor=\"start\">" +
+              figure(m, 1) + "</text>\n";
+  }
+  const double mid = (a.top() + a.bottom()) / 2, x = a.width - 12.0;
+  labels += "<text x=\"" + num(x) + "\" y=\"" + num(mid) + "\" text-anchor=\"middle\" transform=\"rotate(90 " + num(x) +
+            " " + num(mid) + ")\">speed (mph)</text>\n";
+  s += "</g>\n" + labels + "</g>\n";
 }
 
 struct Line {
@@ -208,6 +229,7 @@ std::string figure_speed_time(const std::vector<Sample>& samples, int max_points
   a.x_left = sx.lo, a.x_right = sx.hi, a.y_bottom = sy.lo, a.y_top = sy.hi;
   std::string s = svg_open(a, "speed, ramp output and posted speed over time");
   draw_axes(s, a, sx.ticks, sy.ticks, "time (s)", "speed (m/s)");
+  draw_mph_axis(s, a);
   draw_series(s, a, t, vgr, kPosted, max_points);
   draw_series(s, a, t, ramp, kRamp, max_points);
   draw_series(s, a, t, v, kEgo, max_points);
@@ -237,6 +259,7 @@ std::string figure_speed_mile_marker(const std::vector<Sample>& samples, const H
   a.y_bottom = sy.lo, a.y_top = sy.hi;
   std::string s = svg_open(a, "speed over mile marker with gantries and their thresholds");
   draw_axes(s, a, sx.ticks, sy.ticks, westbound ? "mile marker (westbound, travel left to right)" : "mile marker", "speed (m/s)");
+  draw_mph_axis(s, a);
   // Gantries: solid grey at the gantry, dotted where gps2vsl selects it (the threshold
   // lies before the gantry in travel direction).
   const double before = westbound ? opt.gantry_threshold_mi : -opt.gantry_threshold_mi;
@@ -344,10 +367,14 @@ std::string figure_variability(const std::vector<VariabilityRow>& rows) {
     s += "<text x=\"" + num(a.px(center)) + "\" y=\"" + num(a.bottom() + 18) + "\" text-anchor=\"middle\" fill=\"#333333\">" +
          escape(r.segment) + " (" + (std::isfinite(r.reduction_pct) ? figure(r.reduction_pct, 1) + "% lower" : "n/a") + ")</text>\n";
   }
-  if (rows.empty())
-    s += "<text x=\"" + num(a.width / 2.0) + "\" y=\"" + num(a.height / 2.0) + "\" text-anchor=\"middle\">no pilot car in this run</text>\n";
   draw_legend(s, a, {pilot, ego});
   return s + "</svg>\n";
+}
+
+// "17.88 (40)": m/s and, in brackets, mph (what the gantries post).
+std::string with_mph(double mps) {
+  if (!std::isfinite(mps)) return figure(mps);
+  return figure(mps) + " (" + figure(mps / kMps_per_mph, 1) + ")";
 }
 
 std::string row(const std::vector<std::string>& cells, const char* tag = "td") {
@@ -363,7 +390,7 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
   std::string h;
   h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>SAIL bench: " + escape(run.scenario) +
        "</title>\n<style>\n"
-       "body { font-family: sans-serif; margin: 24px; color: #222222; background: #ffffff; max-width: 1000px; }\n"
+       "body { font-family: sans-serif; margin: 24px; color: #222222; background: #ffffff; max-width: 1400px; }\n"
        "h1 { font-size: 22px; } h2 { font-size: 17px; margin-top: 28px; }\n"
        "figure { margin: 12px 0 24px 0; } figcaption { font-size: 13px; color: #444444; margin-top: 4px; }\n"
        "table { border-collapse: collapse; font-size: 13px; margin: 8px 0 16px 0; }\n"
@@ -376,21 +403,31 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
        row({"samples (10 Hz)", std::to_string(samples.size())}) + "</table>\n";
 
   h += "<h2>Speed</h2>\n<figure>\n" + figure_speed_time(samples, opt.max_points) +
-       "<figcaption>(a) Ego speed, the ramp's output and the posted speed v_gr the firmware ingested, over time.</figcaption>\n</figure>\n";
+       "<figcaption>(a) Ego speed, the ramp's output and the posted speed v_gr the firmware ingested, over time "
+       "(left axis m/s, right axis mph).</figcaption>\n</figure>\n";
   h += "<figure>\n" + figure_speed_mile_marker(samples, opt, opt.max_points) +
        "<figcaption>(b) Speed over mile marker; grey lines are the VSL gantries (ids above), red dotted lines the " +
        figure(opt.gantry_threshold_mi) + "-mile thresholds where gps2vsl selects each gantry.</figcaption>\n</figure>\n";
   h += "<h2>Control mode</h2>\n<figure>\n" + figure_mode(samples) +
        "<figcaption>(c) Control mode over time: nominal P controller or the CBF safety filter binding (u_safe &lt; u_nom).</figcaption>\n</figure>\n";
 
-  h += "<h2>Speed variability, pilot versus ego</h2>\n<figure>\n" + figure_variability(an.variability) +
-       "<figcaption>(d) Standard deviation of speed relative to mean speed per segment; the reduction is "
-       "100 (1 &#8722; CV<sub>ego</sub> / CV<sub>pilot</sub>) (the paper: 10-25% lower).</figcaption>\n</figure>\n";
-  h += "<table>\n" + row({"segment", "samples", "pilot mean (m/s)", "pilot std (m/s)", "ego mean (m/s)", "ego std (m/s)", "reduction (%)"}, "th");
-  for (const auto& r : an.variability)
-    h += row({escape(r.segment), std::to_string(r.samples), figure(r.pilot_mean_mps), figure(r.pilot_std_mps),
-              figure(r.ego_mean_mps), figure(r.ego_std_mps), figure(r.reduction_pct, 1)});
-  h += "</table>\n";
+  h += "<h2>Speed variability, pilot versus ego</h2>\n";
+  const bool have_pilot = std::any_of(an.variability.begin(), an.variability.end(),
+                                      [](const VariabilityRow& r) { return std::isfinite(r.pilot_mean_mps); });
+  if (!have_pilot) {
+    // No chart of empty bars: say why there is nothing to compare.
+    h += "<p>No pilot car in this scenario (or no plant log to take its speed from): no variability to "
+         "compare.</p>\n";
+  } else {
+    h += "<figure>\n" + figure_variability(an.variability) +
+         "<figcaption>(d) Standard deviation of speed relative to mean speed per segment; the reduction is "
+         "100 (1 &#8722; CV<sub>ego</sub> / CV<sub>pilot</sub>) (the paper: 10-25% lower).</figcaption>\n</figure>\n";
+    h += "<table>\n" + row({"segment", "samples", "pilot mean (m/s)", "pilot std (m/s)", "ego mean (m/s)", "ego std (m/s)", "reduction (%)"}, "th");
+    for (const auto& r : an.variability)
+      h += row({escape(r.segment), std::to_string(r.samples), figure(r.pilot_mean_mps), figure(r.pilot_std_mps),
+                figure(r.ego_mean_mps), figure(r.ego_std_mps), figure(r.reduction_pct, 1)});
+    h += "</table>\n";
+  }
 
   h += "<h2>Rise and fall times</h2>\n<p>From ingesting a new v_gr to the speed first within " +
        figure(an.tolerance_mps, 2) +
@@ -429,17 +466,34 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
   start_rows("rise", an.rise, an.rise_from_gantry, an.rise_from_feed);
   start_rows("fall", an.fall, an.fall_from_gantry, an.fall_from_feed);
   h += "</table>\n<table>\n" +
-       row({"t (s)", "kind", "from (m/s)", "to (m/s)", "duration (s)", "end", "constrained", "gantry", "before gantry",
+       row({"t (s)", "kind", "from m/s (mph)", "to m/s (mph)", "duration (s)", "end", "constrained", "gantry", "before gantry",
             "crossing t (s)", "feed t (s)", "trigger", "from trigger (s)"},
            "th");
   for (const Event& e : an.events)
-    h += row({figure(e.t_s, 1), std::string(to_string(e.kind)), figure(e.from_mps), figure(e.to_mps), figure(e.duration_s),
+    h += row({figure(e.t_s, 1), std::string(to_string(e.kind)), with_mph(e.from_mps), with_mph(e.to_mps), figure(e.duration_s),
               std::string(to_string(e.end)), e.constrained ? "yes" : "no",
               e.gantry == kNoGantry ? "&#8211;" : std::to_string(e.gantry),
               e.reached_before_gantry ? (*e.reached_before_gantry ? "yes" : "no") : "&#8211;", figure(e.t_gantry_s, 1),
               figure(e.t_feed_s, 1), e.trigger == EventTrigger::none ? "&#8211;" : std::string(to_string(e.trigger)),
               figure(e.trigger == EventTrigger::gantry ? e.duration_from_gantry_s : e.duration_from_feed_s)});
   h += "</table>\n";
+  h += "<p><b>before gantry</b>: whether the ego reached the new speed (within " + figure(an.tolerance_mps, 2) +
+       " m/s) before it passed under the gantry g<sub>r</sub> whose posting it ingested: yes when the event ended "
+       "reached with that gantry not yet behind, no when it was passed first or the event never completed; "
+       "&#8211; when the gantry was already behind at the ingestion (an update of the gantry just passed) or its "
+       "mile marker is unknown. <b>crossing t</b>: when the ego crossed that gantry's " +
+       figure(opt.gantry_threshold_mi) + "-mile threshold; <b>feed t</b>: when the feed posted the new speed; "
+       "<b>trigger</b>: the later of the two, what made the limit apply; <b>from trigger</b>: the duration measured "
+       "from it.</p>\n";
+
+  if (!opt.postings.empty()) {
+    h += "<h3>Postings</h3>\n<p>What traffic operations posted to the feed, in the gantries' mph and the m/s the "
+         "figures use (1 mph = 0.44704 m/s).</p>\n<table>\n" +
+         row({"t (s)", "gantry", "mph", "m/s"}, "th");
+    for (const FeedPosting& p : opt.postings)
+      h += row({figure(p.t_s, 1), std::to_string(p.gantry), figure(p.mph, 1), figure(p.mph * kMps_per_mph)});
+    h += "</table>\n";
+  }
 
   h += "<h2>Safety and compliance</h2>\n<table>\n" + row({"collisions", an.safety.collisions_observed ? std::to_string(an.safety.collisions) : std::string("&#8211; (no plant log)")}) +
        row({"minimum gap (m)", figure(an.safety.min_gap_m)}) + row({"minimum time gap (s)", figure(an.safety.min_time_gap_s)}) +

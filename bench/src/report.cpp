@@ -117,6 +117,33 @@ json make_report_json(const RunInfo& run, const Analysis& a) {
   };
 }
 
+namespace {
+
+void lost_under(const json& a, const json& b, const std::string& path, std::vector<std::string>& out) {
+  const bool gone = b.is_null();
+  if (a.is_number()) {
+    if (!b.is_number()) out.push_back(path);
+  } else if (a.is_object()) {
+    for (const auto& [key, value] : a.items())
+      lost_under(value, b.is_object() && b.contains(key) ? b[key] : json(nullptr), path.empty() ? key : path + "." + key, out);
+  } else if (a.is_array() && !a.empty()) {
+    if (gone || !b.is_array() || b.empty()) {
+      out.push_back(path);
+      return;
+    }
+    for (std::size_t i = 0; i < a.size(); ++i)
+      lost_under(a[i], i < b.size() ? b[i] : json(nullptr), path + "[" + std::to_string(i) + "]", out);
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> figures_lost(const nlohmann::json& old_report, const nlohmann::json& rebuilt) {
+  std::vector<std::string> out;
+  lost_under(old_report, rebuilt, "", out);
+  return out;
+}
+
 std::string report_json_text(const nlohmann::json& report) {
   // nlohmann::json objects are std::map: keys come out sorted, so equal JSON, equal bytes.
   return report.dump(2) + "\n";

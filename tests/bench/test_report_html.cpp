@@ -117,16 +117,56 @@ TEST(BenchReportHtml, OnlyTheSelectedGantriesAndLabelsThatFit) {
   EXPECT_EQ(count(all, label + "59</text>") + count(all, label + "58</text>"), 1u);
 }
 
-TEST(BenchReportHtml, EmptyRunStillRendersFourFiguresAndEscapesText) {
+TEST(BenchReportHtml, EmptyRunRendersThreeFiguresSaysWhyNotTheFourthAndEscapesText) {
   RunInfo r;
   r.scenario = "<odd & \"name\">";
   const std::string h = make_report_html(r, analyse({}), {});
-  EXPECT_EQ(count(h, "<svg "), 4u);
+  // No pilot car: no chart of empty bars, and the page says why.
+  EXPECT_EQ(count(h, "<svg "), 3u);
+  EXPECT_EQ(count(h, "<figcaption>(d)"), 0u);
+  EXPECT_NE(h.find("<h2>Speed variability, pilot versus ego</h2>\n<p>No pilot car in this scenario (or no plant log "
+                   "to take its speed from): no variability to compare.</p>\n"),
+            std::string::npos);
   EXPECT_NE(h.find("SAIL bench report: &lt;odd &amp; &quot;name&quot;&gt;</h1>"), std::string::npos);
   EXPECT_EQ(h.find("<odd"), std::string::npos);
-  EXPECT_NE(h.find("no pilot car in this run"), std::string::npos);
   EXPECT_EQ(h.find("nan"), std::string::npos);
   EXPECT_EQ(h.find("inf"), std::string::npos);
+}
+
+TEST(BenchReportHtml, FiguresTakeThePageWidthAndSpeedsShowMph) {
+  const std::string h = morning_html();
+  // Scaled to the page (viewBox, width 100%), no fixed pixel size.
+  EXPECT_EQ(count(h, "<svg width=\"100%\" style=\"height: auto; display: block\" viewBox=\"0 0 1200 "), 4u);
+  EXPECT_EQ(count(h, "<svg width=\"5"), 0u);
+  EXPECT_EQ(count(h, "<svg width=\"9"), 0u);
+  // Both speed figures: m/s on the left, mph on the right.
+  EXPECT_EQ(count(h, ">speed (mph)</text>"), 2u);
+  EXPECT_EQ(count(h, ">speed (m/s)</text>"), 2u);
+  EXPECT_NE(h.find("text-anchor=\"start\">40</text>"), std::string::npos);  // a mph tick (40 mph = 17.88 m/s)
+  // The events table: m/s and the posting's mph.
+  EXPECT_NE(h.find("<th>from m/s (mph)</th><th>to m/s (mph)</th>"), std::string::npos);
+  EXPECT_NE(h.find("<td>17.88 (40)</td>"), std::string::npos);
+  EXPECT_NE(h.find("<td>20.12 (45)</td>"), std::string::npos);
+  // What "before gantry" means, on the page.
+  EXPECT_NE(h.find("<p><b>before gantry</b>: whether the ego reached the new speed (within 0.5 m/s) before it passed "
+                   "under the gantry g<sub>r</sub> whose posting it ingested: "),
+            std::string::npos);
+  // No postings given: no postings table.
+  EXPECT_EQ(h.find("<h3>Postings</h3>"), std::string::npos);
+  // The pilot car's variability is there: its chart and table.
+  EXPECT_EQ(count(h, "<figcaption>(d)"), 1u);
+  EXPECT_EQ(h.find("No pilot car in this scenario"), std::string::npos);
+}
+
+TEST(BenchReportHtml, PostingsTableInMphAndMps) {
+  HtmlOptions opt;
+  opt.postings = {{.gantry = 65, .mph = 45, .t_s = 0}, {.gantry = 64, .mph = 55, .t_s = 120.26}};
+  const std::string h = make_report_html(RunInfo{}, analyse({}), {}, opt);
+  EXPECT_NE(h.find("<table>\n<tr><th>t (s)</th><th>gantry</th><th>mph</th><th>m/s</th></tr>\n"
+                   "<tr><td>0</td><td>65</td><td>45</td><td>20.12</td></tr>\n"
+                   "<tr><td>120.3</td><td>64</td><td>55</td><td>24.59</td></tr>\n</table>\n"),
+            std::string::npos)
+      << h;
 }
 
 TEST(BenchReportHtml, SameInputSamePage) {

@@ -175,5 +175,23 @@ TEST(BenchReportJson, GantryTable) {
   EXPECT_EQ(m.at(74), 70.33);
 }
 
+TEST(BenchReportJson, FiguresLostNamesEveryNumberTheRebuildNoLongerHas) {
+  const nlohmann::json old = nlohmann::json::parse(R"({"scenario": "x", "wall_s": 1.5, "compliance": 0.9,
+    "safety": {"collisions": 0, "min_gap_m": 12.5, "hazard": {"t_s": 20, "avoidable": true}},
+    "variability": [{"segment": "a", "pilot_mean_mps": 20.1}, {"segment": "b", "pilot_mean_mps": 19.0}],
+    "events": [{"t_s": 3}]})");
+  const nlohmann::json same = old;
+  EXPECT_TRUE(figures_lost(old, same).empty());
+  const nlohmann::json rebuilt = nlohmann::json::parse(R"({"scenario": "y", "wall_s": 2, "compliance": 0.8,
+    "safety": {"collisions": null, "min_gap_m": null},
+    "variability": [{"segment": "a", "pilot_mean_mps": null}, {"segment": "b", "pilot_mean_mps": 19.0}],
+    "events": []})");
+  // Changed numbers and strings are not lost; null, missing and emptied ones are.
+  EXPECT_EQ(figures_lost(old, rebuilt), (std::vector<std::string>{"events", "safety.collisions", "safety.hazard.t_s",
+                                                                  "safety.min_gap_m", "variability[0].pilot_mean_mps"}));
+  // What the old report did not have is no loss.
+  EXPECT_TRUE(figures_lost(rebuilt, old).empty());
+}
+
 }  // namespace
 }  // namespace sail::bench

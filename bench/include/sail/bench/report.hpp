@@ -49,12 +49,22 @@ struct HtmlOptions {
   bool only_selected_gantries = true;
   double gantry_threshold_mi = 0.15;  // gps2vsl picks a gantry this far before it
   int max_points = 1200;              // per line: longer series are min/max decimated
+  // The feed's postings (AnalysisConfig::postings), listed in mph and m/s; none: no table.
+  std::vector<FeedPosting> postings;
 };
+
+// The figures `old_report` has and `rebuilt` does not: each path ("safety.min_gap_m",
+// "variability[0].pilot_mean_mps", "events") where the old report holds a number (or a
+// non-empty array) and the rebuilt one null, nothing, or an empty array. What
+// `sail-bench report DIR` refuses to lose without --force.
+std::vector<std::string> figures_lost(const nlohmann::json& old_report, const nlohmann::json& rebuilt);
 
 // report.html: one self-contained page (no scripts, no network): (a) speed, ramp and
 // posted speed over time, (b) speed over mile marker with the gantries and their
-// thresholds, (c) control mode over time, (d) pilot-versus-ego variability, each an
-// inline SVG, then the rise/fall, events and safety tables.
+// thresholds, (c) control mode over time, (d) pilot-versus-ego variability (left out, and
+// said so, when no segment has the pilot's speed), each an inline SVG at the page's width
+// (the speed axes in m/s on the left, mph on the right), then the rise/fall, events (with
+// what "before gantry" and the starts mean) and safety tables.
 std::string make_report_html(const RunInfo& run, const Analysis& analysis, const std::vector<Sample>& samples,
                              const HtmlOptions& options = {});
 
