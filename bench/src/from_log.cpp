@@ -87,6 +87,15 @@ const Plan& plan() {
   return p;
 }
 
+// V_GR on the bus is 0.01 m/s a bit; the posted limits are whole mph. A value within half
+// a bit of a whole mph is that mph exactly (so a rebuilt event's from/to are lockstep's:
+// 20.1168 m/s, not 20.12); any other is kept as sent.
+double posted_speed(double v_gr) {
+  constexpr double kMph = 0.44704;
+  const double mph = std::round(v_gr / kMph) * kMph;
+  return std::fabs(v_gr - mph) <= 0.005 + 1e-9 ? mph : v_gr;
+}
+
 // A message with a CHECKSUM signal carries the Toyota checksum in its last byte.
 bool checksum_ok(const can::CompiledMessage& m, const can::Frame& f) {
   if (m.index_of("CHECKSUM") < 0) return true;
@@ -110,6 +119,23 @@ std::vector<std::string_view> split_csv(std::string_view line) {
 }  // namespace
 
 std::string_view plant_log_header() noexcept { return kPlantLogHeader; }
+
+std::string plant_log_line(const vehicle_model::PlantState& s) {
+  // sail-plant's --log row, field for field (tools/sail-plant/main.cpp), but every number
+  // to the double's last digit (%.17g): the rebuilt report then has lockstep's own figures,
+  // not ones rounded to the millimetre.
+  const auto g = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  const auto opt = [&](const std::optional<double>& v) { return v ? g(*v) : std::string(); };
+  std::string line = g(s.t_s) + ',' + g(s.mile_marker) + ',' + g(s.s_m) + ',' + g(s.v_mps) + ',' + g(s.a_mps2) + ',';
+  line += g(s.applied_cmd_mps2) + ',' + std::string(vehicle_model::to_string(s.cruise)) + ',' + g(s.set_speed_mps) + ',';
+  line += (s.driver_driving ? "1," : "0,") + opt(s.lead_gap_m) + ',' + opt(s.lead_speed_mps) + ',' + opt(s.pilot_speed_mps);
+  line += ',' + std::to_string(s.lead_distance_can) + ',' + s.cruise_fault + '\n';
+  return line;
+}
 
 std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& source) {
   std::vector<PlantLogRow> rows;
@@ -261,7 +287,7 @@ void SampleBuilder::add(const can::Frame& f) {
       break;
     case firmware::kTelemetrySpeedId:
       if (decode(*p.tel, *p.tspeed)) {
-        v_gr_ = v[p.sp_vgr];
+        v_gr_ = posted_speed(v[p.sp_vgr]);
         ramp_ = v[p.sp_ramp];
         ++stats_.telemetry_frames;
       }
@@ -291,6 +317,7 @@ std::vector<Sample> SampleBuilder::finish(const std::vector<PlantLogRow>* plant_
       if (it == by_tick.end()) continue;
       const PlantLogRow& r = *it->second;
       if (std::isfinite(r.mile_marker)) s.mile_marker = r.mile_marker;
+      s.v = r.v_mps;  // the plant's true speed, as lockstep's samples hold (SPEED rounds to 0.01 km/h)
       s.lead_gap_m = r.lead_gap_m;
       s.lead_speed_mps = r.lead_speed_mps;
       s.pilot_v = r.pilot_v_mps;
@@ -313,7 +340,65 @@ std::vector<Sample> samples_from_frames(const std::vector<can::Frame>& frames, c
 
 std::vector<Gantry> corridor_gantries() { return corridor::embedded().gantries; }
 
+nlohmann::json analysis_context_json(const AnalysisConfig& c) {
+  nlohmann::json postings = nlohmann::json::array(), hazards = nlohmann::json::array();
+  for (const FeedPosting& p : c.postings) postings.push_back({{"t_s", p.t_s}, {"gantry", p.gantry}, {"mph", p.mph}});
+  for (const Hazard& h : c.hazards)
+    hazards.push_back({{"kind", h.kind == Hazard::Kind::lead_brake ? "lead_brake" : "cut_in"},
+                       {"t_s", h.t_s},
+                       {"lead_decel_mps2", h.lead_decel_mps2},
+                       {"lead_to_speed_mps", h.lead_to_speed_mps}});
+  return {{"gantry_threshold_mi", c.gantry_threshold_mi},
+          {"cbf_t_min_s", c.cbf_t_min_s},
+          {"cbf_s_min_m", c.cbf_s_min_m},
+          {"avoid_lag_s", c.avoid_lag_s},
+          {"avoid_brake_mps2", c.avoid_brake_mps2},
+          {"postings", postings},
+          {"hazards", hazards}};
+}
+
+void apply_analysis_context(const nlohmann::json& j, AnalysisConfig& c, const std::string& source) {
+  const auto bad = [&](const std::string& key, const std::string& what) {
+    throw std::invalid_argument(source + ": analysis." + key + ": " + what);
+  };
+  if (!j.is_object()) bad("", "expected an object");
+  const auto number = [&](const nlohmann::json& o, const char* key, const std::string& path) {
+    if (!o.contains(key) || !o[key].is_number() || !std::isfinite(o[key].get<double>())) bad(path, "expected a finite number");
+    return o[key].get<double>();
+  };
+  c.gantry_threshold_mi = number(j, "gantry_threshold_mi", "gantry_threshold_mi");
+  c.cbf_t_min_s = number(j, "cbf_t_min_s", "cbf_t_min_s");
+  c.cbf_s_min_m = number(j, "cbf_s_min_m", "cbf_s_min_m");
+  c.avoid_lag_s = number(j, "avoid_lag_s", "avoid_lag_s");
+  c.avoid_brake_mps2 = number(j, "avoid_brake_mps2", "avoid_brake_mps2");
+  if (!j.contains("postings") || !j["postings"].is_array()) bad("postings", "expected an array");
+  if (!j.contains("hazards") || !j["hazards"].is_array()) bad("hazards", "expected an array");
+  c.postings.clear();
+  for (std::size_t i = 0; i < j["postings"].size(); ++i) {
+    const auto& p = j["postings"][i];
+    const std::string at = "postings[" + std::to_string(i) + "].";
+    if (!p.is_object() || !p.contains("gantry") || !p["gantry"].is_number_integer()) bad(at + "gantry", "expected an integer");
+    c.postings.push_back({p["gantry"].get<int>(), number(p, "mph", at + "mph"), number(p, "t_s", at + "t_s")});
+  }
+  c.hazards.clear();
+  for (std::size_t i = 0; i < j["hazards"].size(); ++i) {
+    const auto& h = j["hazards"][i];
+    const std::string at = "hazards[" + std::to_string(i) + "].";
+    if (!h.is_object() || !h.contains("kind") || !(h["kind"] == "lead_brake" || h["kind"] == "cut_in"))
+      bad(at + "kind", "expected \"lead_brake\" or \"cut_in\"");
+    c.hazards.push_back({h["kind"] == "lead_brake" ? Hazard::Kind::lead_brake : Hazard::Kind::cut_in, number(h, "t_s", at + "t_s"),
+                         number(h, "lead_decel_mps2", at + "lead_decel_mps2"),
+                         number(h, "lead_to_speed_mps", at + "lead_to_speed_mps")});
+  }
+}
+
 ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& o) {
+  ReportFromLog r = rebuild_report_from_log_dir(dir, o);
+  write_report_from_log(dir, r);
+  return r;
+}
+
+ReportFromLog rebuild_report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& o) {
   namespace fs = std::filesystem;
   const fs::path bus_path = dir / "bus.log";
   if (!fs::exists(bus_path)) throw std::runtime_error("no " + bus_path.string());
@@ -362,7 +447,11 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
   // The bus carries no collision: only the plant's log says whether one happened.
   cfg.collisions_observed = out.stats.has_plant_log;
   out.analysis = analyse(out.samples, cfg);
+  out.postings = cfg.postings;
+  return out;
+}
 
+void write_report_from_log(const std::filesystem::path& dir, const ReportFromLog& out) {
   write_timeseries_file(dir / "timeseries.csv", out.samples);
   {
     std::ofstream j(dir / "report.json", std::ios::binary);
@@ -370,11 +459,11 @@ ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const Report
     j << report_json_text(make_report_json(out.run, out.analysis));
   }
   HtmlOptions h;
-  h.gantries = gantries;
+  h.gantries = corridor_gantries();
+  h.postings = out.postings;
   std::ofstream html(dir / "report.html", std::ios::binary);
   if (!html) throw std::runtime_error("cannot write " + (dir / "report.html").string());
   html << make_report_html(out.run, out.analysis, out.samples, h);
-  return out;
 }
 
 }  // namespace sail::bench

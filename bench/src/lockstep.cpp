@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "heap.hpp"
+#include "sail/bench/from_log.hpp"
 #include "sail/can/log.hpp"
 #include "sail/corridor/corridor.hpp"
 #include "sail/firmware/firmware.hpp"
@@ -105,6 +106,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
   std::vector<PendingFetch> fetches;
 
   LockstepResult result;
+  if (rec.plant) *rec.plant << plant_log_header() << '\n';
   std::vector<FeedPosting> accepted;  // for the events' feed-change start
   // A schedule's postings at t = 0 are on the gantries when the run starts (the plant's
   // traffic operations hand them out at their first 10 Hz step, after the feed's first
@@ -293,6 +295,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     // analysis counts no collision (the safety sweep counted 2 of the 27 that happened).
     const bool collided = plant.end() == vehicle_model::PlantEnd::collision;
     if (std::llround(st.t_s * 100.0) % 10 == 0 || collided) {
+      if (rec.plant) *rec.plant << plant_log_line(st);
       const firmware::Telemetry t = firmware.telemetry(now);
       Sample s;
       s.t_s = st.t_s;
@@ -340,6 +343,7 @@ LockstepResult run_lockstep(const LockstepOptions& o, const LockstepRecorders& r
     for (const auto& c : scenario.traffic.cut_ins) cfg.hazards.push_back({Hazard::Kind::cut_in, c.t_s, 0.0, 0.0});
   }
   result.analysis = analyse(result.samples, cfg);
+  result.analysis_config = std::move(cfg);
   return result;
 }
 
@@ -352,6 +356,7 @@ void write_reports(const LockstepResult& r, const std::filesystem::path& dir) {
   }
   HtmlOptions h;
   h.gantries = r.gantries;
+  h.postings = r.analysis_config.postings;
   if (!r.firmware_config_json.empty())
     h.gantry_threshold_mi = nlohmann::json::parse(r.firmware_config_json).at("gps2vsl").at("threshold_mi").get<double>();
   std::ofstream html(dir / "report.html", std::ios::binary);
@@ -374,15 +379,18 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
   auto bus = can::open_log_writer((dir / "bus.log").string(), can::LogFormat::candump);
   std::ofstream gps(dir / "gps.nmea", std::ios::binary);
   std::ofstream vsl(dir / "vsl.jsonl", std::ios::binary);
-  if (!gps || !vsl) throw std::runtime_error("cannot write into " + dir.string());
+  std::ofstream plant_csv(dir / "plant.csv", std::ios::binary);
+  if (!gps || !vsl || !plant_csv) throw std::runtime_error("cannot write into " + dir.string());
   LockstepRecorders rec;
   rec.bus = [&](const can::Frame& f) { bus->write(f); };
   rec.gps = &gps;
   rec.vsl = &vsl;
+  rec.plant = &plant_csv;
   LockstepResult r = run_lockstep(o, rec);
   bus->close();
   gps.close();
   vsl.close();
+  plant_csv.close();
   write_timeseries_file(dir / "timeseries.csv", r.samples);
   write_run_logs(r, dir);
   r.run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -398,6 +406,8 @@ LockstepResult run_lockstep_to_dir(const LockstepOptions& o, const std::filesyst
   run["snapshot_period_s"] = o.snapshot_period_s;
   run["vsl_latency_s"] = o.vsl_latency_s;
   run["firmware_config"] = nlohmann::json::parse(r.firmware_config_json);
+  // What `sail-bench report DIR` needs beside the logs to rebuild the same figures.
+  run["analysis"] = analysis_context_json(r.analysis_config);
   if (!o.set_params.empty()) {
     nlohmann::json set = nlohmann::json::object();
     for (const auto& [key, value] : o.set_params) set[key] = value;

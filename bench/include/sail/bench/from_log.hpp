@@ -7,9 +7,12 @@
 //                    controls_allowed and the mile marker from the firmware's telemetry
 //                    frames SAIL_FW_STATE/SPEED/ACCEL (0x6F0-0x6F2, dbc/sail_firmware.dbc);
 //                    u_cmd from ACC_CONTROL's ACCEL_CMD when the log has no telemetry;
+//                    v_gr within half a bit (0.005 m/s) of a whole mph taken as that mph
+//                    (the postings are whole mph; the bus rounds them to 0.01 m/s);
 //                    driver_intervened from PCM_CRUISE (CRUISE_ACTIVE, GAS_RELEASED) and
 //                    BRAKE_MODULE (BRAKE_PRESSED).
-//   plant log        (sail-plant --log, when given) pilot speed, lead gap and speed, the
+//   plant log        (sail-plant --log, when given) the ego's true speed v (in place of
+//                    SPEED's 0.01 km/h), pilot speed, lead gap and speed, the
 //                    true mile marker, collisions, and driver_intervened by the plant's
 //                    own rule (driver has the car, or cruise not engaged), as lockstep.
 // Without a plant log the lead gap, lead speed, time gap and pilot speed columns are empty:
@@ -30,6 +33,7 @@
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -38,6 +42,7 @@
 #include "sail/bench/report.hpp"
 #include "sail/bench/timeseries.hpp"
 #include "sail/can/frame.hpp"
+#include "sail/vehicle_model/plant.hpp"
 
 namespace sail::bench {
 
@@ -55,6 +60,11 @@ struct PlantLogRow {
 
 // The header sail-plant writes, without the newline.
 std::string_view plant_log_header() noexcept;
+// One row of that CSV for a plant state, with its newline, in sail-plant --log's columns
+// but every number to its double's last digit (what lockstep writes as DIR/plant.csv, so
+// `sail-bench report DIR` rebuilds a lockstep folder's pilot, gap and variability figures
+// exactly, not rounded to sail-plant's millimetres).
+std::string plant_log_line(const vehicle_model::PlantState& state);
 // Throws std::runtime_error "<source>:<line>: <what>" on a bad header or row.
 std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& source_name);
 
@@ -135,7 +145,18 @@ struct ReportFromLog {
   Analysis analysis;
   FromLogStats stats;
   std::string plant_log_path;  // the one used, "" when none
+  std::vector<FeedPosting> postings;  // the analysis' (run.json's), for report.html
 };
+
+// What the analysis of a run knew beside its logs (the feed's postings, its scripted
+// hazards, the firmware's gantry threshold and CBF gap, the car's lag): lockstep writes it
+// into run.json as "analysis", so `sail-bench report DIR` of a lockstep folder rebuilds the
+// same feed-start, hazard and CBF figures. gantry_mile_markers, segments and the tolerance
+// are not in it (the corridor's table, the default thirds, report.json's tolerance).
+nlohmann::json analysis_context_json(const AnalysisConfig& config);
+// Sets those fields of `config` from such an object; throws std::invalid_argument naming
+// `source` and the key on a bad one.
+void apply_analysis_context(const nlohmann::json& context, AnalysisConfig& config, const std::string& source);
 
 // The I/O wrapper: reads DIR/bus.log (candump -L, or any format can::open_log_reader
 // detects: libpanda CSV, ASC) and the plant log, writes
@@ -145,5 +166,10 @@ struct ReportFromLog {
 // of more than kMaxLogGapS: "FILE:LINE: a gap of ...") and when the log has no SPEED
 // frame at all.
 ReportFromLog report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& options = {});
+// Its two halves: the report rebuilt from DIR's logs (nothing written; the same throws), and
+// the files written from it (what sail-bench report does after checking that the rebuild
+// keeps every figure DIR/report.json had: figures_lost in report.hpp).
+ReportFromLog rebuild_report_from_log_dir(const std::filesystem::path& dir, const ReportFromLogOptions& options = {});
+void write_report_from_log(const std::filesystem::path& dir, const ReportFromLog& report);
 
 }  // namespace sail::bench

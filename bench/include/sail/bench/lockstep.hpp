@@ -58,12 +58,15 @@ struct LockstepRecorders {
   std::function<void(const can::Frame&)> bus;  // every frame on the bus, in time order
   std::ostream* gps = nullptr;                 // "(seconds) sentence" per line
   std::ostream* vsl = nullptr;                 // one JSON object per response (vsl.jsonl)
+  // The plant's 10 Hz state in sail-plant --log's CSV (header first): plant.csv.
+  std::ostream* plant = nullptr;
 };
 
 struct LockstepResult {
   RunInfo run;                   // wall_s left 0: the caller times the run
   std::vector<Sample> samples;   // 10 Hz
   Analysis analysis;
+  AnalysisConfig analysis_config;  // what the analysis was given (run.json's "analysis")
   std::vector<Gantry> gantries;  // the corridor's, for the report figures
   std::string end_reason;        // the plant's: scenario done, collision, route end
   bool collision = false;
@@ -85,7 +88,8 @@ struct LockstepResult {
 LockstepResult run_lockstep(const LockstepOptions& options, const LockstepRecorders& recorders = {});
 
 // The files of a run in `dir` (created): bus.log (candump -L), gps.nmea, vsl.jsonl,
-// firmware.log, cruise.log, timeseries.csv, report.json, report.html, and run.json (epoch, seed, scenario, the
+// plant.csv (the plant's state, sail-plant --log's format: what `sail-bench report DIR`
+// takes the pilot speed and the lead gap from), firmware.log, cruise.log, timeseries.csv, report.json, report.html, and run.json (epoch, seed, scenario, the
 // effective firmware config: what `sail-bench replay` needs). Times the run for wall_s.
 LockstepResult run_lockstep_to_dir(const LockstepOptions& options, const std::filesystem::path& dir);
 
