@@ -351,7 +351,9 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
   fs::create_directories(dir / "logs");
   TempState state;
   auto say = [&](const std::string& what) {
-    if (o.progress) std::fprintf(stderr, "sail-bench: %s\n", what.c_str());
+    if (!o.progress) return;
+    if (o.on_message) o.on_message("sail-bench: " + what);
+    else std::fprintf(stderr, "sail-bench: %s\n", what.c_str());
   };
 
   // The scenario as the plant runs it: a copy with the seed when one is given.
@@ -527,10 +529,12 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
     const auto deadline =
         Clock::now() + ms(duration + 30.0 + o.startup_timeout_s + (external ? o.controller_timeout_s : 0.0));
     bool clock_started = !external;
+    auto clock_start = plant_started;
     while (problem.empty()) {
       if (!clock_started) {
         if (auto line = plant->wait_for_line("the scenario clock starts", milliseconds(0))) {
           clock_started = true;
+          clock_start = Clock::now();
           const auto at = line->find("sail-plant: ");
           say("running " + scenario.name + " in real time against the controller on " + o.bus + ": " +
               (at == std::string::npos ? *line : line->substr(at + 12)));
@@ -538,6 +542,8 @@ ProcessesResult run_processes_to_dir(const ProcessesOptions& o, const fs::path& 
       }
       if (plant->poll()) break;
       const double t_run = std::chrono::duration<double>(Clock::now() - plant_started).count();
+      if (clock_started && o.on_tick)
+        o.on_tick(std::min(duration, std::chrono::duration<double>(Clock::now() - clock_start).count()), duration);
       for (Restart& r : restarts) {
         ChildProcess*& target = r.fault->process == "firmware" ? firmware : vsl;
         if (!r.killed && t_run >= r.fault->start_s) {

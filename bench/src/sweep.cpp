@@ -375,13 +375,16 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path) {
 }
 
 std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& shard, unsigned threads,
-                                const std::filesystem::path& out, bool record) {
+                                const std::filesystem::path& out, bool record,
+                                const std::function<void(std::size_t, std::size_t)>& on_done) {
   std::vector<const SweepJob*> mine;
   for (const auto& j : all)
     if (j.index % shard.count == shard.index) mine.push_back(&j);
   std::filesystem::create_directories(out);
   std::vector<SweepRow> rows(mine.size());
   std::atomic<std::size_t> next{0};
+  std::mutex done_mutex;
+  std::size_t done = 0;
   auto worker = [&] {
     for (std::size_t k = next++; k < mine.size(); k = next++) {
       const SweepJob& job = *mine[k];
@@ -439,6 +442,10 @@ std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all, const Shard& s
         row.rise_mean_s = row.fall_mean_s = row.min_time_gap_s = row.compliance = std::nan("");
         row.min_gap_m = row.cbf_violation_max_m = row.cbf_violation_max_fraction = row.cbf_violation_s = std::nan("");
         row.avoid_min_gap_m = row.hazard_v_mps = row.hazard_gap_m = std::nan("");
+      }
+      if (on_done) {
+        std::lock_guard lock(done_mutex);
+        on_done(++done, mine.size());
       }
     }
   };

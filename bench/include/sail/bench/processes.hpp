@@ -50,6 +50,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -128,6 +129,13 @@ struct ProcessesOptions {
   double stop_grace_s = 5.0;            // SIGINT to SIGKILL
   AnalysisConfig analysis;
   bool progress = true;                 // one line per step on stderr
+  // Called about every 50 ms while the scenario runs: the seconds since its clock started
+  // (hil: since the controller's first ACC_CONTROL) and the scenario's duration (the shell's
+  // progress line on a terminal).
+  std::function<void(double elapsed_s, double duration_s)> on_tick;
+  // Where the progress lines ("sail-bench: started ...") go; unset: stderr. The shell
+  // clears its progress line before each.
+  std::function<void(const std::string&)> on_message;
   // Set (by a signal handler) to end the run early: everything is stopped in order and
   // the report built from what was recorded; the result says "stopped by a signal".
   const std::atomic<bool>* stop_requested = nullptr;

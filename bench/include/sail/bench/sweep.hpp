@@ -126,8 +126,11 @@ std::vector<SweepRow> read_sweep_csv(const std::filesystem::path& path);
 
 // Runs the shard's jobs on `jobs` threads; each job writes its report.json (and, with
 // record, every lockstep output) into out/<scenario>/<variation>/seed-<N>/, and the rows
-// go to out/sweep.csv (sorted by job number). Returns the rows.
+// go to out/sweep.csv (sorted by job number). Returns the rows. `on_done` (when set) is
+// called after each job with the number done and the shard's total, one call at a time
+// (from the worker threads, under a lock): the progress line on a terminal.
 std::vector<SweepRow> run_sweep(const std::vector<SweepJob>& all_jobs, const Shard& shard, unsigned jobs,
-                                const std::filesystem::path& out, bool record);
+                                const std::filesystem::path& out, bool record,
+                                const std::function<void(std::size_t done, std::size_t total)>& on_done = {});
 
 }  // namespace sail::bench
