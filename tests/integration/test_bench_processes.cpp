@@ -74,6 +74,7 @@ TEST(BenchProcesses, ShortStepUpInRealTimeHoldsTheLoosenedBands) {
             std::string::npos)
       << r.err;
   EXPECT_EQ(r.err.find("run failed"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\r'), std::string::npos) << "no progress line off a terminal: " << r.err;
 
   for (const char* f : {"bus.log", "plant.csv", "gps.nmea", "postings.jsonl", "telemetry.log", "vsl.jsonl",
                         "timeseries.csv", "report.json", "report.html", "logs/sail-plant.stderr",

@@ -3,6 +3,7 @@
 // says plainly what it cannot know without the plant's log.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -248,4 +249,83 @@ TEST(BenchReport, ALibpandaLogFromTheCarReadsLikeTheCandumpLog) {
   const auto r = run(bin("sail-bench") + " report --quiet " + (d / "panda"));
   ASSERT_EQ(r.status, 0) << r.err;
   expect_same_events(read_json_file(d.path / "lockstep" / "report.json"), read_json_file(d.path / "panda" / "report.json"));
+}
+
+namespace {
+
+// Every number of `a` equal in `b` (same keys, same lengths), but the paths in `skip`.
+void expect_same_numbers(const json& a, const json& b, const std::string& path, const std::vector<std::string>& skip) {
+  if (std::find(skip.begin(), skip.end(), path) != skip.end()) return;
+  if (a.is_object()) {
+    ASSERT_TRUE(b.is_object()) << path;
+    EXPECT_EQ(a.size(), b.size()) << path;
+    for (const auto& [key, value] : a.items()) {
+      ASSERT_TRUE(b.contains(key)) << path << "." << key;
+      expect_same_numbers(value, b[key], path.empty() ? key : path + "." + key, skip);
+    }
+  } else if (a.is_array()) {
+    ASSERT_TRUE(b.is_array()) << path;
+    ASSERT_EQ(a.size(), b.size()) << path;
+    for (std::size_t i = 0; i < a.size(); ++i) expect_same_numbers(a[i], b[i], path + "[" + std::to_string(i) + "]", skip);
+  } else {
+    EXPECT_EQ(a, b) << path;  // the report's figures are rounded decimals: equal text, equal value
+  }
+}
+
+}  // namespace
+
+// A lockstep folder holds plant.csv (the plant's state at full precision) and run.json's
+// "analysis" (postings, hazards, the firmware's threshold and CBF gap): `report DIR`
+// rebuilds every figure the run wrote, the variability and the gaps included.
+TEST(BenchReport, ALockstepFolderRebuildsEveryFigureItsRunWrote) {
+  if (!have_bench()) GTEST_SKIP() << "sail-bench is not built";
+  TempDir d;
+  for (const std::string scenario : {"safety_cut_in", "step_up"}) {
+    SCOPED_TRACE(scenario);
+    const fs::path dir = d.path / scenario;
+    const auto l = run(bin("sail-bench") + " run " + scenario + " --quiet --out " + dir.string());
+    ASSERT_EQ(l.status, 0) << l.err;
+    ASSERT_TRUE(fs::exists(dir / "plant.csv"));
+    EXPECT_EQ(slurp(dir / "plant.csv").rfind("t_s,mile_marker,s_m,v_mps,", 0), 0u);
+    const json ran = read_json_file(dir / "report.json");
+    const auto r = run(bin("sail-bench") + " report --quiet " + dir.string());
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.err, "");
+    const json rebuilt = read_json_file(dir / "report.json");
+    expect_same_numbers(ran, rebuilt, "", {});  // wall_s too: report keeps the run's
+    if (scenario == "safety_cut_in") {
+      ASSERT_EQ(ran["variability"].size(), 3u);
+      EXPECT_TRUE(ran["variability"][0]["pilot_mean_mps"].is_number()) << ran["variability"];
+      EXPECT_TRUE(ran["safety"]["min_gap_m"].is_number()) << ran["safety"];
+      EXPECT_TRUE(ran["safety"].contains("hazard")) << ran["safety"];
+    }
+  }
+}
+
+// A folder whose report.json has figures the rebuild cannot produce (its plant.csv gone):
+// report names them, keeps the old files and exits 1; --force rebuilds without them.
+TEST(BenchReport, RefusesToLoseFiguresTheFolderHadUnlessForced) {
+  if (!have_bench()) GTEST_SKIP() << "sail-bench is not built";
+  TempDir d;
+  const fs::path dir = d.path / "run";
+  ASSERT_EQ(run(bin("sail-bench") + " run safety_cut_in --quiet --out " + dir.string()).status, 0);
+  fs::remove(dir / "plant.csv");
+  const std::string before = slurp(dir / "report.json"), html = slurp(dir / "report.html");
+  const auto r = run(bin("sail-bench") + " report --quiet " + dir.string());
+  EXPECT_EQ(r.status, 1);
+  const std::string report = (dir / "report.json").string();
+  EXPECT_EQ(r.err, "sail-bench: " + report +
+                       " has 20 figure(s) the rebuild from the logs cannot produce (no plant log: " +
+                       (dir / "plant.csv").string() +
+                       "): safety.collisions, safety.hazard.avoid_min_gap_m, safety.hazard.gap_m, "
+                       "safety.hazard.lead_v_mps, safety.hazard.t_s, safety.hazard.v_mps and 14 more; kept "
+                       "report.json, report.html and timeseries.csv as they were (--force rebuilds them without "
+                       "those figures)\n");
+  EXPECT_EQ(slurp(dir / "report.json"), before);
+  EXPECT_EQ(slurp(dir / "report.html"), html);
+  const auto f = run(bin("sail-bench") + " report --quiet --force " + dir.string());
+  EXPECT_EQ(f.status, 0) << f.err;
+  EXPECT_EQ(f.err.rfind("sail-bench: --force: 20 figure(s) of the old " + report + " dropped: safety.collisions, ", 0), 0u)
+      << f.err;
+  EXPECT_TRUE(read_json_file(dir / "report.json")["safety"]["min_gap_m"].is_null());
 }

@@ -14,6 +14,8 @@
 namespace sail::test {
 namespace {
 
+namespace fs = std::filesystem;
+
 const std::string kBench = bin("sail-bench");
 
 nlohmann::json read_json(const std::string& path) { return nlohmann::json::parse(slurp(path)); }
@@ -119,6 +121,84 @@ TEST_F(BenchRun, ReplayReproducesTheAccControlStreamExactly) {
   EXPECT_EQ(recorded, 170u * 30u + 1u);  // 30 Hz from t = 0 to t = 170 s, both ends
 }
 
+// A real-time recording's ACC_CONTROL stream, made from the lockstep one: every frame 2 ms
+// late, one ACCEL_CMD a bit (0.001 m/s^2) off, one CHECKSUM byte changed. The exact replay
+// (the defaults) fails on the timing; --time-tolerance passes the timing and then fails on
+// the value; --value-tolerance passes it; the checksum is never a signal error.
+TEST_F(BenchRun, ReplayTolerancesForARealTimeRecording) {
+  const fs::path rt = fs::path(*dir_ / "rt");
+  fs::create_directories(rt);
+  for (const char* f : {"gps.nmea", "vsl.jsonl", "run.json"}) fs::copy_file(fs::path(*dir_ / "a") / f, rt / f);
+  std::istringstream in(slurp(*dir_ / "a/bus.log"));
+  std::string out, line;
+  std::size_t acc = 0;
+  while (std::getline(in, line)) {
+    const std::size_t id = line.find(" can0 343#");
+    if (id != std::string::npos) {
+      long long sec = 0, usec = 0;
+      ASSERT_EQ(std::sscanf(line.c_str(), "(%lld.%lld)", &sec, &usec), 2) << line;
+      usec += 2000;
+      sec += usec / 1000000, usec %= 1000000;
+      char stamp[40];
+      std::snprintf(stamp, sizeof stamp, "(%lld.%06lld)", sec, usec);
+      std::string data = line.substr(id + 10);
+      ASSERT_EQ(data.size(), 16u) << line;
+      auto flip_low_bit = [&](std::size_t byte) {
+        const int v = std::stoi(data.substr(2 * byte, 2), nullptr, 16) ^ 1;
+        char hex[3];
+        std::snprintf(hex, sizeof hex, "%02X", v);
+        data.replace(2 * byte, 2, hex);
+      };
+      if (acc == 100) flip_low_bit(1);  // ACCEL_CMD's low byte: one 0.001 m/s^2 bit
+      if (acc == 200) flip_low_bit(7);  // CHECKSUM
+      line = stamp + line.substr(line.find(')') + 1, id + 10 - line.find(')') - 1) + data;
+      ++acc;
+    }
+    out += line + "\n";
+  }
+  ASSERT_GT(acc, 200u);
+  std::ofstream(rt / "bus.log", std::ios::binary) << out;
+
+  const auto exact = run(kBench + " replay " + rt.string());
+  EXPECT_EQ(exact.status, 1) << exact.out;
+  EXPECT_NE(exact.out.find("first divergence: frame 0 at t = 0.002 s, <timing>: recorded 0.002, replayed 0\n"),
+            std::string::npos)
+      << exact.out;
+
+  const auto timing = run(kBench + " replay " + rt.string() + " --time-tolerance 0.005");
+  EXPECT_EQ(timing.status, 1) << timing.out;
+  EXPECT_NE(timing.out.find("first divergence: frame 100 at t = 3.335 s, ACCEL_CMD: recorded "), std::string::npos)
+      << timing.out;
+  EXPECT_NE(timing.out.find("max |time error|: 0.002000 s\n"), std::string::npos) << timing.out;
+
+  const auto both = run(kBench + " replay " + rt.string() + " --time-tolerance 0.005 --value-tolerance 0.0015");
+  EXPECT_EQ(both.status, 0) << both.out << both.err;
+  const std::string n = std::to_string(acc);
+  EXPECT_NE(both.out.find("ACC_CONTROL: " + n + " recorded, " + n + " replayed, 0 identical, " + n +
+                          " within tolerance (time 0.005 s, value 0.0015)\n"),
+            std::string::npos)
+      << both.out;
+  EXPECT_NE(both.out.find("CHECKSUM                            1   integrity (checksum/counter): not a signal error, "
+                          "1 frame(s) differ\n"),
+            std::string::npos)
+      << both.out;
+  EXPECT_NE(both.out.find("within tolerance: every replayed ACC_CONTROL frame matches its recorded one to 0.005 s and "
+                          "0.0015 (" + n + " not byte for byte; checksum and counter signals not compared)\n"),
+            std::string::npos)
+      << both.out;
+
+  // Beyond the tolerances: 1 ms is less than the 2 ms shift; half a bit less than the bit.
+  const auto tight = run(kBench + " replay " + rt.string() + " --time-tolerance 0.001 --value-tolerance 0.0015");
+  EXPECT_EQ(tight.status, 1);
+  EXPECT_NE(tight.out.find(", <timing>: recorded 0.002, replayed 0\n"), std::string::npos) << tight.out;
+  const auto value = run(kBench + " replay " + rt.string() + " --time-tolerance 0.005 --value-tolerance 0.0005");
+  EXPECT_EQ(value.status, 1);
+  EXPECT_NE(value.out.find("first divergence: frame 100 at t = 3.335 s, ACCEL_CMD: "), std::string::npos) << value.out;
+  const auto bad = run(kBench + " replay " + rt.string() + " --time-tolerance -1");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("--time-tolerance: expected a finite number in [0, 60], got -1"), std::string::npos) << bad.err;
+}
+
 TEST_F(BenchRun, ReplayWithAChangedGainReportsTheDivergence) {
   std::ofstream(*dir_ / "kp.json") << R"({"nominal": {"k_p_per_s": 0.9}})";
   const auto r = run(kBench + " replay " + (*dir_ / "a") + " --firmware-config " + (*dir_ / "kp.json"));
@@ -217,18 +297,20 @@ TEST_F(BenchRun, SettleToleranceIsAppliedRecordedAndKeptByReport) {
   EXPECT_NE(slurp(*dir_ / "tol/report.html").find("first within 0.2 m/s of it"), std::string::npos);
 
   // report DIR keeps the run's tolerance from its report.json; --settle-tolerance overrides.
+  // (With the folder's plant.csv: without it the rebuild would lose the gap figures, and
+  // report refuses that.)
   std::filesystem::copy(*dir_ / "tol", *dir_ / "tol2");
-  auto rb = run(kBench + " report " + (*dir_ / "tol2") + " --quiet --plant-log none");
+  auto rb = run(kBench + " report " + (*dir_ / "tol2") + " --quiet");
   ASSERT_EQ(rb.status, 0) << rb.err;
   const auto rebuilt = read_json(*dir_ / "tol2/report.json");
   EXPECT_EQ(rebuilt["settle_tolerance_mps"], 0.2);
   EXPECT_EQ(rebuilt["fall"], tight["fall"]);
-  rb = run(kBench + " report " + (*dir_ / "tol2") + " --quiet --plant-log none --settle-tolerance 0.5");
+  rb = run(kBench + " report " + (*dir_ / "tol2") + " --quiet --settle-tolerance 0.5");
   ASSERT_EQ(rb.status, 0) << rb.err;
   EXPECT_EQ(read_json(*dir_ / "tol2/report.json")["fall"], loose["fall"]);
 
   // The shipped bands are written for 0.5 m/s: a 0.2 m/s report is not compared with them.
-  const auto chk = run(kBench + " report " + (*dir_ / "tol") + " --quiet --plant-log none --bands " + source("bench/bands.json"));
+  const auto chk = run(kBench + " report " + (*dir_ / "tol") + " --quiet --bands " + source("bench/bands.json"));
   EXPECT_EQ(chk.status, 1) << chk.out << chk.err;
   EXPECT_NE(chk.out.find("step_down: report measured rise/fall to within 0.2 m/s of v_gr, the bands to 0.5 m/s "
                          "(rerun with --settle-tolerance 0.5)"),
@@ -455,6 +537,18 @@ TEST(SailBench, SweepShardsMergeToTheSameRowsAsOneRun) {
     "variations": [{"name": "base"}, {"name": "kp1", "firmware": {"nominal": {"k_p_per_s": 1.0}}}]})";
   auto whole = run(kBench + " sweep --matrix " + (d / "m.json") + " --jobs 2 --out " + (d / "all"));
   ASSERT_EQ(whole.status, 0) << whole.out << whole.err;
+  // stderr is a pipe here, not a terminal: no progress line.
+  EXPECT_EQ(whole.err.find('\r'), std::string::npos) << whole.err;
+  EXPECT_EQ(whole.err.find(" jobs, "), std::string::npos) << whole.err;
+  // On a terminal (script(1) gives the sweep a pty): one line, rewritten, ended once.
+  if (run("command -v script").status == 0) {
+    const auto tty = run("script -qec \"" + kBench + " sweep --matrix " + (d / "m.json") + " --out " + (d / "tty") +
+                         " >/dev/null\" /dev/null");
+    EXPECT_EQ(tty.status, 0) << tty.out;
+    EXPECT_EQ(tty.out.rfind("\rsail-bench: sweep 0/6 jobs, 0:00 elapsed\r", 0), 0u) << tty.out;
+    EXPECT_NE(tty.out.find("\rsail-bench: sweep 6/6 jobs, "), std::string::npos) << tty.out;
+    EXPECT_NE(tty.out.find(" elapsed, done"), std::string::npos) << tty.out;
+  }
   EXPECT_NE(whole.out.find("6 of 6 jobs on 2 threads"), std::string::npos) << whole.out;
   for (const char* shard : {"0/2", "1/2"}) {
     std::string out = "s";

@@ -24,6 +24,7 @@
 #include "sail/bench/sweep.hpp"
 #include "sail/cli/exit.hpp"
 #include "sail/cli/numbers.hpp"
+#include "sail/cli/progress.hpp"
 #include "sail/cli/signals.hpp"
 #include "sail/vehicle_model/params.hpp"
 #include "sail/vehicle_model/scenario.hpp"
@@ -41,6 +42,13 @@ std::string fmt(double v, int decimals = 2) {
   if (!std::isfinite(v)) return "-";
   char b[48];
   std::snprintf(b, sizeof b, "%.*f", decimals, v);
+  return b;
+}
+
+// A tolerance as given: 0.005, 0.01, 1e-06.
+std::string fmt_g(double v) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%g", v);
   return b;
 }
 
@@ -207,6 +215,17 @@ int finish_processes(const bench::ProcessesResult& r, const RunArgs& a, const fs
   return r.report.analysis.safety.collisions > 0 ? 3 : 0;
 }
 
+// A processes or hil run with its progress line on a terminal (unless --quiet): the
+// scenario's seconds done of its duration, ended before the summary is printed.
+int run_processes_mode(bench::ProcessesOptions o, const RunArgs& a, const fs::path& dir) {
+  sail::cli::ProgressLine progress("sail-bench: scenario ", "s");
+  if (!a.quiet) o.on_tick = [&progress](double t, double duration) { progress.update(t, duration); };
+  o.on_message = [&progress](const std::string& line) { progress.print(line); };
+  const bench::ProcessesResult r = bench::run_processes_to_dir(o, dir);
+  progress.finish();
+  return finish_processes(r, a, dir);
+}
+
 // vm mode. On the host: tests/qemu/run boots the guest and runs tests/qemu/bench_run.sh, which
 // runs this same command in the guest (SAIL_QEMU_GUEST=1 there), with the outputs written to the
 // run's read-write share and copied back into DIR (SAIL_QEMU_OUT_HOST). In the guest: the
@@ -217,7 +236,7 @@ int run_vm(const RunArgs& a, const fs::path& dir) {
     bench::ProcessesOptions o = processes_options(a, "vm");
     o.bus = "socketcan:vcan0";
     o.startup_timeout_s = 60;  // process start-up in a TCG guest takes seconds under load
-    return finish_processes(bench::run_processes_to_dir(o, dir), a, dir);
+    return run_processes_mode(o, a, dir);
   }
   const fs::path source = fs::path(SAIL_BANDS_FILE).parent_path().parent_path();
   const char* run_env = std::getenv("SAIL_QEMU_RUN");
@@ -277,25 +296,35 @@ int cmd_run_real_time(const RunArgs& a) {
     o.gps_out = a.gps;
     o.vsl_listen = a.vsl_listen;
     o.controller_timeout_s = a.controller_timeout;
-    return finish_processes(bench::run_processes_to_dir(o, dir), a, dir);
+    return run_processes_mode(o, a, dir);
   }
-  return finish_processes(bench::run_processes_to_dir(processes_options(a, "processes"), dir), a, dir);
+  return run_processes_mode(processes_options(a, "processes"), a, dir);
 }
 
 struct ReportArgs {
   std::string dir, plant_log, scenario, mode, bands;
   std::optional<std::uint64_t> seed;
   std::optional<double> settle_tolerance;
-  bool quiet = false;
+  bool quiet = false, force = false;
 };
+
+// "a, b, c and 4 more": the first few of a list.
+std::string first_few(const std::vector<std::string>& items, std::size_t shown = 6) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size() && i < shown; ++i) out += (i ? ", " : "") + items[i];
+  if (items.size() > shown) out += " and " + std::to_string(items.size() - shown) + " more";
+  return out;
+}
 
 int cmd_report(const ReportArgs& a) {
   if (a.settle_tolerance) bench::check_settle_tolerance(*a.settle_tolerance, "--settle-tolerance");
   bench::ReportFromLogOptions o;
   // Rebuilding a run's folder keeps what its report.json said about the run.
   const fs::path old = fs::path(a.dir) / "report.json";
+  nlohmann::json old_report;
   if (fs::exists(old)) {
     const nlohmann::json j = read_json(old.string());
+    old_report = j;
     if (j.contains("scenario") && j["scenario"].is_string()) o.scenario = j["scenario"].get<std::string>();
     if (j.contains("seed") && j["seed"].is_number_unsigned()) o.seed = j["seed"].get<std::uint64_t>();
     if (j.contains("mode") && j["mode"].is_string()) o.mode = j["mode"].get<std::string>();
@@ -303,13 +332,38 @@ int cmd_report(const ReportArgs& a) {
     if (j.contains("settle_tolerance_mps") && j["settle_tolerance_mps"].is_number())
       o.analysis.tolerance_mps = j["settle_tolerance_mps"].get<double>();
   }
+  // A lockstep folder's run.json says what its analysis knew beside the logs (postings,
+  // hazards, the firmware's threshold and CBF gap): the same figures again.
+  const fs::path run_json = fs::path(a.dir) / "run.json";
+  if (fs::exists(run_json)) {
+    const nlohmann::json j = read_json(run_json.string());
+    if (j.contains("analysis")) bench::apply_analysis_context(j["analysis"], o.analysis, run_json.string());
+  }
   if (a.settle_tolerance) o.analysis.tolerance_mps = *a.settle_tolerance;
   if (!a.scenario.empty()) o.scenario = a.scenario;
   if (a.seed) o.seed = *a.seed;
   if (!a.mode.empty()) o.mode = a.mode;
   o.plant_log = a.plant_log;
   o.warn = [](const std::string& w) { std::fprintf(stderr, "sail-bench: %s\n", w.c_str()); };
-  const bench::ReportFromLog r = bench::report_from_log_dir(a.dir, o);
+  const bench::ReportFromLog r = bench::rebuild_report_from_log_dir(a.dir, o);
+  // Never lose silently what the folder's report had (the pilot's and the gaps' figures
+  // come from plant.csv): refuse, and keep the old files, unless --force.
+  if (!old_report.is_null()) {
+    const auto lost = bench::figures_lost(old_report, bench::make_report_json(r.run, r.analysis));
+    if (!lost.empty() && !a.force) {
+      std::fprintf(stderr,
+                   "sail-bench: %s has %zu figure(s) the rebuild from the logs cannot produce%s: %s; kept %s, "
+                   "report.html and timeseries.csv as they were (--force rebuilds them without those figures)\n",
+                   old.c_str(), lost.size(),
+                   r.stats.has_plant_log ? "" : (" (no plant log: " + (fs::path(a.dir) / "plant.csv").string() + ")").c_str(),
+                   first_few(lost).c_str(), old.filename().c_str());
+      return 1;
+    }
+    if (!lost.empty())
+      std::fprintf(stderr, "sail-bench: --force: %zu figure(s) of the old %s dropped: %s\n", lost.size(), old.c_str(),
+                   first_few(lost).c_str());
+  }
+  bench::write_report_from_log(a.dir, r);
   if (!r.stats.has_plant_log)
     std::fprintf(stderr, "sail-bench: no plant log (%s/plant.csv or --plant-log): pilot speed and lead gap are empty\n",
                  a.dir.c_str());
@@ -435,6 +489,7 @@ std::int64_t epoch_ns_of(const nlohmann::json& v, const fs::path& file) {
 struct ReplayArgs {
   std::string log, gps, vsl, firmware_config, out;
   std::optional<std::int64_t> start_ns;
+  double time_tolerance = 0, value_tolerance = 0;
 };
 
 int cmd_replay(const ReplayArgs& a) {
@@ -453,6 +508,8 @@ int cmd_replay(const ReplayArgs& a) {
   if (!a.firmware_config.empty()) o.firmware_config_text = slurp(a.firmware_config);
   else if (run.contains("firmware_config")) o.firmware_config_text = run["firmware_config"].dump();
   if (!a.out.empty()) o.out = a.out;
+  o.time_tolerance_s = a.time_tolerance;
+  o.value_tolerance = a.value_tolerance;
   if (a.start_ns) o.start_ns = a.start_ns;
   else if (run.contains("epoch_ns")) o.start_ns = epoch_ns_of(run["epoch_ns"], dir / "run.json");
   o.warn = [](const std::string& w) { std::fprintf(stderr, "sail-bench: %s\n", w.c_str()); };
@@ -468,10 +525,25 @@ int cmd_replay(const ReplayArgs& a) {
     std::printf("not exact: %llu line(s) of %s could not be read (named on stderr): the firmware was not given every "
                 "recorded input\n",
                 static_cast<unsigned long long>(r.bad_lines), o.bus_log.c_str());
-  std::printf("ACC_CONTROL: %zu recorded, %zu replayed, %zu identical\n", r.recorded_frames, r.replayed_frames,
+  const bool tolerant = a.time_tolerance > 0 || a.value_tolerance > 0;
+  std::printf("ACC_CONTROL: %zu recorded, %zu replayed, %zu identical", r.recorded_frames, r.replayed_frames,
               r.identical_frames);
+  if (tolerant)
+    std::printf(", %zu within tolerance (time %s s, value %s)", r.matching_frames, fmt_g(a.time_tolerance).c_str(),
+                fmt_g(a.value_tolerance).c_str());
+  std::printf("\n");
   std::printf("%-22s %14s\n", "signal", "max |error|");
-  for (const auto& s : r.signals) std::printf("%-22s %14.6g\n", s.signal.c_str(), s.max_abs_error);
+  std::string integrity;
+  for (const auto& s : r.signals) {
+    if (s.integrity) {
+      integrity += (integrity.empty() ? "" : ", ") + s.signal;
+      std::printf("%-22s %14.6g   integrity (checksum/counter): not a signal error, %zu frame(s) differ\n",
+                  s.signal.c_str(), s.max_abs_error, s.frames_differing);
+    } else {
+      std::printf("%-22s %14.6g\n", s.signal.c_str(), s.max_abs_error);
+    }
+  }
+  if (tolerant) std::printf("max |time error|: %.6f s\n", r.max_time_error_s);
   if (r.first_telemetry_divergence)
     std::printf("telemetry first differs: frame %zu (id 0x%X) at t = %.3f s\n", r.first_telemetry_divergence->index,
                 r.first_telemetry_divergence->id, r.first_telemetry_divergence->t_s);
@@ -482,7 +554,12 @@ int cmd_replay(const ReplayArgs& a) {
     return 1;
   }
   if (r.bad_lines > 0) return 1;
-  std::printf("exact: the firmware reproduces the recorded ACC_CONTROL stream\n");
+  if (r.identical_frames == r.recorded_frames)
+    std::printf("exact: the firmware reproduces the recorded ACC_CONTROL stream\n");
+  else
+    std::printf("within tolerance: every replayed ACC_CONTROL frame matches its recorded one to %s s and %s "
+                "(%zu not byte for byte; checksum and counter signals not compared)\n",
+                fmt_g(a.time_tolerance).c_str(), fmt_g(a.value_tolerance).c_str(), r.recorded_frames - r.identical_frames);
   return r.exact() ? 0 : 1;
 }
 
@@ -529,7 +606,14 @@ int cmd_sweep(const SweepArgs& a) {
   const auto jobs = bench::parse_matrix(slurp(a.matrix), a.matrix, scenario_path);
   const bench::Shard shard = bench::parse_shard(a.shard);
   const auto t0 = std::chrono::steady_clock::now();
-  const auto rows = bench::run_sweep(jobs, shard, a.jobs, a.out, a.record);
+  std::size_t shard_jobs = 0;
+  for (const auto& j : jobs) shard_jobs += j.index % shard.count == shard.index;
+  sail::cli::ProgressLine progress("sail-bench: sweep ", "jobs");
+  progress.update(0, static_cast<double>(shard_jobs));
+  const auto rows = bench::run_sweep(jobs, shard, a.jobs, a.out, a.record, [&](std::size_t done, std::size_t total) {
+    progress.update(static_cast<double>(done), static_cast<double>(total));
+  });
+  progress.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   double sim = 0;
   int errors = 0;
@@ -708,12 +792,23 @@ int main(int argc, char** argv) {
                      "firmware config JSON (default: the recorded run's, from run.json; else the defaults)");
   replay->add_option("--out", pa.out, "write the replayed firmware frames (ACC_CONTROL, telemetry) to this candump log");
   replay->add_option("--start-ns", pa.start_ns, "first firmware step, ns (default: run.json's epoch, else the first ACC_CONTROL)");
+  replay->add_option("--time-tolerance", pa.time_tolerance,
+                     "S: a replayed ACC_CONTROL frame may be this many seconds from its recorded one (default 0:\n"
+                     "the log's microsecond, what a lockstep recording replays to; a real-time recording of\n"
+                     "--mode processes, vm or hil needs a few ms, e.g. 0.005)")
+      ->check(sail::cli::finite_in(0, 60));
+  replay->add_option("--value-tolerance", pa.value_tolerance,
+                     "X: each ACC_CONTROL signal may differ by this much, in its unit (default 0: exact, bit for\n"
+                     "bit). Checksum and counter signals (CHECKSUM) are never signal errors: listed apart")
+      ->check(sail::cli::finite_in(0, 1e6));
 
   ReportArgs rpa;
   auto* report = app.add_subcommand(
       "report", "rebuild timeseries.csv, report.json and report.html of DIR from DIR/bus.log alone (SPEED,\n"
-                "ACC_CONTROL, the firmware's telemetry frames), plus DIR/plant.csv (sail-plant --log) when present\n"
-                "for pilot speed and lead gap; a log recorded on the real car gets the same analysis");
+                "ACC_CONTROL, the firmware's telemetry frames), plus DIR/plant.csv (sail-plant --log; lockstep writes\n"
+                "it too) when present for true speed, pilot speed and lead gap, and DIR/run.json's \"analysis\"\n"
+                "(postings, hazards: a lockstep folder gets its own figures back); a log recorded on the real car\n"
+                "gets the same analysis. Refuses (exit 1, old files kept) to drop a figure DIR/report.json had");
   report->add_option("dir", rpa.dir, "folder holding bus.log (candump -L)")->required()->check(CLI::ExistingDirectory);
   report->add_option("--plant-log", rpa.plant_log, "sail-plant --log CSV (default DIR/plant.csv when it exists; none: ignore it)");
   report->add_option("--scenario", rpa.scenario, "scenario name in report.json (default: DIR/report.json's, else DIR's name)");
@@ -724,6 +819,10 @@ int main(int argc, char** argv) {
   report->add_option("--bands", rpa.bands, "also check the figures against this bands file (bench/bands.json format);\n"
                                           "exit 1 when one is out of band")->check(CLI::ExistingFile);
   report->add_flag("--quiet", rpa.quiet, "no summary table");
+  report->add_flag("--force", rpa.force,
+                   "rewrite DIR/report.json even when the rebuild lacks figures the old one had (without it,\n"
+                   "report names them on stderr, keeps the old files and exits 1: e.g. plant.csv deleted\n"
+                   "loses the pilot's variability and the gap figures)");
 
   SweepArgs sa;
   auto* sweep = app.add_subcommand(

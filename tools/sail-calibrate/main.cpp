@@ -17,6 +17,7 @@
 #include "sail/calibration/drive.hpp"
 #include "sail/calibration/plant_fit.hpp"
 #include "sail/cli/exit.hpp"
+#include "sail/cli/progress.hpp"
 #include "sail/cli/numbers.hpp"
 #include "sail/vehicle_model/params.hpp"
 #include "report_html.hpp"
@@ -96,12 +97,12 @@ struct FitArgs : Common {
 // SPEED is 0.01 km/h a bit: rounding alone leaves an RMS of a bit / sqrt(12).
 constexpr double kSpeedBitMps = 0.01 / 3.6;
 
+// The folds on one line of a terminal's stderr (sail_cli's progress line: done/total,
+// elapsed, time left); nothing when stderr is not a terminal.
 void progress(int fold, int folds) {
-  if (!isatty(fileno(stderr))) return;
-  if (fold == 0) std::fprintf(stderr, "\rsail-calibrate: fitting every window...        ");
-  else std::fprintf(stderr, "\rsail-calibrate: cross-validation fold %d of %d...", fold, folds);
-  if (fold == folds) std::fprintf(stderr, "\r%60s\r", "");
-  std::fflush(stderr);
+  static sail::cli::ProgressLine line("sail-calibrate: cross-validation ", "folds");
+  line.update(fold, folds);
+  if (fold == folds) line.finish();
 }
 
 // What the model still does not explain, window by window, and how its PCM_CRUISE compares.
