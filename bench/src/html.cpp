@@ -13,6 +13,7 @@
 
 #include "sail/bench/report.hpp"
 #include "sail/text/number.hpp"
+#include "sail/text/svg.hpp"
 
 namespace sail::bench {
 
@@ -28,29 +29,6 @@ std::string num(double x, const char* format = "%.1f") {
 std::string figure(double x, int decimals = 2) {
   if (!std::isfinite(x)) return "&#8211;";  // en dash: no value
   return text::trimmed_fixed(x, decimals);
-}
-
-std::string escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// 1, 2 or 5 times a power of ten, near range / target.
-double nice_step(double range, int target) {
-  if (!(range > 0)) return 1.0;
-  const double raw = range / target;
-  const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  const double m = raw / p;
-  return (m < 1.5 ? 1.0 : m < 3.5 ? 2.0 : m < 7.5 ? 5.0 : 10.0) * p;
 }
 
 struct Span {
@@ -72,7 +50,7 @@ struct Scale {
 Scale nice_scale(Span s, int target = 6) {
   if (s.empty()) s = Span{0, 1};
   if (s.hi - s.lo < 1e-9) s = Span{s.lo - 1, s.hi + 1};
-  const double step = nice_step(s.hi - s.lo, target);
+  const double step = text::nice_step(s.hi - s.lo, target);
   Scale sc;
   sc.lo = std::floor(s.lo / step + 1e-9) * step;
   sc.hi = std::ceil(s.hi / step - 1e-9) * step;
@@ -101,7 +79,7 @@ struct Axes {
 std::string svg_open(const Axes& a, const std::string& label) {
   // No xmlns: inline SVG in HTML needs none, and the page names no URL at all.
   return "<svg width=\"100%\" style=\"height: auto; display: block\" viewBox=\"0 0 " + std::to_string(a.width) + " " + std::to_string(a.height) +
-         "\" role=\"img\" aria-label=\"" + escape(label) + "\" font-family=\"sans-serif\" font-size=\"12\">\n"
+         "\" role=\"img\" aria-label=\"" + text::html_escape(label) + "\" font-family=\"sans-serif\" font-size=\"12\">\n"
          "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(a.width) + "\" height=\"" + std::to_string(a.height) +
          "\" fill=\"#ffffff\"/>\n";
 }
@@ -120,9 +98,9 @@ void draw_axes(std::string& s, const Axes& a, const std::vector<double>& xticks,
     s += "<text x=\"" + num(a.px(x)) + "\" y=\"" + num(a.bottom() + 18) + "\" text-anchor=\"middle\">" + figure(x, decimals) + "</text>\n";
   for (double y : yticks)
     s += "<text x=\"" + num(a.left() - 8) + "\" y=\"" + num(a.py(y) + 4) + "\" text-anchor=\"end\">" + figure(y, decimals) + "</text>\n";
-  s += "<text x=\"" + num((a.left() + a.right()) / 2) + "\" y=\"" + num(a.height - 10.0) + "\" text-anchor=\"middle\">" + escape(xlabel) + "</text>\n";
+  s += "<text x=\"" + num((a.left() + a.right()) / 2) + "\" y=\"" + num(a.height - 10.0) + "\" text-anchor=\"middle\">" + text::html_escape(xlabel) + "</text>\n";
   s += "<text x=\"16\" y=\"" + num((a.top() + a.bottom()) / 2) + "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " +
-       num((a.top() + a.bottom()) / 2) + ")\">" + escape(ylabel) + "</text>\n";
+       num((a.top() + a.bottom()) / 2) + ")\">" + text::html_escape(ylabel) + "</text>\n";
   s += "</g>\n";
 }
 
@@ -200,7 +178,7 @@ void draw_legend(std::string& s, const Axes& a, const std::vector<Line>& lines) 
   for (const Line& l : lines) {
     s += "<line x1=\"" + num(x) + "\" y1=\"14\" x2=\"" + num(x + 24) + "\" y2=\"14\" stroke=\"" + l.color +
          "\" stroke-width=\"3\"" + (l.dash.empty() ? "" : " stroke-dasharray=\"" + l.dash + "\"") + "/>\n";
-    s += "<text x=\"" + num(x + 30) + "\" y=\"18\" fill=\"#333333\">" + escape(l.label) + "</text>\n";
+    s += "<text x=\"" + num(x + 30) + "\" y=\"18\" fill=\"#333333\">" + text::html_escape(l.label) + "</text>\n";
     x += 44 + 7.0 * static_cast<double>(l.label.size());
   }
 }
@@ -365,7 +343,7 @@ std::string figure_variability(const std::vector<VariabilityRow>& rows) {
            "\" text-anchor=\"middle\" font-size=\"11\" fill=\"#333333\">" + figure(cv[b], 1) + "</text>\n";
     }
     s += "<text x=\"" + num(a.px(center)) + "\" y=\"" + num(a.bottom() + 18) + "\" text-anchor=\"middle\" fill=\"#333333\">" +
-         escape(r.segment) + " (" + (std::isfinite(r.reduction_pct) ? figure(r.reduction_pct, 1) + "% lower" : "n/a") + ")</text>\n";
+         text::html_escape(r.segment) + " (" + (std::isfinite(r.reduction_pct) ? figure(r.reduction_pct, 1) + "% lower" : "n/a") + ")</text>\n";
   }
   draw_legend(s, a, {pilot, ego});
   return s + "</svg>\n";
@@ -388,7 +366,7 @@ std::string row(const std::vector<std::string>& cells, const char* tag = "td") {
 std::string make_report_html(const RunInfo& run, const Analysis& an, const std::vector<Sample>& samples,
                              const HtmlOptions& opt) {
   std::string h;
-  h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>SAIL bench: " + escape(run.scenario) +
+  h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>SAIL bench: " + text::html_escape(run.scenario) +
        "</title>\n<style>\n"
        "body { font-family: sans-serif; margin: 24px; color: #222222; background: #ffffff; max-width: 1400px; }\n"
        "h1 { font-size: 22px; } h2 { font-size: 17px; margin-top: 28px; }\n"
@@ -397,8 +375,8 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
        "th, td { border: 1px solid #cccccc; padding: 3px 8px; text-align: right; }\n"
        "th { background: #f2f2f2; } td:first-child, th:first-child { text-align: left; }\n"
        "</style>\n</head>\n<body>\n";
-  h += "<h1>SAIL bench report: " + escape(run.scenario) + "</h1>\n<table>\n";
-  h += row({"scenario", escape(run.scenario)}) + row({"seed", std::to_string(run.seed)}) + row({"mode", escape(run.mode)}) +
+  h += "<h1>SAIL bench report: " + text::html_escape(run.scenario) + "</h1>\n<table>\n";
+  h += row({"scenario", text::html_escape(run.scenario)}) + row({"seed", std::to_string(run.seed)}) + row({"mode", text::html_escape(run.mode)}) +
        row({"simulated time (s)", figure(run.simulated_s, 1)}) + row({"wall time (s)", figure(run.wall_s, 3)}) +
        row({"samples (10 Hz)", std::to_string(samples.size())}) + "</table>\n";
 
@@ -424,7 +402,7 @@ std::string make_report_html(const RunInfo& run, const Analysis& an, const std::
          "100 (1 &#8722; CV<sub>ego</sub> / CV<sub>pilot</sub>) (the paper: 10-25% lower).</figcaption>\n</figure>\n";
     h += "<table>\n" + row({"segment", "samples", "pilot mean (m/s)", "pilot std (m/s)", "ego mean (m/s)", "ego std (m/s)", "reduction (%)"}, "th");
     for (const auto& r : an.variability)
-      h += row({escape(r.segment), std::to_string(r.samples), figure(r.pilot_mean_mps), figure(r.pilot_std_mps),
+      h += row({text::html_escape(r.segment), std::to_string(r.samples), figure(r.pilot_mean_mps), figure(r.pilot_std_mps),
                 figure(r.ego_mean_mps), figure(r.ego_std_mps), figure(r.reduction_pct, 1)});
     h += "</table>\n";
   }

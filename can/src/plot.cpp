@@ -8,6 +8,9 @@
 #include <set>
 #include <stdexcept>
 
+#include "sail/text/number.hpp"
+#include "sail/text/svg.hpp"
+
 namespace sail::can {
 
 namespace {
@@ -18,38 +21,8 @@ std::string plot_num(double x) {
   return buf;
 }
 
-// Tick labels: up to 6 significant decimals, trailing zeros dropped.
-std::string plot_tick(double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6f", std::fabs(x) < 1e-12 ? 0.0 : x);
-  std::string s = buf;
-  while (!s.empty() && s.back() == '0') s.pop_back();
-  if (!s.empty() && s.back() == '.') s.pop_back();
-  return s;
-}
-
-std::string plot_escape(std::string_view text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// 1, 2 or 5 times a power of ten, near range / target.
-double plot_nice_step(double range, int target) {
-  if (!(range > 0)) return 1.0;
-  const double raw = range / target;
-  const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  const double m = raw / p;
-  return (m < 1.5 ? 1.0 : m < 3.5 ? 2.0 : m < 7.5 ? 5.0 : 10.0) * p;
-}
+// Tick labels: up to 6 decimals, trailing zeros dropped.
+std::string plot_tick(double x) { return text::trimmed_fixed(std::fabs(x) < 1e-12 ? 0.0 : x, 6); }
 
 struct PlotScale {
   double lo = 0, hi = 1;
@@ -59,7 +32,7 @@ struct PlotScale {
 PlotScale plot_scale(double lo, double hi, int target) {
   if (!(lo <= hi)) lo = 0, hi = 1;
   if (hi - lo < 1e-9 * std::max(1.0, std::fabs(hi))) lo -= 1, hi += 1;
-  const double step = plot_nice_step(hi - lo, target);
+  const double step = text::nice_step(hi - lo, target);
   PlotScale sc;
   sc.lo = std::floor(lo / step + 1e-9) * step;
   sc.hi = std::ceil(hi / step - 1e-9) * step;
@@ -113,7 +86,7 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
 
   std::string s;
   s += "<svg viewBox=\"0 0 " + std::to_string(kPlotWidth) + " " + std::to_string(height) +
-       "\" preserveAspectRatio=\"xMinYMin meet\" role=\"img\" aria-label=\"" + plot_escape(unit) +
+       "\" preserveAspectRatio=\"xMinYMin meet\" role=\"img\" aria-label=\"" + text::html_escape(unit) +
        "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   s += "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(kPlotWidth) + "\" height=\"" + std::to_string(height) +
        "\" fill=\"#ffffff\"/>\n";
@@ -139,7 +112,7 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
        "\" text-anchor=\"middle\">time (s) from the log's first frame</text>\n";
   const std::string mid = plot_num((top + bottom) / 2);
   s += "<text x=\"16\" y=\"" + mid + "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " + mid + ")\">" +
-       plot_escape(unit) + "</text>\n</g>\n";
+       text::html_escape(unit) + "</text>\n</g>\n";
   // The series, clipped to the plot area.
   for (std::size_t i = 0; i < chart.series.size(); ++i) {
     const auto points = chart.series[i].data.points();
@@ -154,7 +127,7 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
     }
     if (points.size() == 1) d += "h0.5";  // a lone sample still shows
     s += "<path d=\"" + d + "\" fill=\"none\" " + plot_stroke(i) + " stroke-width=\"1.5\" stroke-linejoin=\"round\">" +
-         "<title>" + plot_escape(chart.series[i].label) + "</title></path>\n";
+         "<title>" + text::html_escape(chart.series[i].label) + "</title></path>\n";
   }
   for (std::size_t i = 0; i < chart.series.size(); ++i) {
     const double ly = 16 + 18 * entries[i].row;
@@ -162,7 +135,7 @@ std::string plot_chart_svg(const PlotChart& chart, double duration_s) {
          plot_num(entries[i].x + 24) + "\" y2=\"" + plot_num(ly - 4) + "\" " + plot_stroke(i) +
          " stroke-width=\"3\"/>\n";
     s += "<text x=\"" + plot_num(entries[i].x + 30) + "\" y=\"" + plot_num(ly) + "\" fill=\"#333333\">" +
-         plot_escape(legend_text(chart.series[i])) + "</text>\n";
+         text::html_escape(legend_text(chart.series[i])) + "</text>\n";
   }
   return s + "</svg>\n";
 }
@@ -301,17 +274,17 @@ PlotPage PlotBuilder::page(const std::string& title, bool keep_empty) const {
 std::string make_plot_html(const PlotPage& page) {
   std::string h;
   h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>sail-can plot: " +
-       plot_escape(page.title) +
+       text::html_escape(page.title) +
        "</title>\n<style>\n"
        "body { font-family: sans-serif; margin: 16px 24px; color: #222222; background: #ffffff; }\n"
        "h1 { font-size: 20px; } h2 { font-size: 16px; margin: 20px 0 4px 0; }\n"
        "p { font-size: 13px; color: #444444; }\n"
        "svg { width: 100%; height: auto; display: block; }\n"
        "</style>\n</head>\n<body>\n";
-  h += "<h1>sail-can plot: " + plot_escape(page.title) + "</h1>\n<p>" + plot_escape(page.summary) + "</p>\n";
+  h += "<h1>sail-can plot: " + text::html_escape(page.title) + "</h1>\n<p>" + text::html_escape(page.summary) + "</p>\n";
   if (page.charts.empty()) h += "<p>No samples of the chosen signals in the log.</p>\n";
   for (const PlotChart& c : page.charts) {
-    h += "<h2>" + plot_escape(c.unit.empty() ? "(no unit)" : c.unit) + "</h2>\n";
+    h += "<h2>" + text::html_escape(c.unit.empty() ? "(no unit)" : c.unit) + "</h2>\n";
     h += plot_chart_svg(c, page.duration_s);
   }
   return h + "</body>\n</html>\n";
