@@ -92,6 +92,11 @@ TEST(SailPlantCli, AShippedScenarioIsTakenByName) {
   ASSERT_EQ(p.status, 0) << p.err;
   EXPECT_NE(p.err.find("sail-plant: ended: scenario done after 2 s"), std::string::npos) << p.err;
   EXPECT_TRUE(fs::exists(d / "state.csv"));
+  // A folder of the scenario's name (sail-bench run step_up --out step_up makes one) is
+  // not taken for the scenario file.
+  fs::create_directory(d / "step_up");
+  RunResult folder = run("cd " + d.path.string() + " && " + bin("sail-plant") + " --scenario step_up --duration 1");
+  EXPECT_EQ(folder.status, 0) << folder.err;
   RunResult bad = run(bin("sail-plant") + " --scenario step_upp");
   EXPECT_EQ(bad.status, 2);
   const std::string expected = "--scenario: no scenario step_upp (neither a file nor one of " + source("vehicle_model/scenarios") + ": ";

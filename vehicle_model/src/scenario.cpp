@@ -439,7 +439,8 @@ std::string scenarios_dir() { return SAIL_VEHICLE_MODEL_SCENARIOS_DIR; }
 std::string resolve_scenario_path(const std::string& arg) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (!arg.empty() && fs::exists(arg, ec)) return arg;
+  // A folder is never a scenario file: `run step_up --out step_up` makes one of that name.
+  if (!arg.empty() && fs::exists(arg, ec) && !fs::is_directory(arg, ec)) return arg;
   const std::string dir = scenarios_dir();
   const std::string shipped = dir + "/" + arg + (arg.ends_with(".json") ? "" : ".json");
   // A name, not a path: "../x" or "a/b" is a file that was not found.
