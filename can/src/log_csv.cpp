@@ -61,6 +61,7 @@ class DecodedCsvWriter final : public LogWriter {
         mc.slots[j].push_back(static_cast<std::uint32_t>(i));
       }
       if (mc.slots.empty()) return;
+      mc.identity = mc.slots.size() == m.size();  // then slot j holds signal j alone
       mc.first = static_cast<int>(columns_);
       columns_ += mc.slots.size();
     };
@@ -116,17 +117,24 @@ class DecodedCsvWriter final : public LogWriter {
     if (!options_.fill) {
       std::size_t need = 32 + columns_ + k * max_cell_;
       if (row_.size() < need) row_.resize(need);
-      char* p = row_.data();
-      p = detail::put_seconds(p, f.t_ns, 6, 0, ' ');
+      char* p = put_row_time(row_.data(), f.t_ns);
       std::memset(p, ',', col);  // empty cells of other messages
       p += col;
-      for (const auto& slot : mc.slots) {
-        *p++ = ',';
-        for (std::uint32_t i : slot)
-          if (active_[i]) {
-            p = put_value(p, *m, i);
-            break;
-          }
+      if (mc.identity) {
+        // Every signal its own column, in order: the common case, without the slot lists.
+        for (std::size_t i = 0; i < k; ++i) {
+          *p++ = ',';
+          if (active_[i]) p = put_value(p, *m, i);
+        }
+      } else {
+        for (const auto& slot : mc.slots) {
+          *p++ = ',';
+          for (std::uint32_t i : slot)
+            if (active_[i]) {
+              p = put_value(p, *m, i);
+              break;
+            }
+        }
       }
       std::size_t rest = columns_ - col - k;
       std::memset(p, ',', rest);
@@ -181,6 +189,7 @@ class DecodedCsvWriter final : public LogWriter {
   // the signals that write it (several when a name repeats under different mux values).
   struct MessageColumns {
     int first = -1;
+    bool identity = false;  // column first + i is signal i, for every signal
     std::vector<std::vector<std::uint32_t>> slots;
   };
 
@@ -221,8 +230,27 @@ class DecodedCsvWriter final : public LogWriter {
     return cell;
   }
 
-  // Writes one cell: at most max_cell_ bytes.
-  char* put_value(char* p, const CompiledMessage& m, std::size_t i) {
+  // The row's time as put_seconds(t, 6 decimals) writes it, the whole seconds' digits kept
+  // from the row before: consecutive frames mostly share them.
+  char* put_row_time(char* p, std::int64_t t_ns) {
+    if (t_ns < 0) return detail::put_seconds(p, t_ns, 6, 0, ' ');
+    const auto mag = static_cast<std::uint64_t>(t_ns);
+    const std::uint64_t sec = mag / 1000000000u;
+    if (sec != cached_sec_ || cached_len_ == 0) {
+      char* e = detail::put_uint(sec_text_, sec);
+      *e++ = '.';
+      cached_len_ = static_cast<std::size_t>(e - sec_text_);
+      cached_sec_ = sec;
+    }
+    std::memcpy(p, sec_text_, cached_len_);
+    p += cached_len_;
+    auto us = static_cast<std::uint32_t>((mag % 1000000000u) / 1000u);
+    for (int i = 5; i >= 0; --i) p[i] = static_cast<char>('0' + us % 10), us /= 10;
+    return p + 6;
+  }
+
+  // Writes one cell: at most max_cell_ bytes. Inline: the hot loop of write() calls it.
+  [[gnu::always_inline]] inline char* put_value(char* p, const CompiledMessage& m, std::size_t i) {
     const Signal& s = m.signal(i);
     if (options_.choices && !s.choices.empty() && !s.is_float()) {
       if (const std::string* label = s.choice(raws_[i])) {
@@ -257,6 +285,9 @@ class DecodedCsvWriter final : public LogWriter {
   bool started_ = false;
   std::int64_t next_row_ns_ = 0, last_ns_ = 0;
   std::vector<char> row_;
+  char sec_text_[24] = {};  // put_row_time's "SECONDS." of cached_sec_
+  std::size_t cached_len_ = 0;
+  std::uint64_t cached_sec_ = 0;
   std::vector<double> values_;
   std::vector<std::uint8_t> active_;
   std::vector<std::int64_t> raws_;

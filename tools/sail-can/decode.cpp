@@ -119,13 +119,15 @@ class FrameSpool {
       throw std::runtime_error(std::string("cannot read back the temporary file: ") + std::strerror(errno));
     pos_ = len_ = 0;
   }
-  std::optional<Frame> next() {
+  // The next frame into `fr`, reused from call to call (a fresh Frame per record would
+  // clear 64 data bytes each time); false at the end.
+  bool next(Frame& fr) {
     if (len_ - pos_ < kRecordMax && !eof_) refill();
-    if (pos_ == len_) return std::nullopt;
+    if (pos_ == len_) return false;
     const unsigned char* rec = buf_.data() + pos_;
-    Frame fr;
-    std::uint16_t bus = 0;
     if (len_ - pos_ < 16) damaged();
+    const std::uint8_t before = fr.len;
+    std::uint16_t bus = 0;
     std::memcpy(&fr.t_ns, rec, 8);
     std::memcpy(&fr.id, rec + 8, 4);
     fr.extended = rec[12] & 1, fr.rtr = rec[12] & 2, fr.error = rec[12] & 4;
@@ -134,9 +136,10 @@ class FrameSpool {
     std::memcpy(&bus, rec + 14, 2);
     if (fr.len > kMaxFdLen || bus >= buses_.size() || len_ - pos_ < 16u + fr.len) damaged();
     std::memcpy(fr.data.data(), rec + 16, fr.len);
-    fr.bus = buses_[bus];
+    if (before > fr.len) std::memset(fr.data.data() + fr.len, 0, before - fr.len);  // as a fresh frame
+    if (bus != bus_out_) fr.bus = buses_[bus], bus_out_ = bus;
     pos_ += 16u + fr.len;
-    return fr;
+    return true;
   }
 
  private:
@@ -169,6 +172,7 @@ class FrameSpool {
   bool eof_ = false;
   std::vector<BusName> buses_;
   std::uint16_t last_ = 0;
+  std::uint32_t bus_out_ = 0x10000;  // the bus index next() last set (none yet)
 };
 
 }  // namespace
@@ -299,9 +303,10 @@ int run_decode(const DecodeArgs& a) {
       } else {
         w = make_decoded_csv_writer(a.output, codec, o);
         spool.rewind();
-        while (auto f = spool.next()) {
+        Frame f;
+        while (spool.next(f)) {
           ++decoded;
-          w->write(*f);
+          w->write(f);
         }
         w->close();
       }
