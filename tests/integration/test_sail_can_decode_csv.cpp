@@ -70,6 +70,14 @@ TEST(SailCanDecodeCsv, OnlyTheLogsMessagesWithUnitsAndNumbers) {
   RunResult labels = sail_can("decode --format csv --labels --dbc " + kRav4 + " --dbc " + kFw + " " + (d / "bus.log"));
   ASSERT_EQ(labels.status, 0) << labels.err;
   EXPECT_NE(labels.out.find("\n1.010000,,,,vsl,"), std::string::npos) << labels.out;
+  // A log with no frame of the DBCs' messages: the time column alone, not every column.
+  {
+    std::ofstream log(d / "none.log");
+    log << "(1.000000) can0 123#00\n";
+  }
+  RunResult none = sail_can("decode --format csv --dbc " + kRav4 + " " + (d / "none.log"));
+  ASSERT_EQ(none.status, 0) << none.err;
+  EXPECT_EQ(none.out, "t\n");
   // --all-messages: the DBC's every signal, as before, in one streaming pass.
   RunResult all = sail_can("decode --format csv --all-messages --dbc " + kRav4 + " " + (d / "bus.log"));
   ASSERT_EQ(all.status, 0) << all.err;

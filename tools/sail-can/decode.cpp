@@ -294,10 +294,10 @@ int run_decode(const DecodeArgs& a) {
           std::fprintf(stderr, "sail-can: --signals %s: no frame of a message with such a signal in %s\n", pat.c_str(),
                        a.input == "-" ? "stdin" : a.input.c_str());
       o.signals = kept;
-      if (!a.signals.empty() && kept.empty()) o.messages.clear(), o.signals.clear();
       std::unique_ptr<LogWriter> w;
-      if (!a.signals.empty() && kept.empty()) {
-        // Nothing selected occurs: a header of the time column alone.
+      if (o.messages.empty() || (!a.signals.empty() && kept.empty())) {
+        // Nothing decodable, or nothing selected, occurs: a header of the time column alone
+        // (no messages would mean every message to the writer).
         Output out(a.output);
         out.write("t\n");
       } else {
