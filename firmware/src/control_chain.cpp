@@ -62,7 +62,16 @@ ChainOutputs ControlChain::step(const ChainInputs& in, double dt_s) {
 
   const CbfFilterOutputs cbf = cbf_.step(CbfFilterInputs{in.v_mps, in.lead, out.u_nom_mps2}, dt_s);
   out.u_safe_mps2 = cbf.u_safe_mps2;
-  out.mode = cbf.active ? ControlMode::cbf : ControlMode::nominal;
+  // The reserve for a harder lead brake than the AEB can answer in time, with the
+  // command the ego carries into the lag (what the jerk limit last let out). It is a
+  // second barrier: while it decides the mode is cbf (a barrier holds the car back), but
+  // u_safe stays the paper's law, so telemetry's U_SAFE is what the paper computes and a
+  // controller fit sees these samples as limited (U_CMD != min(U_NOM, U_SAFE)).
+  const ReserveLimit reserve = reserve_limit(cfg_.aeb, in.v_mps, in.lead, limits_.last());
+  out.u_reserve_mps2 = reserve.u_mps2;
+  out.reserve_active = reserve.u_mps2 < std::min(out.u_nom_mps2, cbf.u_safe_mps2);
+  const double u_barrier = std::min(cbf.u_safe_mps2, reserve.u_mps2);
+  out.mode = u_barrier < out.u_nom_mps2 ? ControlMode::cbf : ControlMode::nominal;
 
   EmergencyBrakeInputs aeb_in;
   aeb_in.v_mps = in.v_mps;
@@ -76,7 +85,7 @@ ChainOutputs ControlChain::step(const ChainInputs& in, double dt_s) {
   out.aeb_predicted_gap_m = aeb.predicted_gap_m;
   out.lead_accel_mps2 = aeb.lead_accel_mps2;
 
-  const AccelLimitsOutputs lim = limits_.step(AccelLimitsInputs{out.u_nom_mps2, out.u_safe_mps2}, dt_s);
+  const AccelLimitsOutputs lim = limits_.step(AccelLimitsInputs{out.u_nom_mps2, u_barrier}, dt_s);
   out.u_min_mps2 = lim.u_min_of_mps2;
   out.u_limited_mps2 = lim.u_mps2;
   if (aeb.active) {

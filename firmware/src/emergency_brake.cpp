@@ -82,6 +82,28 @@ double predicted_min_gap_m(double gap_m, double v_mps, double lead_mps, double l
   return best;
 }
 
+ReserveLimit reserve_limit(const EmergencyBrakeConfig& cfg, double v_mps, const std::optional<Lead>& lead,
+                           double ego_accel_mps2) noexcept {
+  ReserveLimit r;
+  if (!cfg.enabled || !(cfg.reserve_lead_decel_mps2 > 0.0) || !lead || !std::isfinite(lead->spacing_m) ||
+      !std::isfinite(lead->lead_speed_mps) || !std::isfinite(v_mps))
+    return r;
+  const double v = std::max(v_mps, 0.0), vl = std::max(lead->lead_speed_mps, 0.0);
+  const double lag = cfg.lag_s + cfg.reserve_detect_s;
+  const auto need = [&](double speed) {
+    return -predicted_min_gap_m(0.0, speed, vl, -cfg.reserve_lead_decel_mps2, ego_accel_mps2, lag, cfg.brake_mps2);
+  };
+  const double d = need(v);
+  r.distance_m = d + cfg.trigger_margin_m;
+  if (!(d > 0.0)) return r;  // slower than the lead by enough: no reserve to keep
+  constexpr double kDv = 0.01;  // m/s; D is piecewise quadratic in v, so the difference is exact to O(kDv^2)
+  const double dd_dv = (need(v + kDv) - need(std::max(v - kDv, 0.0))) / (v + kDv - std::max(v - kDv, 0.0));
+  if (!(dd_dv > 0.0)) return r;
+  const double h = lead->spacing_m - r.distance_m;
+  r.u_mps2 = std::max((cfg.reserve_k_per_s * h + vl - v) / dd_dv, -cfg.reserve_max_brake_mps2);
+  return r;
+}
+
 EmergencyBrake::EmergencyBrake(EmergencyBrakeConfig cfg) : cfg_(cfg) {
   detail::require_positive(cfg_.brake_mps2, "aeb.brake_mps2");
   detail::require_non_negative(cfg_.lag_s, "aeb.lag_s");
@@ -97,6 +119,10 @@ EmergencyBrake::EmergencyBrake(EmergencyBrakeConfig cfg) : cfg_(cfg) {
   detail::require_positive(cfg_.decel_max_mps2, "aeb.decel_max_mps2");
   detail::require_positive(cfg_.reset_jump_m, "aeb.reset_jump_m");
   detail::require_non_negative(cfg_.standstill_mps, "aeb.standstill_mps");
+  detail::require_non_negative(cfg_.reserve_lead_decel_mps2, "aeb.reserve_lead_decel_mps2");
+  detail::require_non_negative(cfg_.reserve_detect_s, "aeb.reserve_detect_s");
+  detail::require_positive(cfg_.reserve_k_per_s, "aeb.reserve_k_per_s");
+  detail::require_positive(cfg_.reserve_max_brake_mps2, "aeb.reserve_max_brake_mps2");
 }
 
 void EmergencyBrake::restart_estimate() noexcept {

@@ -202,6 +202,10 @@ FirmwareConfig FirmwareConfig::from_json(const json& j) {
     s.number("decel_max_mps2", a.decel_max_mps2, Check::positive);
     s.number("reset_jump_m", a.reset_jump_m, Check::positive);
     s.number("standstill_mps", a.standstill_mps, Check::non_negative);
+    s.number("reserve_lead_decel_mps2", a.reserve_lead_decel_mps2, Check::non_negative);
+    s.number("reserve_detect_s", a.reserve_detect_s, Check::non_negative);
+    s.number("reserve_k_per_s", a.reserve_k_per_s, Check::positive);
+    s.number("reserve_max_brake_mps2", a.reserve_max_brake_mps2, Check::positive);
   }
   {
     Section s(j, "limits");
@@ -325,7 +329,11 @@ json FirmwareConfig::to_json() const {
         {"fast_confirm_mps2", ch.aeb.fast_confirm_mps2},
         {"decel_max_mps2", ch.aeb.decel_max_mps2},
         {"reset_jump_m", ch.aeb.reset_jump_m},
-        {"standstill_mps", ch.aeb.standstill_mps}}},
+        {"standstill_mps", ch.aeb.standstill_mps},
+        {"reserve_lead_decel_mps2", ch.aeb.reserve_lead_decel_mps2},
+        {"reserve_detect_s", ch.aeb.reserve_detect_s},
+        {"reserve_k_per_s", ch.aeb.reserve_k_per_s},
+        {"reserve_max_brake_mps2", ch.aeb.reserve_max_brake_mps2}}},
       {"limits",
        {{"u_min_mps2", ch.limits.u_min_mps2}, {"u_max_mps2", ch.limits.u_max_mps2}, {"jerk_max_mps3", ch.limits.jerk_max_mps3}}},
       {"engagement",

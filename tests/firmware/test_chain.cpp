@@ -144,8 +144,10 @@ TEST(FwChainInvariant, CommandWithinLimitsJerkLimitedAndRampWithinRates) {
           ASSERT_LE(std::abs(o.u_cmd_mps2 - from), cfg.limits.jerk_max_mps3 * dt + 1e-12) << "seed " << seed << " k " << k;
       }
       ASSERT_EQ(o.mode == ControlMode::aeb, o.aeb_active);
-      ASSERT_EQ(o.mode == ControlMode::cbf, !o.aeb_active && o.u_safe_mps2 < o.u_nom_mps2);
-      ASSERT_DOUBLE_EQ(o.u_min_mps2, std::min({o.u_nom_mps2, o.u_safe_mps2, o.aeb_active ? -3.5 : INFINITY}));
+      ASSERT_EQ(o.mode == ControlMode::cbf, !o.aeb_active && std::min(o.u_safe_mps2, o.u_reserve_mps2) < o.u_nom_mps2);
+      ASSERT_EQ(o.reserve_active, o.u_reserve_mps2 < std::min(o.u_nom_mps2, o.u_safe_mps2));
+      ASSERT_DOUBLE_EQ(o.u_min_mps2,
+                       std::min({o.u_nom_mps2, o.u_safe_mps2, o.u_reserve_mps2, o.aeb_active ? -3.5 : INFINITY}));
       // Not allowed: the ramp sits on the measured speed (engaging starts from it); allowed:
       // it moves within its rates from wherever it was.
       if (!o.allowed) {

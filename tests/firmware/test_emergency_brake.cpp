@@ -56,6 +56,10 @@ TEST(FwAeb, Defaults) {
   EXPECT_DOUBLE_EQ(c.decel_max_mps2, 10.0);
   EXPECT_DOUBLE_EQ(c.reset_jump_m, 5.0);
   EXPECT_DOUBLE_EQ(c.standstill_mps, 0.1);
+  EXPECT_DOUBLE_EQ(c.reserve_lead_decel_mps2, 6.5);
+  EXPECT_DOUBLE_EQ(c.reserve_detect_s, 0.1);
+  EXPECT_DOUBLE_EQ(c.reserve_k_per_s, 0.5);
+  EXPECT_DOUBLE_EQ(c.reserve_max_brake_mps2, 1.0);
   EXPECT_TRUE(FirmwareConfig{}.chain.aeb.enabled);
 }
 
@@ -114,6 +118,21 @@ TEST(FwAeb, BadConfigIsRefusedNamingTheKey) {
   c = {};
   c.standstill_mps = -0.5;
   EXPECT_EQ(error_of(c), "sail::firmware config: aeb.standstill_mps must be finite and >= 0");
+  c = {};
+  c.reserve_lead_decel_mps2 = -1.0;
+  EXPECT_EQ(error_of(c), "sail::firmware config: aeb.reserve_lead_decel_mps2 must be finite and >= 0");
+  c = {};
+  c.reserve_detect_s = NAN;
+  EXPECT_EQ(error_of(c), "sail::firmware config: aeb.reserve_detect_s must be finite and >= 0");
+  c = {};
+  c.reserve_k_per_s = 0.0;
+  EXPECT_EQ(error_of(c), "sail::firmware config: aeb.reserve_k_per_s must be finite and > 0");
+  c = {};
+  c.reserve_max_brake_mps2 = -1.0;
+  EXPECT_EQ(error_of(c), "sail::firmware config: aeb.reserve_max_brake_mps2 must be finite and > 0");
+  c = {};
+  c.reserve_lead_decel_mps2 = 0.0;  // off: no reserve
+  EXPECT_EQ(error_of(c), "(no error)");
   EXPECT_EQ(error_of(EmergencyBrakeConfig{}), "(no error)");
 }
 
@@ -126,6 +145,10 @@ TEST(FwAeb, ConfigRoundTripsThroughTheFirmwareConfig) {
   c.chain.aeb.decel_window_s = 0.25;
   c.chain.aeb.fast_window_s = 0.2;
   c.chain.aeb.fast_confirm_mps2 = 2.5;
+  c.chain.aeb.reserve_lead_decel_mps2 = 5.0;
+  c.chain.aeb.reserve_detect_s = 0.15;
+  c.chain.aeb.reserve_k_per_s = 0.25;
+  c.chain.aeb.reserve_max_brake_mps2 = 0.75;
   const nlohmann::json j = c.to_json();
   ASSERT_TRUE(j.contains("aeb"));
   EXPECT_EQ(j["aeb"]["enabled"], false);
@@ -140,6 +163,13 @@ TEST(FwAeb, ConfigRoundTripsThroughTheFirmwareConfig) {
   EXPECT_DOUBLE_EQ(back.chain.aeb.fast_confirm_mps2, 2.5);
   EXPECT_EQ(j["aeb"]["fast_window_s"], 0.2);
   EXPECT_EQ(j["aeb"]["fast_confirm_mps2"], 2.5);
+  EXPECT_DOUBLE_EQ(back.chain.aeb.reserve_lead_decel_mps2, 5.0);
+  EXPECT_DOUBLE_EQ(back.chain.aeb.reserve_detect_s, 0.15);
+  EXPECT_DOUBLE_EQ(back.chain.aeb.reserve_k_per_s, 0.25);
+  EXPECT_DOUBLE_EQ(back.chain.aeb.reserve_max_brake_mps2, 0.75);
+  EXPECT_EQ(j["aeb"]["reserve_lead_decel_mps2"], 5.0);
+  EXPECT_DOUBLE_EQ(FirmwareConfig::from_text(R"({"aeb": {"reserve_lead_decel_mps2": 0}})").chain.aeb.reserve_lead_decel_mps2,
+                   0.0);
   const FirmwareConfig off = FirmwareConfig::from_text(R"({"aeb": {"enabled": false}})");
   EXPECT_FALSE(off.chain.aeb.enabled);
   EXPECT_DOUBLE_EQ(off.chain.aeb.brake_mps2, 3.5);
@@ -160,7 +190,70 @@ TEST(FwAeb, BadConfigKeysAreRefusedByTheParser) {
             "firmware config: aeb.fast_confirm_mps2: expected a number > 0, got 0");
   EXPECT_EQ(config_error_of(R"({"aeb": {"trigger_margin_m": 20}})"),
             "firmware config: aeb.release_margin_m: expected trigger_margin_m <= release_margin_m");
+  EXPECT_EQ(config_error_of(R"({"aeb": {"reserve_lead_decel_mps2": -6.5}})"),
+            "firmware config: aeb.reserve_lead_decel_mps2: expected a number >= 0, got -6.5");
+  EXPECT_EQ(config_error_of(R"({"aeb": {"reserve_k_per_s": 0}})"),
+            "firmware config: aeb.reserve_k_per_s: expected a number > 0, got 0");
   EXPECT_EQ(config_error_of(R"({"aeb": {"margin": 3}})"), "firmware config: aeb.margin: unknown key");
+}
+
+TEST(FwAeb, ReserveAgainstHandValues) {
+  const EmergencyBrakeConfig c;
+  // Behind a lead at 30 m/s: it stops at -6.5 in 900/13 m; the ego, seen 0.1 s late,
+  // holds 30 m/s for the lag 0.5 + 0.1 s and stops at -3.5 in 900/7 m; plus the 5 m margin.
+  const double d30 = 0.6 * 30.0 + 900.0 / 7.0 - 900.0 / 13.0 + 5.0;  // 82.34 m
+  const ReserveLimit at = reserve_limit(c, 30.0, Lead{d30, 30.0}, 0.0);
+  EXPECT_NEAR(at.distance_m, d30, 1e-9);
+  EXPECT_NEAR(at.u_mps2, 0.0, 1e-9);  // on the reserve, equal speeds: hold
+  // 10 m short: u = k h / (dD/dv), dD/dv = lag + v / brake.
+  EXPECT_NEAR(reserve_limit(c, 30.0, Lead{d30 - 10.0, 30.0}, 0.0).u_mps2, 0.5 * -10.0 / (0.6 + 30.0 / 3.5), 1e-6);
+  // Far inside it (a close cut-in) it brakes no harder than reserve_max_brake_mps2: the
+  // CBF and the AEB answer those.
+  EXPECT_DOUBLE_EQ(reserve_limit(c, 30.0, Lead{20.0, 30.0}, 0.0).u_mps2, -1.0);
+  // Closing at 1 m/s adds (v_l - v) / (dD/dv); the lead's own speed enters D only.
+  const double d = 0.6 * 31.0 + 961.0 / 7.0 - 900.0 / 13.0 + 5.0;
+  const ReserveLimit closing = reserve_limit(c, 31.0, Lead{d, 30.0}, 0.0);
+  EXPECT_NEAR(closing.distance_m, d, 1e-9);
+  EXPECT_NEAR(closing.u_mps2, -1.0 / (0.6 + 31.0 / 3.5), 1e-6);
+  // Speeding up into the lag needs more room.
+  EXPECT_GT(reserve_limit(c, 30.0, Lead{d30, 30.0}, 1.0).distance_m, d30 + 0.1);
+  // None without a lead, with the reserve or the stage off, or slow behind a faster lead.
+  EXPECT_EQ(reserve_limit(c, 30.0, std::nullopt, 0.0).u_mps2, INFINITY);
+  EmergencyBrakeConfig off = c;
+  off.reserve_lead_decel_mps2 = 0.0;
+  EXPECT_EQ(reserve_limit(off, 30.0, Lead{20.0, 30.0}, 0.0).u_mps2, INFINITY);
+  off = c;
+  off.enabled = false;
+  EXPECT_EQ(reserve_limit(off, 30.0, Lead{20.0, 30.0}, 0.0).u_mps2, INFINITY);
+  const ReserveLimit slow = reserve_limit(c, 10.0, Lead{30.0, 30.0}, 0.0);
+  EXPECT_EQ(slow.u_mps2, INFINITY);
+  EXPECT_DOUBLE_EQ(slow.distance_m, 5.0);
+  EXPECT_EQ(reserve_limit(c, NAN, Lead{30.0, 30.0}, 0.0).u_mps2, INFINITY);
+}
+
+TEST(FwAeb, ReserveLeavesThePapersFollowingAloneBelow23mps) {
+  // Behind a lead within 5 m/s of the ego's speed, anywhere at or beyond the CBF's gap
+  // t_min v + s_min, the reserve never asks for less than the paper's barrier up to 23 m/s:
+  // there the paper's chain decides alone. (Behind a lead at the ego's speed the reserve
+  // is the longer gap from 26.9 m/s on; behind one 5 m/s faster, by a few mm/s^2, from 23.5.)
+  const EmergencyBrakeConfig c;
+  const CbfFilter cbf;
+  int states = 0;
+  for (double v = 0.5; v <= 23.0; v += 0.5) {
+    for (double dv = -5.0; dv <= 5.0; dv += 0.5) {
+      const double v_l = std::max(v + dv, 0.0);
+      const double need = 2.0 * v + 15.0;
+      for (double s = need; s <= need + 100.0; s += 1.0) {
+        const double u_cbf = cbf.step(CbfFilterInputs{v, Lead{s, v_l}, 0.0}).u_safe_mps2;
+        ASSERT_GE(reserve_limit(c, v, Lead{s, v_l}, 0.0).u_mps2, u_cbf - 1e-9) << v << " " << v_l << " " << s;
+        ++states;
+      }
+    }
+  }
+  EXPECT_GT(states, 90000);
+  // At 30 m/s the reserve (82.3 m) is longer than the CBF's 75 m, and holds the car back there.
+  EXPECT_LT(reserve_limit(c, 30.0, Lead{76.0, 30.0}, 0.0).u_mps2, cbf.step(CbfFilterInputs{30.0, Lead{76.0, 30.0}, 0.0}).u_safe_mps2);
+  EXPECT_LT(reserve_limit(c, 30.0, Lead{76.0, 30.0}, 0.0).u_mps2, 0.0);
 }
 
 // A small closed loop: the chain at 100 Hz, the radar's spacing and lead speed held at

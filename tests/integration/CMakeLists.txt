@@ -28,7 +28,7 @@ add_test(NAME install_layout
   COMMAND ${CMAKE_COMMAND} -E env CMAKE=${CMAKE_COMMAND} bash ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_layout PROPERTIES LABELS integration TIMEOUT 120)
 
-# The reduced safety sweep (bench/sweeps/safety_ci.json: 20 short runs of lead braking,
+# The reduced safety sweep (bench/sweeps/safety_ci.json: 22 short runs of lead braking,
 # cut-ins and a speed step) in the Release tree: no avoidable collision, a finite bound on
 # the CBF gap's violation. The full sweep (bench/sweeps/safety.json) is run by hand (README).
 if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT SAIL_SANITIZE AND NOT CMAKE_CROSSCOMPILING)

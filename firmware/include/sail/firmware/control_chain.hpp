@@ -16,7 +16,8 @@ namespace sail::firmware {
 // The pure control chain of sail-firmware (ARCHITECTURE.md "Inside sail-firmware"):
 // SetpointMux -> Ramp -> NominalP -> CbfFilter -> min -> AccelLimits -> Engagement, with
 // EmergencyBrake (not the paper's) over min and AccelLimits: while it is active the command
-// is limits.u_min_mps2 at once, past the jerk limit.
+// is limits.u_min_mps2 at once, past the jerk limit. Its reserve joins the CBF as a second
+// barrier (u_safe = min of both).
 struct ControlChainConfig {
   SetpointMuxConfig mux;
   RampConfig ramp;
@@ -48,7 +49,7 @@ struct ChainInputs {
 
 enum class ControlMode {
   nominal,  // u_nom <= u_safe: the P controller decides
-  cbf,      // u_safe < u_nom: the safety filter decides
+  cbf,      // min(u_safe, u_reserve) < u_nom: a barrier decides (the paper's CBF or the reserve)
   aeb,      // emergency braking: limits.u_min_mps2, over both and past the jerk limit
 };
 
@@ -60,8 +61,10 @@ struct ChainOutputs {
   MuxReason mux_why = MuxReason::controls_not_allowed;
   double ramp_mps = 0.0;      // ramped setpoint
   double u_nom_mps2 = 0.0;
-  double u_safe_mps2 = 0.0;   // +infinity without a lead
-  double u_min_mps2 = 0.0;    // min(u_nom, u_safe)
+  double u_safe_mps2 = 0.0;   // the paper's CBF; +infinity without a lead
+  double u_reserve_mps2 = INFINITY;  // the reserve's limit (emergency_brake.hpp; +inf: none)
+  bool reserve_active = false;       // the reserve decides: u_reserve < min(u_nom, u_safe)
+  double u_min_mps2 = 0.0;    // min(u_nom, u_safe, u_reserve)
   double u_limited_mps2 = 0.0;  // after range and jerk limits
   double u_cmd_mps2 = 0.0;    // what to send (after the engagement rules)
   ControlMode mode = ControlMode::nominal;

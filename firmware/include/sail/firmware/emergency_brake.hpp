@@ -34,14 +34,46 @@ namespace sail::firmware {
 // beyond -3 in steady following are rare, and even then the prediction only fires when the
 // gap is short for that deceleration. fast_window_s 0: the least-squares slope alone.
 // In jobs 140-144 it fires on the second update after the onset (0.11 s, 0.05 s sooner);
-// they still collide, at 2.7 m/s instead of 3.7: only firing on the first update would
-// avoid them, and one update is not evidence enough (README, the safety sweep).
+// without the reserve below they still collide, at 2.7 m/s instead of 3.7: only firing on
+// the first update would avoid them, and one update is not evidence enough (README, the
+// safety sweep).
 //
 // It fires when the predicted gap falls below trigger_margin_m: the chain then commands
 // limits.u_min_mps2 at once, over the CBF and the nominal controller and past the comfort
 // jerk limit. It releases when the predicted gap has stayed at or above release_margin_m
 // for release_hold_s, when the ego has stopped (below standstill_mps), or when the
 // controls are not allowed. `enabled` false: never fires (the paper's controller alone).
+//
+// The reserve (reserve_lead_decel_mps2 > 0; part of this stage, off with `enabled`). Even
+// firing on the second radar update, the AEB is too late at 30 m/s behind a lead that stops
+// at -6.5 m/s^2 from the CBF's 2 s + 15 m: the onset is seen 0.11 s after it, the command
+// goes out at 0.133 s, the car's 0.35 s dead time and its powertrain's 0.78 s decay follow,
+// and -3.5 m/s^2 from then on ends 0.5 m into the lead (the fitted plant, braking from 0.133
+// s; from 0.1 s it keeps 0.5 m). One radar update is not evidence enough to fire sooner.
+// So the ego keeps, behind the lead, the reserve: the spacing from which this stage's own
+// prediction, for a lead that brakes at reserve_lead_decel_mps2 now and is seen
+// reserve_detect_s later, keeps trigger_margin_m:
+//   D(v, v_l) = -predicted_min_gap_m(0, v, v_l, -b_res, a_ego, lag_s + reserve_detect_s, brake_mps2)
+//   h = s - D(v, v_l) - trigger_margin_m
+// enforced as a barrier like the paper's (dh/dt >= -reserve_k_per_s h, the lead's own
+// acceleration taken as 0, dD/dv by a central difference):
+//   u_reserve = max((reserve_k_per_s h + v_l - v) / (dD/dv), -reserve_max_brake_mps2)
+// The floor keeps it a gentle drop-back (a lead that cuts in close is the CBF's and the
+// AEB's to answer, as in the paper's chain): it keeps room for a brake that may come, it
+// does not answer one.
+// The chain limits the command to min(u_nom, u_safe, u_reserve); while the reserve decides
+// the mode is ControlMode::cbf (a barrier holds the car), and u_safe stays the paper's law.
+// Behind a lead at the ego's speed the reserve D + trigger_margin_m exceeds the CBF's
+// t_min v + s_min only above 26.9 m/s (at 30 m/s: 82.3 m against 75 m; at 31.3 m/s, 70
+// mph: 88.4 m against 77.6 m); up to 23 m/s it never asks for less than the paper's
+// barrier behind a lead within 5 m/s of the ego's speed, so there the paper's chain
+// decides. 6.5 m/s^2 is the hardest lead brake that braking at -3.5 after the car's lag
+// can still answer from the CBF's gap at 30 m/s (the safety sweep's reference keeps 5.4 m
+// at -6.5; at -8 nothing could): sized for it, the reserve is what the sweep asks of the
+// controller. Sized for -8 it would hold longer gaps from about 23 m/s on and change the
+// paper's following. The gain 0.5/s makes its pull per metre of gap (k / (dD/dv): 0.055
+// 1/s^2 at 30 m/s, 0.05 at 33 m/s) at least the CBF's k_cbf / t_min (0.05) up to 33 m/s,
+// so far behind a lead it does not hold the car back more than the paper's barrier does.
 struct EmergencyBrakeConfig {
   bool enabled = true;
   double brake_mps2 = 3.5;          // the deceleration the prediction assumes (the car's -3.5 limit)
@@ -55,6 +87,10 @@ struct EmergencyBrakeConfig {
   double decel_max_mps2 = 10.0;     // estimates are clamped to [-this, 0]
   double reset_jump_m = 5.0;        // a spacing jump that restarts the estimate (new lead)
   double standstill_mps = 0.1;      // released once the ego is slower than this
+  double reserve_lead_decel_mps2 = 6.5;  // the lead brake the reserve is kept for (> 0); 0: no reserve
+  double reserve_detect_s = 0.1;         // ... seen this late (two radar updates: fast_window_s)
+  double reserve_k_per_s = 0.5;          // the reserve barrier's gain (1/s)
+  double reserve_max_brake_mps2 = 1.0;   // the most it brakes to open the gap (> 0)
 };
 
 struct EmergencyBrakeInputs {
@@ -83,6 +119,15 @@ struct EmergencyBrakeOutputs {
 // accelerations (negative: a collision that deep).
 double predicted_min_gap_m(double gap_m, double v_mps, double lead_mps, double lead_accel_mps2, double ego_accel_mps2,
                            double lag_s, double brake_mps2) noexcept;
+
+// The reserve's limit on the command (see EmergencyBrakeConfig): +infinity without a lead,
+// with the reserve off, or when the ego is slow enough that it needs no reserve (D = 0).
+struct ReserveLimit {
+  double u_mps2 = INFINITY;
+  double distance_m = 0.0;  // D + trigger_margin_m: the spacing the reserve keeps (0 without a lead)
+};
+ReserveLimit reserve_limit(const EmergencyBrakeConfig& cfg, double v_mps, const std::optional<Lead>& lead,
+                           double ego_accel_mps2) noexcept;
 
 class EmergencyBrake {
  public:

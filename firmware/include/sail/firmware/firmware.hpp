@@ -59,8 +59,10 @@ namespace sail::firmware {
 //   cbf           k_cbf, t_min_s, s_min_m, second_barrier, k1_per_s, k2_per_s, d_min_m
 //   aeb           enabled, brake_mps2, lag_s, trigger_margin_m, release_margin_m,
 //                 release_hold_s, decel_window_s, fast_window_s, fast_confirm_mps2,
-//                 decel_max_mps2, reset_jump_m, standstill_mps
-//                 (emergency braking, emergency_brake.hpp; enabled false: the paper's chain alone)
+//                 decel_max_mps2, reset_jump_m, standstill_mps, reserve_lead_decel_mps2,
+//                 reserve_detect_s, reserve_k_per_s, reserve_max_brake_mps2
+//                 (emergency braking and the reserve, emergency_brake.hpp; enabled false:
+//                 the paper's chain alone)
 //   limits        u_min_mps2, u_max_mps2, jerk_max_mps3
 //   engagement    cruise_state_engaged, engage_hold_s, cancel_hold_s, stale_cycles,
 //                 speed_cycle_s, lead_cycle_s, cruise_cycle_s
