@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "sail/bench/analysis.hpp"
+#include "sail/vehicle_model/dynamics.hpp"
+#include "sail/vehicle_model/params.hpp"
 #include "synthetic.hpp"
 
 namespace sail::bench {
@@ -481,6 +483,53 @@ TEST(BenchSafety, HazardsAreJudgedFromTheStateAtTheirTime) {
   EXPECT_DOUBLE_EQ(sf.hazard_gap_m, 5.0);
   EXPECT_NEAR(sf.avoid_min_gap_m, 5 - 5 * 0.5 - 25.0 / 7.0, 0.02);
   EXPECT_FALSE(sf.avoidable());
+}
+
+// The smallest gap when the fitted car (the shipped params), cruising at v, is commanded
+// -3.5 m/s^2 from cmd_at_s on while the lead, gap_m ahead at v_l, stops at lead_decel.
+double fitted_car_min_gap_m(double v, double v_l, double gap_m, double lead_decel, double cmd_at_s) {
+  const vehicle_model::VehicleParams p = vehicle_model::default_params();
+  auto st = vehicle_model::make_state<double>(p, v, 0.0, 0.0, 0.0, true);
+  const double dt = 1e-3;
+  double xl = gap_m, vl = v_l, min_gap = gap_m;
+  for (int k = 0; k < 60000 && st.v > 0.0; ++k) {
+    vehicle_model::DynamicsInput<double> in;
+    in.net_command = true;
+    in.accel_cmd = k * dt + 1e-9 >= cmd_at_s ? -3.5 : 0.0;
+    vehicle_model::advance(st, in, p, dt);
+    const double next = std::max(vl + lead_decel * dt, 0.0);
+    xl += 0.5 * (vl + next) * dt;
+    vl = next;
+    min_gap = std::min(min_gap, xl - st.s);
+  }
+  return min_gap;
+}
+
+TEST(BenchSafety, TheReferenceIsStricterThanTheFittedCarItself) {
+  // Safety sweep job 140 at its hazard (before the firmware's reserve): the ego at 30.07 m/s,
+  // 75.89 m behind a lead at 30 m/s that stops at -6.5 m/s^2. The reference brakes at a
+  // flat -3.5 after the car's dead time; the fitted car, commanded the same from the onset,
+  // keeps about 2.3 m less (its powertrain decays over 0.78 s while the brakes bite), and
+  // from the firmware's first possible frame (0.133 s, the second radar update) it hits.
+  const vehicle_model::VehicleParams p = vehicle_model::default_params();
+  AvoidanceCase c;
+  c.gap_m = 75.887;
+  c.v_mps = 30.0697;
+  c.lead_v_mps = 30.0;
+  c.lead_decel_mps2 = -6.5;
+  c.lag_s = p.actuator_dead_time_s + p.brake_activation_delay_s + p.brake_tau_s;
+  const double reference = avoidance_min_gap_m(c);
+  EXPECT_NEAR(reference, 5.45, 0.05);
+  const double at_onset = fitted_car_min_gap_m(30.0697, 30.0, 75.887, -6.5, 0.0);
+  EXPECT_GT(at_onset, 2.8);
+  EXPECT_LT(at_onset, 3.6);
+  EXPECT_GT(reference - at_onset, 2.0);
+  const double second_update = fitted_car_min_gap_m(30.0697, 30.0, 75.887, -6.5, 0.1);
+  EXPECT_GT(second_update, 0.0);
+  EXPECT_LT(second_update, 0.5);
+  const double frame = fitted_car_min_gap_m(30.0697, 30.0, 75.887, -6.5, 0.1333);
+  EXPECT_LT(frame, -0.4);
+  EXPECT_GT(frame, -1.2);
 }
 
 TEST(BenchCompliance, CountsUnconstrainedActiveSamplesWithinOneMetrePerSecond) {

@@ -48,8 +48,8 @@ namespace sail::firmware {
 // firing on the second radar update, the AEB is too late at 30 m/s behind a lead that stops
 // at -6.5 m/s^2 from the CBF's 2 s + 15 m: the onset is seen 0.11 s after it, the command
 // goes out at 0.133 s, the car's 0.35 s dead time and its powertrain's 0.78 s decay follow,
-// and -3.5 m/s^2 from then on ends 0.5 m into the lead (the fitted plant, braking from 0.133
-// s; from 0.1 s it keeps 0.5 m). One radar update is not evidence enough to fire sooner.
+// and -3.5 m/s^2 from then on ends 0.8 m into the lead (the fitted plant, braking from 0.133
+// s; from 0.1 s it keeps 0.2 m, from the onset 3.2 m: BenchSafety.TheReferenceIsStricter...). One radar update is not evidence enough to fire sooner.
 // So the ego keeps, behind the lead, the reserve: the spacing from which this stage's own
 // prediction, for a lead that brakes at reserve_lead_decel_mps2 now and is seen
 // reserve_detect_s later, keeps trigger_margin_m:
