@@ -191,7 +191,7 @@ class BlfReader final : public LogReader {
   enum class Step { frame, again, more };
 
   void report(std::uint64_t at, std::string message) {
-    LogError e{in_->source(), at, std::move(message)};
+    LogError e{in_->source(), at, std::move(message), true};
     if (opts_.strict) throw LogFormatError(std::move(e));
     ++stats_.bad_lines;
     if (opts_.on_error) opts_.on_error(e);

@@ -411,20 +411,20 @@ TEST(LogBlf, TruncatedFiles) {
   EXPECT_EQ(r.errors[0].message, "truncated container: its " + std::to_string(size) + " bytes end the file after " +
                                      std::to_string(s.size() - 10 - 144));
   EXPECT_EQ(r.stats.bad_lines, 1u);
-  EXPECT_EQ(blf_strict_error(cut), cut + ":144: truncated container: its " + std::to_string(size) +
+  EXPECT_EQ(blf_strict_error(cut), cut + ": at byte 144: truncated container: its " + std::to_string(size) +
                                        " bytes end the file after " + std::to_string(s.size() - 10 - 144));
 
   std::string head = write_file("head.blf", s.substr(0, 50));
-  EXPECT_EQ(blf_strict_error(head), head + ":0: truncated file header: the file ends after 50 of its 144 bytes");
+  EXPECT_EQ(blf_strict_error(head), head + ": at byte 0: truncated file header: the file ends after 50 of its 144 bytes");
   std::string head2 = write_file("head2.blf", s.substr(0, 100));
-  EXPECT_EQ(blf_strict_error(head2), head2 + ":0: truncated file header: the file ends before the 144 bytes it declares");
+  EXPECT_EQ(blf_strict_error(head2), head2 + ": at byte 0: truncated file header: the file ends before the 144 bytes it declares");
   std::string obj = write_file("obj.blf", s.substr(0, 150));
-  EXPECT_EQ(blf_strict_error(obj), obj + ":144: truncated object header: the file ends after 6 of its 16 bytes");
+  EXPECT_EQ(blf_strict_error(obj), obj + ": at byte 144: truncated object header: the file ends after 6 of its 16 bytes");
 
   // An object whose container ends the file before the object does.
   std::string o = blf_object(1, blf_can_message(1, 0, 1, 0x10, "\x01"), 0);
   std::string part = write_file("part.blf", blf_file_header() + blf_container(o + o.substr(0, 40)));
-  EXPECT_EQ(blf_strict_error(part), part + ":144: object 2 (CAN_MESSAGE) of 48 bytes is cut short: the file ends "
+  EXPECT_EQ(blf_strict_error(part), part + ": at byte 144: object 2 (CAN_MESSAGE) of 48 bytes is cut short: the file ends "
                                            "after 40 of them");
   auto pr = read_all(part);
   EXPECT_EQ(pr.frames.size(), 1u);
@@ -445,7 +445,9 @@ TEST(LogBlf, CorruptContainersAreSkippedWithTheRestRead) {
   ASSERT_EQ(r.errors.size(), 1u);
   EXPECT_EQ(r.errors[0].line, 144u);
   EXPECT_EQ(r.errors[0].message, "corrupt zlib data: incorrect header check");
-  EXPECT_EQ(blf_strict_error(path), path + ":144: corrupt zlib data: incorrect header check");
+  EXPECT_TRUE(r.errors[0].byte_offset);
+  EXPECT_EQ(error_position(r.errors[0]), path + ": at byte 144");
+  EXPECT_EQ(blf_strict_error(path), path + ": at byte 144: corrupt zlib data: incorrect header check");
 
   // Garbage between containers: found the next object.
   std::string junk = write_file("junk.blf", blf_file_header() + "garbage!" + blf_container(two));
@@ -465,7 +467,7 @@ TEST(LogBlf, CorruptContainersAreSkippedWithTheRestRead) {
     ADD_FAILURE() << "no error";
   } catch (const LogFormatError& e) {
     EXPECT_EQ(std::string(e.what()),
-              text + ":0: truncated file header: the file ends after 18 of its 144 bytes");
+              text + ": at byte 0: truncated file header: the file ends after 18 of its 144 bytes");
   }
   std::string longer = write_file("text2.log", std::string(100, 'x'));
   try {
@@ -473,7 +475,7 @@ TEST(LogBlf, CorruptContainersAreSkippedWithTheRestRead) {
     ADD_FAILURE() << "no error";
   } catch (const LogFormatError& e) {
     EXPECT_EQ(std::string(e.what()),
-              longer + ":0: not a BLF file: expected the signature 'LOGG', got 'xxxx' (searching for the first object)");
+              longer + ": at byte 0: not a BLF file: expected the signature 'LOGG', got 'xxxx' (searching for the first object)");
   }
 }
 
@@ -527,7 +529,7 @@ TEST(LogBlf, HostileSizesAreRefusedBeforeUse) {
     EXPECT_EQ(r.frames[0].id, 0x20u);
   }
   std::string bad_date = write_file("date.blf", blf_file_header({2015, 13, 0, 1, 0, 0, 0, 0}));
-  EXPECT_EQ(blf_strict_error(bad_date), bad_date + ":0: bad start time 2015-13-01 00:00:00.000 in the file header "
+  EXPECT_EQ(blf_strict_error(bad_date), bad_date + ": at byte 0: bad start time 2015-13-01 00:00:00.000 in the file header "
                                                    "(expected a date of the years 1678-2261): the stamps count from "
                                                    "1970");
 }

@@ -308,4 +308,13 @@ TEST(SailCanCli, ConvertsToBlfThatDecodesLikeTheOriginal) {
             "sail-can: cannot write BLF to '-': standard output is not seekable (a pipe or terminal), and BLF's file "
             "header is patched with the object count and times when the log is closed; write to a file instead (name "
             "one, or redirect stdout with '>')\nexit 1\n");
+  // A cut BLF: the skipped container is named by its byte offset, not as a line.
+  const std::string whole = slurp(d / "g.blf");
+  std::ofstream(d / "cut.blf", std::ios::binary) << whole.substr(0, whole.size() - 10);
+  RunResult cut = run(sail_can + " decode --format text --dbc " + kDbc + " " + (d / "cut.blf"));
+  EXPECT_EQ(cut.status, 0) << cut.err;
+  EXPECT_NE(cut.err.find("sail-can: " + (d / "cut.blf") + ": at byte 144: truncated container: its "), std::string::npos)
+      << cut.err;
+  EXPECT_NE(cut.err.find(" (skipped)\n"), std::string::npos) << cut.err;
+  EXPECT_EQ(cut.err.find("line skipped"), std::string::npos) << cut.err;
 }

@@ -61,12 +61,11 @@ LogReadOptions read_options(bool strict, const std::string& format) {
   o.strict = strict;
   if (!format.empty()) o.format = parse_log_format(format);
   o.on_error = [](const LogError& e) {
-    std::fprintf(stderr, "sail-can: %s:%llu: %s (line skipped)\n", e.source.c_str(),
-                 static_cast<unsigned long long>(e.line), e.message.c_str());
+    std::fprintf(stderr, "sail-can: %s: %s (%s)\n", error_position(e).c_str(), e.message.c_str(),
+                 e.byte_offset ? "skipped" : "line skipped");
   };
   o.on_warning = [](const LogError& e) {
-    std::fprintf(stderr, "sail-can: warning: %s:%llu: %s\n", e.source.c_str(), static_cast<unsigned long long>(e.line),
-                 e.message.c_str());
+    std::fprintf(stderr, "sail-can: warning: %s: %s\n", error_position(e).c_str(), e.message.c_str());
   };
   return o;
 }

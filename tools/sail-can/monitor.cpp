@@ -93,7 +93,7 @@ class MonitorSource {
       o.on_error = [this](const LogError& e) {
         std::lock_guard lock(bad_mutex_);
         ++bad_lines_;
-        last_bad_ = e.source + ":" + std::to_string(e.line) + ": " + e.message;
+        last_bad_ = error_position(e) + ": " + e.message;
       };
     }
     reader_ = open_log_reader(a_.source, o);

@@ -79,7 +79,13 @@ struct LogError {
   std::string source;   // file name or "-"
   std::uint64_t line = 0;  // BLF: a byte offset (see the table above)
   std::string message;
+  bool byte_offset = false;  // line is a byte offset (BLF), not a line number
 };
+
+// "file:LINE" for a text log, "file: at byte N" for a binary one.
+inline std::string error_position(const LogError& e) {
+  return e.byte_offset ? e.source + ": at byte " + std::to_string(e.line) : e.source + ":" + std::to_string(e.line);
+}
 
 struct LogReadStats {
   std::uint64_t lines = 0;        // BLF: objects (containers not counted)
@@ -112,7 +118,7 @@ class LogReader {
 class LogFormatError : public std::runtime_error {
  public:
   LogFormatError(LogError e)
-      : std::runtime_error(e.source + ":" + std::to_string(e.line) + ": " + e.message),
+      : std::runtime_error(error_position(e) + ": " + e.message),
         error(std::move(e)) {}
   LogError error;
 };

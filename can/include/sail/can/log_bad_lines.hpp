@@ -22,7 +22,7 @@ struct BadLines {
 inline LogReadOptions naming_bad_lines(BadLines& bad, std::function<void(const std::string&)> warn) {
   LogReadOptions o;
   o.on_error = [&bad, warn = std::move(warn)](const LogError& e) {
-    const std::string text = e.source + ":" + std::to_string(e.line) + ": " + e.message;
+    const std::string text = error_position(e) + ": " + e.message;
     if (bad.count++ == 0) bad.first = text;
     if (warn) warn(text);
   };
