@@ -15,6 +15,7 @@ add_library(sail_vehicle_model
   src/nmea.cpp
   src/params.cpp
   src/plant.cpp
+  src/plant_log.cpp
   src/radar.cpp
   src/route.cpp
   src/scenario.cpp

@@ -21,9 +21,7 @@ namespace sail::bench {
 
 namespace {
 
-constexpr std::string_view kPlantLogHeader =
-    "t_s,mile_marker,s_m,v_mps,a_mps2,cmd_mps2,cruise,set_speed_mps,driver,lead_gap_m,lead_speed_mps,pilot_v_mps,"
-    "lead_distance_can,fault";
+const std::string_view kPlantLogHeader = vehicle_model::plant_log_header();
 constexpr std::size_t kPlantLogFields = 14;
 
 constexpr std::uint32_t kSpeedId = 0xB4;        // SPEED (180)
@@ -117,25 +115,6 @@ std::vector<std::string_view> split_csv(std::string_view line) {
 }
 
 }  // namespace
-
-std::string_view plant_log_header() noexcept { return kPlantLogHeader; }
-
-std::string plant_log_line(const vehicle_model::PlantState& s) {
-  // sail-plant's --log row, field for field (tools/sail-plant/main.cpp), but every number
-  // to the double's last digit (%.17g): the rebuilt report then has lockstep's own figures,
-  // not ones rounded to the millimetre.
-  const auto g = [](double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return std::string(b);
-  };
-  const auto opt = [&](const std::optional<double>& v) { return v ? g(*v) : std::string(); };
-  std::string line = g(s.t_s) + ',' + g(s.mile_marker) + ',' + g(s.s_m) + ',' + g(s.v_mps) + ',' + g(s.a_mps2) + ',';
-  line += g(s.applied_cmd_mps2) + ',' + std::string(vehicle_model::to_string(s.cruise)) + ',' + g(s.set_speed_mps) + ',';
-  line += (s.driver_driving ? "1," : "0,") + opt(s.lead_gap_m) + ',' + opt(s.lead_speed_mps) + ',' + opt(s.pilot_speed_mps);
-  line += ',' + std::to_string(s.lead_distance_can) + ',' + s.cruise_fault + '\n';
-  return line;
-}
 
 std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& source) {
   std::vector<PlantLogRow> rows;

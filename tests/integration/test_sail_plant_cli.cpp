@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <map>
+#include <sstream>
 
 #include "test_support.hpp"
 #include "sail/can/codec.hpp"
@@ -91,7 +92,18 @@ TEST(SailPlantCli, AShippedScenarioIsTakenByName) {
   RunResult p = run(bin("sail-plant") + " --scenario step_up --duration 2 --log " + (d / "state.csv"));
   ASSERT_EQ(p.status, 0) << p.err;
   EXPECT_NE(p.err.find("sail-plant: ended: scenario done after 2 s"), std::string::npos) << p.err;
-  EXPECT_TRUE(fs::exists(d / "state.csv"));
+  ASSERT_TRUE(fs::exists(d / "state.csv"));
+  // The state log is lockstep's plant.csv format, every number to its double's last digit
+  // (a report rebuilt from a processes, vm or hil run is not rounded to millimetres).
+  std::istringstream state(slurp(d / "state.csv"));
+  std::string header, row;
+  std::getline(state, header);
+  std::getline(state, row);
+  EXPECT_EQ(header,
+            "t_s,mile_marker,s_m,v_mps,a_mps2,cmd_mps2,cruise,set_speed_mps,driver,lead_gap_m,lead_speed_mps,pilot_v_mps,"
+            "lead_distance_can,fault");
+  const std::string mile_marker = row.substr(row.find(',') + 1, row.find(',', row.find(',') + 1) - row.find(',') - 1);
+  EXPECT_GT(mile_marker.size() - mile_marker.find('.'), 10u) << row;
   // A folder of the scenario's name (sail-bench run step_up --out step_up makes one) is
   // not taken for the scenario file.
   fs::create_directory(d / "step_up");

@@ -24,6 +24,7 @@
 #include "sail/vehicle_model/gps_output.hpp"
 #include "sail/vehicle_model/nmea.hpp"
 #include "sail/vehicle_model/plant.hpp"
+#include "sail/vehicle_model/plant_log.hpp"
 #include "sail/text/file.hpp"
 
 using namespace sail;
@@ -57,13 +58,6 @@ std::optional<double> wait_for_acc_control(can::Bus& bus, can::Clock& clock, dou
       return static_cast<double>(clock.now_ns() - start) * 1e-9;
   }
   return std::nullopt;
-}
-
-std::string opt(const std::optional<double>& v) {
-  if (!v) return "";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3f", *v);
-  return b;
 }
 
 std::string read_token(const std::string& path) {
@@ -216,7 +210,7 @@ int run(const Args& a) {
   if (!a.log.empty()) {
     log = a.log == "-" ? stdout : std::fopen(a.log.c_str(), "w");
     if (!log) throw std::runtime_error(a.log + ": cannot open for writing");
-    std::fprintf(log, "t_s,mile_marker,s_m,v_mps,a_mps2,cmd_mps2,cruise,set_speed_mps,driver,lead_gap_m,lead_speed_mps,pilot_v_mps,lead_distance_can,fault\n");
+    std::fprintf(log, "%s\n", std::string(vehicle_model::plant_log_header()).c_str());
   }
   std::FILE* postings = nullptr;
   if (!a.postings.empty()) {
@@ -296,11 +290,7 @@ int run(const Args& a) {
       poster->post(body + "]");
     }
     const vehicle_model::PlantState& s = plant.state();
-    if (log && std::lround(s.t_s * 100) % 10 == 0)
-      std::fprintf(log, "%.2f,%.4f,%.2f,%.3f,%.3f,%.3f,%s,%.3f,%d,%s,%s,%s,%d,%s\n", s.t_s, s.mile_marker, s.s_m, s.v_mps,
-                   s.a_mps2, s.applied_cmd_mps2, std::string(vehicle_model::to_string(s.cruise)).c_str(), s.set_speed_mps,
-                   s.driver_driving ? 1 : 0, opt(s.lead_gap_m).c_str(), opt(s.lead_speed_mps).c_str(),
-                   opt(s.pilot_speed_mps).c_str(), s.lead_distance_can, s.cruise_fault.c_str());
+    if (log && std::lround(s.t_s * 100) % 10 == 0) std::fputs(vehicle_model::plant_log_line(s).c_str(), log);
   }
   if (recorder) recorder->close();
   if (gps_log) std::fclose(gps_log);

@@ -43,6 +43,7 @@
 #include "sail/bench/timeseries.hpp"
 #include "sail/can/frame.hpp"
 #include "sail/vehicle_model/plant.hpp"
+#include "sail/vehicle_model/plant_log.hpp"
 
 namespace sail::bench {
 
@@ -58,13 +59,11 @@ struct PlantLogRow {
   double pilot_v_mps = kNaN;
 };
 
-// The header sail-plant writes, without the newline.
-std::string_view plant_log_header() noexcept;
-// One row of that CSV for a plant state, with its newline, in sail-plant --log's columns
-// but every number to its double's last digit (what lockstep writes as DIR/plant.csv, so
-// `sail-bench report DIR` rebuilds a lockstep folder's pilot, gap and variability figures
-// exactly, not rounded to sail-plant's millimetres).
-std::string plant_log_line(const vehicle_model::PlantState& state);
+// The plant log's header and rows (sail-plant --log, lockstep's DIR/plant.csv), every number
+// to its double's last digit, so `sail-bench report DIR` rebuilds a run's pilot, gap and
+// variability figures exactly, whichever mode wrote it.
+using vehicle_model::plant_log_header;
+using vehicle_model::plant_log_line;
 // Throws std::runtime_error "<source>:<line>: <what>" on a bad header or row.
 std::vector<PlantLogRow> read_plant_log(std::istream& in, const std::string& source_name);
 
